@@ -1,0 +1,1 @@
+"""Message <-> core conversions: pure functions, one per direction."""

@@ -1,0 +1,35 @@
+"""
+Exception hierarchy of the core.
+
+Algorithms raise these; nodes catch them, log one clear message, publish a safe output and keep
+running. Each class also subclasses the matching built-in so callers that do not know this
+module can still catch ``ValueError`` or ``RuntimeError``.
+"""
+
+
+class SphereRobotError(Exception):
+    """Base class of every error raised by :mod:`ros_sphere_robot.core`."""
+
+
+class ParameterError(SphereRobotError, ValueError):
+    """A parameter is out of its documented range, of the wrong type, or inconsistent."""
+
+
+class InvalidInputError(SphereRobotError, ValueError):
+    """An input array has the wrong shape, or holds NaN/Inf or absurd values."""
+
+
+class PathError(InvalidInputError):
+    """A goal path is malformed: empty, too long, wrong frame, degenerate segments..."""
+
+
+class UnreachableError(SphereRobotError, ValueError):
+    """A goal cannot be reached under the given limits (the message states what can be)."""
+
+
+class ConvergenceError(SphereRobotError, RuntimeError):
+    """A numerical solver (root-find, least squares, BVP) did not converge."""
+
+
+class SimulationError(SphereRobotError, FloatingPointError):
+    """The simulated state became non-finite or left the model's domain (e.g. blow-up)."""

@@ -1,0 +1,155 @@
+"""
+ROS parameter layer generated from the core's parameter dataclasses.
+
+:class:`DataclassParameters` declares every leaf field of a parameter dataclass (see
+:mod:`ros_sphere_robot.core.parameters`) as a ROS parameter with a ``ParameterDescriptor``
+(description with unit, numeric range, read-only for structural fields), reads YAML overrides,
+and validates runtime changes by building a candidate dataclass: a change the dataclass rejects
+is refused with its reason, and the last good value is kept.
+
+Out-of-range or mistyped values at start are not fatal: the node logs one clear error naming
+the parameter and runs on the documented default.
+"""
+
+from __future__ import annotations
+
+import typing
+from typing import Any, Callable, Generic, TypeVar
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ros_sphere_robot.core.errors import ParameterError
+from ros_sphere_robot.core.parameters import from_flat, iter_specs, ParamSpec, to_flat
+
+T = TypeVar('T')
+
+_FLOAT_MAX = 1.7976931348623157e308
+
+
+def _ros_type(tp: Any) -> int:
+    if tp is bool:
+        return ParameterType.PARAMETER_BOOL
+    if tp is int:
+        return ParameterType.PARAMETER_INTEGER
+    if tp is float:
+        return ParameterType.PARAMETER_DOUBLE
+    if tp is str:
+        return ParameterType.PARAMETER_STRING
+    if typing.get_origin(tp) is tuple:
+        args = typing.get_args(tp)
+        if args and args[0] is str:
+            return ParameterType.PARAMETER_STRING_ARRAY
+        return ParameterType.PARAMETER_DOUBLE_ARRAY
+    raise TypeError(f'unsupported parameter type {tp!r}')
+
+
+def descriptor_for(name: str, tp: Any, spec: ParamSpec) -> ParameterDescriptor:
+    """Build the ``ParameterDescriptor`` of one field from its :class:`ParamSpec`."""
+    unit = f' [{spec.unit}]' if spec.unit not in ('', '-') else ''
+    desc = ParameterDescriptor(name=name, type=_ros_type(tp),
+                               description=spec.description + unit,
+                               read_only=spec.read_only)
+    constraints = []
+    if tp is float and (spec.low is not None or spec.high is not None):
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.low if spec.low is not None else -_FLOAT_MAX),
+            to_value=float(spec.high if spec.high is not None else _FLOAT_MAX), step=0.0)]
+    elif tp is int and (spec.low is not None or spec.high is not None):
+        desc.integer_range = [IntegerRange(
+            from_value=int(spec.low if spec.low is not None else -2**63),
+            to_value=int(spec.high if spec.high is not None else 2**63 - 1), step=1)]
+    elif spec.low is not None or spec.high is not None:
+        constraints.append(f'each element in [{spec.low}, {spec.high}]')
+    if spec.choices:
+        constraints.append('one of: ' + ', '.join(spec.choices))
+    if spec.read_only:
+        constraints.append('read-only: set at start (YAML or --ros-args -p)')
+    desc.additional_constraints = '; '.join(constraints)
+    return desc
+
+
+def _to_ros_value(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
+
+
+class DataclassParameters(Generic[T]):
+    """
+    ROS parameters of one node, declared from a parameter dataclass.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node that owns the parameters.
+    cls : type
+        The parameter dataclass (frozen, validated in ``__post_init__``).
+    prefix : str
+        Optional namespace for the names (``'robot.'``).
+    on_change : callable, optional
+        Called with the new validated instance after an accepted runtime change.
+
+    Attributes
+    ----------
+    value : T
+        The current, validated parameter object (the last good one).
+
+    """
+
+    def __init__(self, node: Node, cls: type[T], prefix: str = '',
+                 on_change: Callable[[T], None] | None = None) -> None:
+        self._node = node
+        self._cls = cls
+        self._prefix = prefix
+        self._on_change = on_change
+        self._names: list[str] = []
+        values: dict[str, Any] = {}
+        for name, tp, default, spec in iter_specs(cls):
+            full = prefix + name
+            desc = descriptor_for(full, tp, spec)
+            try:
+                p = node.declare_parameter(full, _to_ros_value(default), desc)
+            except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+                node.get_logger().error(
+                    f'parameter {full}: {exc}; using the default {default!r}')
+                p = node.declare_parameter(full, _to_ros_value(default), desc,
+                                           ignore_override=True)
+            self._names.append(full)
+            values[name] = p.value
+        try:
+            self.value: T = from_flat(cls, values)
+        except ParameterError as exc:
+            node.get_logger().error(f'parameters of {cls.__name__} rejected at start: {exc}; '
+                                    'running on the documented defaults')
+            self.value = cls()
+            for name, v in to_flat(self.value).items():
+                node.set_parameters([Parameter(prefix + name, value=_to_ros_value(v))])
+        node.add_on_set_parameters_callback(self._on_set)
+        node.add_post_set_parameters_callback(self._on_post_set)
+
+    def _candidate(self, params: list[Parameter]) -> T | None:
+        flat = to_flat(self.value)
+        touched = False
+        for p in params:
+            if p.name.startswith(self._prefix) and p.name in self._names:
+                flat[p.name[len(self._prefix):]] = p.value
+                touched = True
+        return from_flat(self._cls, flat) if touched else None
+
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        try:
+            self._candidate(params)
+        except ParameterError as exc:
+            self._node.get_logger().warning(f'parameter change refused: {exc}')
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _on_post_set(self, params: list[Parameter]) -> None:
+        candidate = self._candidate(params)
+        if candidate is None:
+            return
+        self.value = candidate
+        if self._on_change is not None:
+            self._on_change(candidate)

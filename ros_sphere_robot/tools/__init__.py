@@ -1,0 +1,1 @@
+"""Command-line tools: the main-job runner, offline runs, reports and tables."""

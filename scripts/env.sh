@@ -1,0 +1,8 @@
+# Source me: activates .venv and the colcon install/ overlay built by scripts/bootstrap.sh.
+_rsr_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=/dev/null
+. "$_rsr_root/.venv/bin/activate"
+export AMENT_PREFIX_PATH="$_rsr_root/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+# shellcheck source=/dev/null
+. "$_rsr_root/install/setup.bash"
+unset _rsr_root

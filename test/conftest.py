@@ -1,0 +1,24 @@
+"""Shared fixtures: every test process gets its own ROS domain, discovery stays on localhost."""
+
+import os
+
+import pytest
+
+# One DDS world per test process (pytest-xdist is not used): pick a domain from the PID so
+# that concurrent test runs on one machine do not hear each other.
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+
+@pytest.fixture
+def ros_context():
+    """Yield an isolated, initialised rclpy context (as rclpy's own tests use), shut down after."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -1,0 +1,66 @@
+"""ROS parameters generated from core dataclasses: descriptors, overrides, runtime validation."""
+
+from rcl_interfaces.msg import ParameterType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.nodes.parameters import DataclassParameters
+
+
+def _node(ctx, overrides=()):
+    return Node('param_test', context=ctx, parameter_overrides=list(overrides))
+
+
+def test_descriptors_carry_unit_range_and_defaults(ros_context):
+    node = _node(ros_context)
+    try:
+        params = DataclassParameters(node, SphereParams)
+        assert params.value == SphereParams()
+        desc = node.describe_parameter('shell_radius')
+        assert desc.type == ParameterType.PARAMETER_DOUBLE
+        assert '[m]' in desc.description
+        rng = desc.floating_point_range[0]
+        assert (rng.from_value, rng.to_value) == (1e-3, 10.0)
+        assert node.get_parameter('shell_mass').value == 1.0
+    finally:
+        node.destroy_node()
+
+
+def test_overrides_apply_and_bad_override_falls_back_to_default(ros_context):
+    node = _node(ros_context, [Parameter('shell_mass', value=2.0),
+                               Parameter('gravity', value=-3.0)])
+    try:
+        params = DataclassParameters(node, SphereParams)
+        assert params.value.shell_mass == 2.0, 'a valid override must be applied'
+        assert params.value.gravity == 9.81, 'an out-of-range override must fall back'
+        assert node.get_parameter('gravity').value == 9.81
+    finally:
+        node.destroy_node()
+
+
+def test_cross_field_violation_at_start_runs_on_defaults(ros_context):
+    node = _node(ros_context, [Parameter('pendulum_com', value=0.5)])  # beyond R = 0.1 m
+    try:
+        params = DataclassParameters(node, SphereParams)
+        assert params.value == SphereParams()
+        assert node.get_parameter('pendulum_com').value == SphereParams().pendulum_com
+    finally:
+        node.destroy_node()
+
+
+def test_runtime_change_validated_then_applied(ros_context):
+    node = _node(ros_context)
+    seen = []
+    try:
+        params = DataclassParameters(node, SphereParams, on_change=seen.append)
+        ok = node.set_parameters([Parameter('shell_mass', value=3.0)])[0]
+        assert ok.successful and params.value.shell_mass == 3.0 and seen[-1].shell_mass == 3.0
+        bad = node.set_parameters([Parameter('shell_mass', value=-1.0)])[0]
+        assert not bad.successful, 'a negative mass must be refused'
+        assert params.value.shell_mass == 3.0, 'a refused change must keep the last good value'
+        cross = node.set_parameters([Parameter('pendulum_com', value=0.2)])[0]
+        assert not cross.successful and 'shell_radius' in cross.reason
+        assert params.value.pendulum_com == SphereParams().pendulum_com
+    finally:
+        node.destroy_node()
