@@ -1,0 +1,346 @@
+"""
+Helpers shared by every node of the stack: QoS profiles, ``main``, diagnostics, watchdogs.
+
+QoS profiles (one place, so publishers and subscribers always match)
+--------------------------------------------------------------------
+=================== ======================================================= ==================
+profile              policy                                                  used for
+=================== ======================================================= ==================
+``LATCHED_QOS``      reliable, transient_local, keep_last 1                  plans, goal paths
+``STATE_QOS``        reliable, volatile, keep_last 20 (100 ms at 200 Hz)      odom, joint_states
+``COMMAND_QOS``      reliable, volatile, keep_last 20                        effort_cmd
+``DIAGNOSTICS_QOS``  reliable, volatile, keep_last 10                        diagnostics
+``MARKERS_QOS``      reliable, volatile, keep_last 5                         markers
+``CLOCK_QOS``        reliable, volatile, keep_last 10 (matches rclpy's        /clock
+                     best-effort ``/clock`` subscriber as well)
+=================== ======================================================= ==================
+
+Run-time helpers
+----------------
+* :func:`run_node` is the body of every executable's ``main``: ``--help`` (argparse, after the
+  ROS arguments are removed), ``rclpy.init``/``spin``, Ctrl-C and external shutdown, clean
+  teardown.
+* :class:`StalenessWatchdog` and :class:`RateMonitor` are plain Python (time is an argument,
+  integer nanoseconds of the node's clock), so they are tested without ROS.
+* :class:`NodeDiagnostics` publishes one ``DiagnosticStatus`` per node on ``diagnostics`` at a
+  fixed rate from a status callback.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import deque
+from dataclasses import dataclass
+import math
+import sys
+from typing import Any, Callable, Mapping, Sequence
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STALE,
+                                                   status_to_msg, WARN)
+
+__all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
+           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'stamp_from_ns',
+           'ns_from_stamp', 'StalenessWatchdog', 'RateStats', 'RateMonitor', 'NodeDiagnostics',
+           'Status']
+
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+MARKERS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+
+_NS = 1_000_000_000
+
+
+def stamp_from_ns(ns: int) -> Time:
+    """Convert integer nanoseconds to a ``builtin_interfaces/Time``."""
+    ns = int(ns)
+    return Time(sec=ns // _NS, nanosec=ns % _NS)
+
+
+def ns_from_stamp(stamp: Time) -> int:
+    """Convert a ``builtin_interfaces/Time`` to integer nanoseconds."""
+    return int(stamp.sec) * _NS + int(stamp.nanosec)
+
+
+def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
+             description: str | None = None) -> int:
+    """
+    Run one node until Ctrl-C or external shutdown: the body of every executable's ``main``.
+
+    Parameters
+    ----------
+    node_cls : callable
+        Builds the node (called with no arguments after ``rclpy.init``).
+    argv : sequence of str, optional
+        Command line including the program name (default ``sys.argv``). ROS arguments
+        (``--ros-args ...``) are passed to ``rclpy.init``; the rest is parsed by argparse, so
+        ``--help`` prints a usage and exits 0 without starting ROS.
+    description : str, optional
+        Text of ``--help`` (default: the first paragraph of the node class docstring).
+
+    Returns
+    -------
+    int
+        Process exit code (0 on a normal or Ctrl-C shutdown).
+
+    """
+    argv = list(sys.argv if argv is None else argv)
+    if description is None:
+        doc = (getattr(node_cls, '__doc__', None) or '').strip()
+        description = doc.split('\n\n')[0] if doc else None
+    parser = argparse.ArgumentParser(
+        prog=argv[0].rsplit('/', 1)[-1] if argv else None, description=description,
+        epilog='ROS arguments follow --ros-args, e.g. --ros-args -r __ns:=/robot1 '
+               '-p use_sim_time:=true --params-file config/<node>.yaml',
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = node_cls()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+class StalenessWatchdog:
+    """
+    Tell whether a stream is stale: nothing fed within ``timeout_s`` of the node's clock.
+
+    Time is an argument (integer nanoseconds of the node clock), so the watchdog works with
+    simulated time. A clock that jumps backwards (a restarted simulation or bag) makes the last
+    feed time meaningless; it counts as stale until fed again.
+
+    Parameters
+    ----------
+    timeout_s : float
+        Maximum age of the last message [s], > 0.
+
+    """
+
+    def __init__(self, timeout_s: float) -> None:
+        self.timeout_s = timeout_s
+        self._last_ns: int | None = None
+        self._was_stale = True
+        self.count = 0
+
+    @property
+    def timeout_s(self) -> float:
+        """Timeout [s]; may be changed at run time."""
+        return self._timeout_ns / _NS
+
+    @timeout_s.setter
+    def timeout_s(self, value: float) -> None:
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f'timeout_s must be positive and finite, got {value!r}')
+        self._timeout_ns = int(round(value * _NS))
+
+    def feed(self, now_ns: int) -> None:
+        """Record that a message arrived at ``now_ns``."""
+        self._last_ns = int(now_ns)
+        self.count += 1
+
+    def ever_fed(self) -> bool:
+        """Return whether anything was ever fed."""
+        return self._last_ns is not None
+
+    def age_s(self, now_ns: int) -> float | None:
+        """Return the age of the last message [s], or None if never fed."""
+        if self._last_ns is None:
+            return None
+        return (int(now_ns) - self._last_ns) / _NS
+
+    def is_stale(self, now_ns: int) -> bool:
+        """Return whether the stream is stale at ``now_ns``."""
+        if self._last_ns is None:
+            return True
+        age = int(now_ns) - self._last_ns
+        return age < 0 or age > self._timeout_ns
+
+    def check(self, now_ns: int) -> tuple[bool, bool]:
+        """
+        Return ``(stale, changed)``: the state at ``now_ns`` and whether it just flipped.
+
+        ``changed`` lets a node log once per transition instead of once per tick.
+        """
+        stale = self.is_stale(now_ns)
+        changed = stale != self._was_stale
+        self._was_stale = stale
+        return stale, changed
+
+
+@dataclass(frozen=True)
+class RateStats:
+    """
+    Achieved rate and period jitter of a periodic activity over a window.
+
+    Attributes
+    ----------
+    count : int
+        Number of periods measured.
+    rate_hz : float
+        Achieved mean rate [Hz] (nan when fewer than 2 ticks).
+    period_error_p50_s, period_error_p99_s, period_error_max_s : float
+        Percentiles of ``|period - nominal|`` [s].
+    max_gap_periods : float
+        Longest period divided by the nominal one [-].
+
+    """
+
+    count: int
+    rate_hz: float
+    period_error_p50_s: float
+    period_error_p99_s: float
+    period_error_max_s: float
+    max_gap_periods: float
+
+    def as_values(self, prefix: str = '') -> dict[str, Any]:
+        """Return the figures as diagnostic key/values (milliseconds for errors)."""
+        return {f'{prefix}rate_hz': self.rate_hz,
+                f'{prefix}period_error_p50_ms': self.period_error_p50_s * 1e3,
+                f'{prefix}period_error_p99_ms': self.period_error_p99_s * 1e3,
+                f'{prefix}period_error_max_ms': self.period_error_max_s * 1e3,
+                f'{prefix}max_gap_periods': self.max_gap_periods}
+
+
+class RateMonitor:
+    """
+    Measure the achieved rate and period jitter of a periodic callback.
+
+    Parameters
+    ----------
+    nominal_rate_hz : float
+        The configured rate [Hz], > 0.
+    window : int
+        Number of most recent periods kept (default 2000: 10 s at 200 Hz).
+
+    """
+
+    def __init__(self, nominal_rate_hz: float, window: int = 2000) -> None:
+        if not (math.isfinite(nominal_rate_hz) and nominal_rate_hz > 0.0):
+            raise ValueError(f'nominal_rate_hz must be positive, got {nominal_rate_hz!r}')
+        self.nominal_period_s = 1.0 / nominal_rate_hz
+        self._periods: deque[int] = deque(maxlen=int(window))
+        self._last_ns: int | None = None
+
+    def reset(self) -> None:
+        """Forget every period measured so far."""
+        self._periods.clear()
+        self._last_ns = None
+
+    def tick(self, now_ns: int) -> None:
+        """Record one occurrence at ``now_ns`` [ns]; a backwards clock restarts the window."""
+        now_ns = int(now_ns)
+        if self._last_ns is not None:
+            if now_ns < self._last_ns:
+                self._periods.clear()
+            else:
+                self._periods.append(now_ns - self._last_ns)
+        self._last_ns = now_ns
+
+    def stats(self) -> RateStats:
+        """Return the figures over the current window."""
+        if not self._periods:
+            nan = float('nan')
+            return RateStats(0, nan, nan, nan, nan, nan)
+        p = np.asarray(self._periods, dtype=float) / _NS
+        err = np.abs(p - self.nominal_period_s)
+        mean = float(p.mean())
+        return RateStats(count=int(p.size), rate_hz=1.0 / mean if mean > 0.0 else float('inf'),
+                         period_error_p50_s=float(np.percentile(err, 50)),
+                         period_error_p99_s=float(np.percentile(err, 99)),
+                         period_error_max_s=float(err.max()),
+                         max_gap_periods=float(p.max() / self.nominal_period_s))
+
+
+@dataclass(frozen=True)
+class Status:
+    """
+    Health of a node at one instant: what :class:`NodeDiagnostics` publishes.
+
+    Attributes
+    ----------
+    level : int
+        ``OK``, ``WARN``, ``ERROR`` or ``STALE``.
+    message : str
+        One line a user can act on.
+    values : mapping
+        Ordered key/value pairs (figures, counters).
+
+    """
+
+    level: int
+    message: str
+    values: Mapping[str, Any]
+
+
+class NodeDiagnostics:
+    """
+    Publish one ``DiagnosticStatus`` per node on ``diagnostics`` at a fixed rate.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The owning node (its clock stamps the array; its name names the status).
+    task : str
+        What the status is about (``'plant'``, ``'controller'``); the status name is
+        ``'<fully qualified node name>: <task>'``.
+    collect : callable
+        Returns the current :class:`Status`; called on every publication.
+    rate_hz : float
+        Publication rate [Hz].
+    topic : str
+        Relative topic name (default ``'diagnostics'``, so a namespace groups a robot).
+
+    """
+
+    def __init__(self, node: Node, task: str, collect: Callable[[], Status],
+                 rate_hz: float = 1.0, topic: str = 'diagnostics') -> None:
+        self._node = node
+        self._collect = collect
+        self.name = f'{node.get_fully_qualified_name()}: {task}'
+        self._hardware_id = node.get_namespace().strip('/') or 'sphere_robot'
+        self.publisher = node.create_publisher(DiagnosticArray, topic, DIAGNOSTICS_QOS)
+        self._timer = node.create_timer(1.0 / rate_hz, self.publish)
+
+    def publish(self) -> DiagnosticArray:
+        """Collect and publish the status now; return the message."""
+        status = self._collect()
+        msg = array_to_msg(self._node.get_clock().now().to_msg(),
+                           [status_to_msg(self.name, status.level, status.message,
+                                          status.values, self._hardware_id)])
+        self.publisher.publish(msg)
+        return msg
+
+    def destroy(self) -> None:
+        """Destroy the timer and publisher (the node's ``destroy_node`` also does)."""
+        self._node.destroy_timer(self._timer)
+        self._node.destroy_publisher(self.publisher)
