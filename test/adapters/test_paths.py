@@ -30,8 +30,8 @@ def _random_poses(n, seed=3):
     rng = np.random.default_rng(seed)
     q = rng.normal(size=(n, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return StampedPoses(frame_id='odom', stamp_ns=12_345_678_901, positions=rng.normal(size=(n, 3)),
-                        quaternions=q)
+    return StampedPoses(frame_id='odom', stamp_ns=12_345_678_901,
+                        positions=rng.normal(size=(n, 3)), quaternions=q)
 
 
 def test_stamp_round_trip_is_exact():
