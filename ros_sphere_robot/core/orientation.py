@@ -1,0 +1,379 @@
+"""
+Position and orientation goals: a polyline that rolls the shell to both (THESIS_NOTES Sec. 5).
+
+Conventions
+-----------
+* Floor frame, REP 103, SI units; quaternions scalar-last (x, y, z, w), shell -> floor.
+* Rolling without slipping or spinning: omega = (1/R) z x v. Along a straight segment of
+  heading ``a`` (travel direction ``t = (cos a, sin a, 0)``) and signed length ``L``, the centre
+  moves by ``L t`` and the shell turns by ``L / R`` about ``n = z x t = (-sin a, cos a, 0)``::
+
+      p <- p + L t,     R_o <- Rot(n, L / R) R_o
+
+  The robot stops at every vertex (at rest the hanging pendulum is compatible with any new
+  direction, THESIS_NOTES Sec. 4), so such a polyline is exactly executable.
+* A goal (position (2) and orientation (3)) gives 5 equations; N straight segments have 2N
+  unknowns (headings, signed lengths). For N = 4 the system is solved by least squares from
+  seeded random starts (multistart) and the shortest converged polyline is kept. The notes
+  report 20/20 random goals solved with N = 4.
+
+The residual is ``[(p_N - p_goal) / R, log(R_N R_goal^T)]`` (dimensionless, rad), so the
+tolerance applies to the orientation in radians and to the position in units of R.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import least_squares
+
+from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
+from ros_sphere_robot.core.parameters import check_fields, param
+
+__all__ = ['PoseGoalOptions', 'PoseSolution', 'solve_pose_goal', 'roll_polyline',
+           'roll_segments', 'orientation_error']
+
+
+@dataclass(frozen=True)
+class PoseGoalOptions:
+    """
+    Options of the position + orientation goal solver.
+
+    Attributes
+    ----------
+    n_segments : int
+        Straight segments of the polyline (2 N unknowns for 5 equations) [-].
+    max_starts : int
+        Random starts tried before giving up [-].
+    n_solutions : int
+        Stop after this many converged starts and keep the shortest polyline [-].
+    tolerance : float
+        Convergence: norm of the residual (position in units of R, orientation in rad) [-].
+    max_length_m : float
+        Longest acceptable total path length [m]; longer solutions are discarded.
+    min_segment_m : float
+        Segments shorter than this are merged away in the output [m].
+    seed : int
+        Seed of the multistart (the solver is deterministic) [-].
+
+    """
+
+    n_segments: int = param(4, unit='-', low=3, high=12,
+                            description='Straight segments of the orientation-goal polyline.')
+    max_starts: int = param(64, unit='-', low=1, high=10000,
+                            description='Random least-squares starts tried before giving up.')
+    n_solutions: int = param(4, unit='-', low=1, high=1000,
+                             description='Converged starts collected; the shortest is kept.')
+    tolerance: float = param(1e-10, unit='', low=1e-15, high=1e-2,
+                             description='Residual norm accepted as a solution (position in '
+                                         'units of R, orientation in rad).')
+    max_length_m: float = param(100.0, unit='m', low=1e-3, high=1e6,
+                                description='Longest acceptable total polyline length.')
+    min_segment_m: float = param(1e-9, unit='m', low=0.0, high=1.0,
+                                 description='Shorter solved segments are merged away.')
+    seed: int = param(0, unit='-', low=0, high=2 ** 31 - 1,
+                      description='Seed of the multistart.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class PoseSolution:
+    """
+    A polyline reaching a position and orientation goal.
+
+    Attributes
+    ----------
+    vertices : ndarray, shape (K + 1, 2)
+        Start, then the end of each segment [m]; K = 0 when the start already is the goal.
+    headings : ndarray, shape (K,)
+        Segment headings [rad] (lengths are made positive by turning the heading by pi).
+    lengths : ndarray, shape (K,)
+        Segment lengths, > 0 [m].
+    quaternions : ndarray, shape (K + 1, 4)
+        Shell orientation at each vertex, (x, y, z, w).
+    position_error_m : float
+        Distance of the last vertex from the goal [m].
+    orientation_error_rad : float
+        Angle between the rolled and the goal orientation [rad].
+    n_starts : int
+        Random starts used.
+    n_converged : int
+        Starts that converged.
+
+    """
+
+    vertices: NDArray[np.float64]
+    headings: NDArray[np.float64]
+    lengths: NDArray[np.float64]
+    quaternions: NDArray[np.float64]
+    position_error_m: float
+    orientation_error_rad: float
+    n_starts: int
+    n_converged: int
+
+    @property
+    def total_length_m(self) -> float:
+        """Total path length [m]."""
+        return float(np.sum(self.lengths))
+
+
+# --- small rotation helpers (scalar code: the solver evaluates them thousands of times) ---
+
+def _quat_to_matrix(quat: NDArray[np.float64]) -> NDArray[np.float64]:
+    x, y, z, w = quat / np.linalg.norm(quat)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _matrix_to_quat(m: NDArray[np.float64]) -> NDArray[np.float64]:
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    out = np.array(q)
+    out /= np.linalg.norm(out)
+    return out if out[3] >= 0.0 else -out
+
+
+def _log(m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vector of a rotation matrix (angle in [0, pi])."""
+    q = _matrix_to_quat(m)
+    v = q[:3]
+    s = float(np.linalg.norm(v))
+    if s < 1e-300:
+        return np.zeros(3)
+    return 2.0 * math.atan2(s, float(q[3])) * v / s
+
+
+def _roll_matrix(heading: float, angle: float) -> NDArray[np.float64]:
+    """Rot(n, angle) with the horizontal axis n = (-sin a, cos a, 0)."""
+    nx, ny = -math.sin(heading), math.cos(heading)
+    c, s = math.cos(angle), math.sin(angle)
+    k = 1.0 - c
+    return np.array([[c + k * nx * nx, k * nx * ny, s * ny],
+                     [k * nx * ny, c + k * ny * ny, -s * nx],
+                     [-s * ny, s * nx, c]])
+
+
+def roll_segments(start_xy: ArrayLike, start_quaternion: ArrayLike, headings: ArrayLike,
+                  lengths: ArrayLike,
+                  radius: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """
+    Roll the shell along straight segments (no slip, no spin, rest at each vertex).
+
+    Parameters
+    ----------
+    start_xy : array_like, shape (2,)
+        Start position [m].
+    start_quaternion : array_like, shape (4,)
+        Start orientation (x, y, z, w).
+    headings : array_like, shape (K,)
+        Segment headings [rad].
+    lengths : array_like, shape (K,)
+        Signed segment lengths [m].
+    radius : float
+        Shell radius R [m].
+
+    Returns
+    -------
+    vertices : ndarray, shape (K + 1, 2)
+        Positions at the vertices [m].
+    quaternions : ndarray, shape (K + 1, 4)
+        Orientations at the vertices (x, y, z, w).
+
+    """
+    a = np.asarray(headings, dtype=float).reshape(-1)
+    L = np.asarray(lengths, dtype=float).reshape(-1)
+    p = np.asarray(start_xy, dtype=float).reshape(2).copy()
+    rot = _quat_to_matrix(np.asarray(start_quaternion, dtype=float).reshape(4))
+    verts = [p.copy()]
+    quats = [_matrix_to_quat(rot)]
+    for ak, lk in zip(a, L):
+        p = p + lk * np.array([math.cos(ak), math.sin(ak)])
+        rot = _roll_matrix(float(ak), float(lk) / radius) @ rot
+        verts.append(p.copy())
+        quats.append(_matrix_to_quat(rot))
+    return np.array(verts), np.array(quats)
+
+
+def roll_polyline(start_quaternion: ArrayLike, vertices: ArrayLike,
+                  radius: float) -> NDArray[np.float64]:
+    """
+    Shell orientation at every vertex after rolling a polyline from ``start_quaternion``.
+
+    Parameters
+    ----------
+    start_quaternion : array_like, shape (4,)
+        Orientation at vertex 0 (x, y, z, w).
+    vertices : array_like, shape (M, 2)
+        Polyline [m].
+    radius : float
+        Shell radius R [m].
+
+    Returns
+    -------
+    ndarray, shape (M, 4)
+        Orientation at each vertex (x, y, z, w).
+
+    """
+    v = np.asarray(vertices, dtype=float)
+    d = np.diff(v, axis=0)
+    return roll_segments(v[0], start_quaternion, np.arctan2(d[:, 1], d[:, 0]),
+                         np.hypot(d[:, 0], d[:, 1]), radius)[1]
+
+
+def orientation_error(quat_a: ArrayLike, quat_b: ArrayLike) -> float:
+    """Return the angle of the rotation between two orientations (x, y, z, w) [rad]."""
+    a = np.asarray(quat_a, dtype=float)
+    b = np.asarray(quat_b, dtype=float)
+    a = a / np.linalg.norm(a)
+    b = b / np.linalg.norm(b)
+    # relative rotation conj(b) * a; atan2 keeps full precision for small angles (acos does not)
+    w = float(a @ b)
+    v = b[3] * a[:3] - a[3] * b[:3] - np.cross(b[:3], a[:3])
+    return 2.0 * math.atan2(float(np.linalg.norm(v)), abs(w))
+
+
+def _check_vec(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f'{name} must be {n} finite numbers, got {arr.tolist()}')
+    return arr
+
+
+def _unit_quat(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    q = _check_vec(name, value, 4)
+    norm = float(np.linalg.norm(q))
+    if not 0.5 < norm < 1.5:
+        raise InvalidInputError(f'{name} must be a (nearly) unit quaternion (x, y, z, w), '
+                                f'got norm {norm:.3g}')
+    return q / norm
+
+
+def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: ArrayLike,
+                    goal_quaternion: ArrayLike, radius: float,
+                    options: PoseGoalOptions = PoseGoalOptions()) -> PoseSolution:
+    """
+    Find a polyline that rolls the shell to a goal position and orientation.
+
+    Parameters
+    ----------
+    start_xy : array_like, shape (2,)
+        Start position [m].
+    start_quaternion : array_like, shape (4,)
+        Start orientation (x, y, z, w).
+    goal_xy : array_like, shape (2,)
+        Goal position [m].
+    goal_quaternion : array_like, shape (4,)
+        Goal orientation (x, y, z, w).
+    radius : float
+        Shell radius R [m].
+    options : PoseGoalOptions
+        Segments, multistart and tolerances.
+
+    Returns
+    -------
+    PoseSolution
+        The shortest converged polyline (segments merged where shorter than
+        ``options.min_segment_m``).
+
+    Raises
+    ------
+    InvalidInputError
+        Non-finite or mis-shaped inputs, a non-unit quaternion, a non-positive radius.
+    ConvergenceError
+        No start converged within ``options.max_starts`` starts.
+    UnreachableError
+        Every converged polyline is longer than ``options.max_length_m``.
+
+    References
+    ----------
+    THESIS_NOTES Sec. 5; Li & Canny (1990); Mukherjee et al. (2002).
+
+    """
+    p0 = _check_vec('start_xy', start_xy, 2)
+    q0 = _unit_quat('start_quaternion', start_quaternion)
+    pg = _check_vec('goal_xy', goal_xy, 2)
+    qg = _unit_quat('goal_quaternion', goal_quaternion)
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise InvalidInputError(f'radius must be positive and finite, got {radius!r}')
+    r0 = _quat_to_matrix(q0)
+    rg_t = _quat_to_matrix(qg).T
+    n = options.n_segments
+
+    def residual(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        p = p0.copy()
+        rot = r0
+        for k in range(n):
+            a, lk = float(x[k]), float(x[n + k])
+            p = p + lk * np.array([math.cos(a), math.sin(a)])
+            rot = _roll_matrix(a, lk / radius) @ rot
+        return np.concatenate([(p - pg) / radius, _log(rot @ rg_t)])
+
+    if float(np.linalg.norm(residual(np.zeros(2 * n)))) <= options.tolerance:
+        return PoseSolution(vertices=p0[None, :].copy(), headings=np.zeros(0),
+                            lengths=np.zeros(0), quaternions=q0[None, :].copy(),
+                            position_error_m=float(np.linalg.norm(p0 - pg)),
+                            orientation_error_rad=orientation_error(q0, qg), n_starts=0,
+                            n_converged=1)
+
+    rng = np.random.default_rng(options.seed)
+    dist = float(np.linalg.norm(pg - p0))
+    scale = max(dist / n, math.pi * radius / 2.0)
+    best: NDArray[np.float64] | None = None
+    best_len = math.inf
+    n_conv = 0
+    n_long = 0
+    starts = 0
+    for starts in range(1, options.max_starts + 1):
+        x0 = np.concatenate([rng.uniform(-math.pi, math.pi, n), rng.normal(0.0, scale, n)])
+        sol = least_squares(residual, x0, method='trf', xtol=1e-15, ftol=1e-15, gtol=1e-15,
+                            max_nfev=200 * n)
+        if float(np.linalg.norm(sol.fun)) > options.tolerance:
+            continue
+        total = float(np.sum(np.abs(sol.x[n:])))
+        if total > options.max_length_m:
+            n_long += 1
+            continue
+        n_conv += 1
+        if total < best_len:
+            best, best_len = sol.x.copy(), total
+        if n_conv >= options.n_solutions:
+            break
+    if best is None:
+        if n_long:
+            raise UnreachableError(
+                f'pose goal: every one of {n_long} solutions found is longer than '
+                f'max_length_m = {options.max_length_m:g} m')
+        raise ConvergenceError(
+            f'pose goal: no polyline of {n} segments reached position {pg.tolist()} and the '
+            f'goal orientation within tolerance {options.tolerance:g} after {starts} starts')
+    a = best[:n].copy()
+    L = best[n:].copy()
+    neg = L < 0.0
+    a[neg] += math.pi
+    L[neg] = -L[neg]
+    a = np.angle(np.exp(1j * a))
+    keep = L > options.min_segment_m
+    a, L = a[keep], L[keep]
+    verts, quats = roll_segments(p0, q0, a, L, radius)
+    return PoseSolution(vertices=verts, headings=a, lengths=L, quaternions=quats,
+                        position_error_m=float(np.linalg.norm(verts[-1] - pg)),
+                        orientation_error_rad=orientation_error(quats[-1], qg),
+                        n_starts=starts, n_converged=n_conv)

@@ -1,0 +1,111 @@
+"""Position + orientation goals by rolling polylines (core/orientation.py)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
+from ros_sphere_robot.core.orientation import (orientation_error, PoseGoalOptions,
+                                               roll_polyline, roll_segments, solve_pose_goal)
+
+
+def _integrate_rolling(q0, headings, lengths, radius, steps=2000):
+    """Independent check: integrate omega = (1/R) z x v with scipy rotations."""
+    rot = Rotation.from_quat(q0)
+    for a, L in zip(headings, lengths):
+        v = np.array([math.cos(a), math.sin(a), 0.0]) * L
+        omega = np.cross([0.0, 0.0, 1.0], v) / radius
+        step = Rotation.from_rotvec(omega / steps)
+        for _ in range(steps):
+            rot = step * rot
+    return rot.as_quat()
+
+
+def test_orientation_error_matches_scipy():
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        a, b = Rotation.random(2, random_state=int(rng.integers(1e9))).as_quat()
+        expected = (Rotation.from_quat(b).inv() * Rotation.from_quat(a)).magnitude()
+        assert orientation_error(a, b) == pytest.approx(expected, abs=1e-12)
+    assert orientation_error([0, 0, 0, 1], [0, 0, math.sin(1e-9), math.cos(1e-9)]) == \
+        pytest.approx(2e-9, rel=1e-6), 'small angles must keep full precision'
+
+
+def test_roll_segments_matches_integration_of_no_spin_rolling():
+    rng = np.random.default_rng(1)
+    q0 = Rotation.random(random_state=2).as_quat()
+    a = rng.uniform(-math.pi, math.pi, 3)
+    L = rng.uniform(-1.0, 1.0, 3)
+    verts, quats = roll_segments([0.0, 0.0], q0, a, L, 0.15)
+    q_int = _integrate_rolling(q0, a, L, 0.15)
+    assert orientation_error(quats[-1], q_int) < 1e-12
+    np.testing.assert_allclose(verts[-1], [np.sum(L * np.cos(a)), np.sum(L * np.sin(a))])
+    assert orientation_error(roll_polyline(q0, verts, 0.15)[-1], quats[-1]) < 1e-12
+
+
+def test_holonomy_of_a_closed_square_turns_about_vertical():
+    """A closed contact loop enclosing area A on the sphere turns the shell by A / R^2 about z."""
+    R = 1.0
+    s = 0.05  # small square: the spherical area is ~ s^2
+    verts = np.array([[0, 0], [s, 0], [s, s], [0, s], [0, 0]], dtype=float)
+    q = roll_polyline([0, 0, 0, 1], verts, R)[-1]
+    rotvec = Rotation.from_quat(q).as_rotvec()
+    assert abs(rotvec[2]) == pytest.approx(s * s / R ** 2, rel=1e-3)
+    # the horizontal part is of third order in the side length
+    assert np.linalg.norm(rotvec[:2]) < 0.05 * abs(rotvec[2])
+
+
+@pytest.mark.parametrize('radius', [0.2, 0.1])
+def test_random_pose_goals_solved(radius):
+    rng = np.random.default_rng(7)
+    n_goals = 20
+    lengths = []
+    for _ in range(n_goals):
+        q0 = Rotation.random(random_state=int(rng.integers(1e9))).as_quat()
+        pg = rng.uniform(-1.0, 1.0, 2)
+        qg = Rotation.random(random_state=int(rng.integers(1e9))).as_quat()
+        sol = solve_pose_goal([0.0, 0.0], q0, pg, qg, radius)
+        assert sol.position_error_m < 1e-9, 'the polyline must end at the goal position'
+        assert sol.orientation_error_rad < 1e-9, 'the rolled orientation must be the goal'
+        assert np.all(sol.lengths > 0)
+        # independent re-roll of the returned polyline
+        q_int = _integrate_rolling(q0, sol.headings, sol.lengths, radius, steps=200)
+        assert orientation_error(q_int, qg) < 1e-9
+        lengths.append(sol.total_length_m)
+    assert np.median(lengths) < 4.0, f'median path length {np.median(lengths):.2f} m'
+
+
+def test_solver_is_deterministic():
+    args = ([0, 0], [0, 0, 0, 1], [0.5, -0.3], Rotation.from_euler('xyz', [1, 2, 3]).as_quat(),
+            0.1)
+    a = solve_pose_goal(*args)
+    b = solve_pose_goal(*args)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+
+
+def test_already_at_goal_gives_no_segment():
+    sol = solve_pose_goal([1, 2], [0, 0, 0, 1], [1, 2], [0, 0, 0, 1], 0.1)
+    assert sol.vertices.shape == (1, 2) and sol.lengths.size == 0
+
+
+def test_spin_in_place_needs_a_loop():
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    sol = solve_pose_goal([0, 0], [0, 0, 0, 1], [0, 0], qg, 0.1)
+    assert sol.position_error_m < 1e-9 and sol.orientation_error_rad < 1e-9
+    assert sol.total_length_m > 0.1, 'a pure yaw needs a closed loop of finite length'
+
+
+def test_failures_are_clear():
+    qg = Rotation.from_euler('xyz', [1, 2, 3]).as_quat()
+    with pytest.raises(UnreachableError, match='max_length_m'):
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [5.0, 0.0], qg, 0.1,
+                        PoseGoalOptions(max_length_m=1.0, max_starts=8))
+    with pytest.raises(ConvergenceError, match='no polyline'):
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [0.5, 0.0], qg, 0.1,
+                        PoseGoalOptions(max_starts=2, tolerance=1e-15, n_segments=3))
+    with pytest.raises(InvalidInputError, match='goal_quaternion'):
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [0.5, 0.0], [0, 0, 0, 0], 0.1)
+    with pytest.raises(InvalidInputError, match='goal_xy'):
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [np.nan, 0.0], qg, 0.1)
