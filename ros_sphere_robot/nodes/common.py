@@ -35,7 +35,6 @@ import math
 import sys
 from typing import Any, Callable, Mapping, Sequence
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
@@ -46,6 +45,7 @@ from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STALE,
                                                    status_to_msg, WARN)
+from ros_sphere_robot.adapters.state import ns_from_stamp, stamp_from_ns
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'stamp_from_ns',
@@ -72,17 +72,6 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        durability=DurabilityPolicy.VOLATILE)
 
 _NS = 1_000_000_000
-
-
-def stamp_from_ns(ns: int) -> Time:
-    """Convert integer nanoseconds to a ``builtin_interfaces/Time``."""
-    ns = int(ns)
-    return Time(sec=ns // _NS, nanosec=ns % _NS)
-
-
-def ns_from_stamp(stamp: Time) -> int:
-    """Convert a ``builtin_interfaces/Time`` to integer nanoseconds."""
-    return int(stamp.sec) * _NS + int(stamp.nanosec)
 
 
 def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
