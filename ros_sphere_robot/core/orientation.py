@@ -25,10 +25,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
 
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -266,6 +266,52 @@ def _unit_quat(name: str, value: ArrayLike) -> NDArray[np.float64]:
     return q / norm
 
 
+def _levenberg_marquardt(fun: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+                         x0: NDArray[np.float64], tolerance: float,
+                         max_iter: int = 100) -> tuple[NDArray[np.float64], float]:
+    """
+    Solve an underdetermined system fun(x) = 0 by Levenberg-Marquardt (minimum-norm steps).
+
+    Steps ``dx = -J^T (J J^T + lam I)^-1 r`` with a forward-difference Jacobian; ``lam`` falls
+    after a successful step and rises after a failed one. Returns the last iterate and its
+    residual norm (the solution is polished to 1e-3 ``tolerance``).
+    """
+    x = x0.copy()
+    r = fun(x)
+    cost = float(r @ r)
+    lam = 1e-3
+    eps = 1e-7
+    for _ in range(max_iter):
+        # polish well below the tolerance: the iteration converges fast near the solution
+        if math.sqrt(cost) <= 1e-3 * tolerance:
+            break
+        jac = np.empty((r.size, x.size))
+        for j in range(x.size):
+            xj = x.copy()
+            xj[j] += eps
+            jac[:, j] = (fun(xj) - r) / eps
+        jjt = jac @ jac.T
+        improved = False
+        for _ in range(12):
+            try:
+                dx = -jac.T @ np.linalg.solve(jjt + lam * np.eye(r.size), r)
+            except np.linalg.LinAlgError:
+                lam *= 10.0
+                continue
+            x_new = x + dx
+            r_new = fun(x_new)
+            cost_new = float(r_new @ r_new)
+            if cost_new < cost:
+                x, r, cost = x_new, r_new, cost_new
+                lam = max(lam / 10.0, 1e-12)
+                improved = True
+                break
+            lam *= 10.0
+        if not improved:
+            break
+    return x, math.sqrt(cost)
+
+
 def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: ArrayLike,
                     goal_quaternion: ArrayLike, radius: float,
                     options: PoseGoalOptions = PoseGoalOptions()) -> PoseSolution:
@@ -343,17 +389,16 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
     starts = 0
     for starts in range(1, options.max_starts + 1):
         x0 = np.concatenate([rng.uniform(-math.pi, math.pi, n), rng.normal(0.0, scale, n)])
-        sol = least_squares(residual, x0, method='trf', xtol=1e-15, ftol=1e-15, gtol=1e-15,
-                            max_nfev=200 * n)
-        if float(np.linalg.norm(sol.fun)) > options.tolerance:
+        x, res_norm = _levenberg_marquardt(residual, x0, options.tolerance)
+        if res_norm > options.tolerance:
             continue
-        total = float(np.sum(np.abs(sol.x[n:])))
+        total = float(np.sum(np.abs(x[n:])))
         if total > options.max_length_m:
             n_long += 1
             continue
         n_conv += 1
         if total < best_len:
-            best, best_len = sol.x.copy(), total
+            best, best_len = x, total
         if n_conv >= options.n_solutions:
             break
     if best is None:

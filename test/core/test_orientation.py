@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.orientation import (orientation_error, PoseGoalOptions,
                                                roll_polyline, roll_segments, solve_pose_goal)
+from scipy.spatial.transform import Rotation
 
 
 def _integrate_rolling(q0, headings, lengths, radius, steps=2000):
