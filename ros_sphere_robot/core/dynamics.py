@@ -1,0 +1,690 @@
+"""
+Full 3-D ball-pendulum model (thesis Sec. 2.2, with the corrections of THESIS_NOTES Sec. 1).
+
+A thin spherical shell rolls without slipping on a plane (spin about the vertical free), with a
+2-DOF pendulum hung at its centre and driven by two gimbal motors.
+
+Conventions (see also ``core/model.py`` for the state layout and ``docs/dynamics.md``)
+-------------------------------------------------------------------------------------
+* Floor frame: x, y on the floor, z up; the shell centre c = (p_x, p_y, R). Gravity ``g_vec``
+  is (0, 0, -g) on a level floor; a slope tilts it (``perturbations.gravity_vector``).
+* Shell: mass m, radius R, central inertia J_o = (2/3) m R^2 I; orientation R_o (quaternion,
+  scalar-last), angular velocity omega in floor axes. Rolling: v_c = omega x (R e_z), so the
+  material contact point c - R e_z has zero velocity; a_c = omega_dot x (R e_z).
+* Pendulum: gimbal R_y(q1) R_x(q2) relative to the shell, axes (floor axes)
+  a1 = R_o (0, 1, 0), a2 = R_o (cos q1, 0, -sin q1), E = [a1 | a2]; body axis
+  e_p = R_o R_y(q1) R_x(q2) (0, 0, -1); COM r = c + l_c e_p; central inertia
+  J_p = J_t I + (J_a - J_t) e_p e_p^T; omega_p = omega + E q_dot.
+* Generalized acceleration ``a = [omega_dot (3), q_ddot (2)]`` and the model
+  ``H(x) a + h(x, g_vec) = [tau_ext (3), tau1, tau2]`` where tau_ext is an external torque on
+  the shell (perturbations; zero in :func:`dynamics_blocks`).
+
+Derivation (Newton-Euler, checked by an independent Lagrangian residual in the tests)
+------------------------------------------------------------------------------------
+With rho = c - P = R e_z + l_c e_p the pendulum COM seen from the contact point P,
+omega_p_dot = omega_dot + E q_ddot + beta and the relative-acceleration bias
+``beta = omega x (E q_dot) + (a1 x a2) q1_dot q2_dot`` (the omega_o x omega_rel term that the
+printed (2.14) lacks), the pendulum COM acceleration is
+``a_r = -rho x omega_dot - l_c e_p x (E q_ddot) + a_r0``,
+``a_r0 = -l_c e_p x beta + l_c omega_p x (omega_p x e_p)``.
+
+* Rows 0:3 (moment balance of shell + pendulum about the contact point; the contact force and
+  the internal gimbal forces and motor torques drop out)::
+
+      J_o omega_dot + m R e_z x (a_c - g_vec) + m_p rho x (a_r - g_vec)
+          + J_p omega_p_dot + omega_p x J_p omega_p = tau_ext
+
+* Rows 3:5 (the pendulum's angular-momentum balance about the centre, projected on a1, a2;
+  the constraint torque of the gimbal is orthogonal to both axes, the motors supply tau_k)::
+
+      a_k . [J_p omega_p_dot + omega_p x J_p omega_p + m_p l_c e_p x (a_r - g_vec)] = tau_k
+
+These are Kane's equations with the generalized speeds (omega, q_dot), so H is the symmetric
+positive-definite mass matrix of the kinetic energy. Blocks (ARCHITECTURE.md)::
+
+    H_oo = J_o I + m R^2 (I - e_z e_z^T) + m_p (|rho|^2 I - rho rho^T) + J_p
+    H_op[:, k] = J_p a_k - m_p l_c rho x (e_p x a_k),          H_po = H_op^T
+    H_pp[j, k] = a_j . J_p a_k + m_p l_c^2 (a_j . a_k - (e_p . a_j)(e_p . a_k))
+    h_o = -m R e_z x g_vec + m_p rho x (a_r0 - g_vec) + J_p beta + omega_p x J_p omega_p
+    h_p[k] = a_k . [J_p beta + omega_p x J_p omega_p + m_p l_c e_p x (a_r0 - g_vec)]
+
+Energy: E = 1/2 m |v_c|^2 + 1/2 J_o |omega|^2 + 1/2 m_p |v_r|^2 + 1/2 omega_p . J_p omega_p
+- (m c + m_p r) . g_vec, with dE/dt = tau . q_dot + tau_ext . omega.
+
+Performance: the kernels are flat scalar code compiled by numba (``cache=True``, so the
+compilation of the first call is reused by later processes). :class:`CompiledDynamics` is the
+allocation-free fast path for controllers and plants.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from numba import njit
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ros_sphere_robot.core.errors import InvalidInputError
+from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
+from ros_sphere_robot.core.perturbations import Perturbations
+
+__all__ = ['dynamics_blocks', 'accelerations', 'state_derivative', 'energy', 'power',
+           'CompiledDynamics', 'params_array', 'gravity_of', 'contact_point_velocity',
+           'pendulum_com', 'N_PERTURBATION']
+
+N_PERTURBATION = 10  # length of Perturbations.as_array()
+_NO_PERTURBATION = np.zeros(N_PERTURBATION)
+
+
+# --------------------------------------------------------------------------- compiled kernels
+@njit(cache=True)
+def _blocks_kernel(p: NDArray[np.float64], g: NDArray[np.float64], x: NDArray[np.float64],
+                   H: NDArray[np.float64], h: NDArray[np.float64]) -> None:  # pragma: no cover
+    """Fill H (5, 5) and h (5,) for params ``p`` (6,), gravity ``g`` (3,) and state ``x``."""
+    m = p[0]
+    R = p[1]
+    mp = p[2]
+    lc = p[3]
+    Jt = p[4]
+    k = p[5] - Jt
+    qx = x[2]
+    qy = x[3]
+    qz = x[4]
+    qw = x[5]
+    s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw)
+    r00 = 1.0 - s * (qy * qy + qz * qz)
+    r01 = s * (qx * qy - qz * qw)
+    r02 = s * (qx * qz + qy * qw)
+    r10 = s * (qx * qy + qz * qw)
+    r11 = 1.0 - s * (qx * qx + qz * qz)
+    r12 = s * (qy * qz - qx * qw)
+    r20 = s * (qx * qz - qy * qw)
+    r21 = s * (qy * qz + qx * qw)
+    r22 = 1.0 - s * (qx * qx + qy * qy)
+    wx = x[6]
+    wy = x[7]
+    wz = x[8]
+    c1 = math.cos(x[9])
+    s1 = math.sin(x[9])
+    c2 = math.cos(x[10])
+    s2 = math.sin(x[10])
+    qd1 = x[11]
+    qd2 = x[12]
+    # gimbal axes in floor axes
+    a1x = r01
+    a1y = r11
+    a1z = r21
+    a2x = c1 * r00 - s1 * r02
+    a2y = c1 * r10 - s1 * r12
+    a2z = c1 * r20 - s1 * r22
+    # pendulum body axis e_p = R_o d, d = (-s1 c2, s2, -c1 c2)
+    dx = -s1 * c2
+    dz = -c1 * c2
+    ex = r00 * dx + r01 * s2 + r02 * dz
+    ey = r10 * dx + r11 * s2 + r12 * dz
+    ez = r20 * dx + r21 * s2 + r22 * dz
+    # relative and pendulum angular velocity
+    vx = qd1 * a1x + qd2 * a2x
+    vy = qd1 * a1y + qd2 * a2y
+    vz = qd1 * a1z + qd2 * a2z
+    px = wx + vx
+    py = wy + vy
+    pz = wz + vz
+    # beta = omega x omega_rel + (a1 x a2) qd1 qd2
+    qq = qd1 * qd2
+    bx = wy * vz - wz * vy + (a1y * a2z - a1z * a2y) * qq
+    by = wz * vx - wx * vz + (a1z * a2x - a1x * a2z) * qq
+    bz = wx * vy - wy * vx + (a1x * a2y - a1y * a2x) * qq
+    # rho = R e_z + l_c e_p
+    rx = lc * ex
+    ry = lc * ey
+    rz = R + lc * ez
+    rr = rx * rx + ry * ry + rz * rz
+    mR2 = m * R * R
+    diag = 2.0 / 3.0 * mR2 + mR2 + mp * rr + Jt
+    H[0, 0] = diag - mp * rx * rx + k * ex * ex
+    H[1, 1] = diag - mp * ry * ry + k * ey * ey
+    H[2, 2] = diag - mR2 - mp * rz * rz + k * ez * ez
+    H[0, 1] = -mp * rx * ry + k * ex * ey
+    H[0, 2] = -mp * rx * rz + k * ex * ez
+    H[1, 2] = -mp * ry * rz + k * ey * ez
+    H[1, 0] = H[0, 1]
+    H[2, 0] = H[0, 2]
+    H[2, 1] = H[1, 2]
+    # H_op[:, k] = a_k (J_t + m_p l_c (rho . e)) + e (k (e . a_k) - m_p l_c (rho . a_k))
+    mpl = mp * lc
+    re = rx * ex + ry * ey + rz * ez
+    ea1 = ex * a1x + ey * a1y + ez * a1z
+    ea2 = ex * a2x + ey * a2y + ez * a2z
+    ra1 = rx * a1x + ry * a1y + rz * a1z
+    ra2 = rx * a2x + ry * a2y + rz * a2z
+    fa = Jt + mpl * re
+    f1 = k * ea1 - mpl * ra1
+    f2 = k * ea2 - mpl * ra2
+    H[0, 3] = a1x * fa + ex * f1
+    H[1, 3] = a1y * fa + ey * f1
+    H[2, 3] = a1z * fa + ez * f1
+    H[0, 4] = a2x * fa + ex * f2
+    H[1, 4] = a2y * fa + ey * f2
+    H[2, 4] = a2z * fa + ez * f2
+    for i in range(3):
+        H[3, i] = H[i, 3]
+        H[4, i] = H[i, 4]
+    a11 = a1x * a1x + a1y * a1y + a1z * a1z
+    a22 = a2x * a2x + a2y * a2y + a2z * a2z
+    a12 = a1x * a2x + a1y * a2y + a1z * a2z
+    ml2 = mpl * lc
+    H[3, 3] = Jt * a11 + k * ea1 * ea1 + ml2 * (a11 - ea1 * ea1)
+    H[4, 4] = Jt * a22 + k * ea2 * ea2 + ml2 * (a22 - ea2 * ea2)
+    H[3, 4] = Jt * a12 + k * ea1 * ea2 + ml2 * (a12 - ea1 * ea2)
+    H[4, 3] = H[3, 4]
+    # bias terms
+    pe = px * ex + py * ey + pz * ez
+    pp = px * px + py * py + pz * pz
+    # f = a_r0 - g, a_r0 = -l_c e x beta + l_c (omega_p (omega_p . e) - e |omega_p|^2)
+    fx = -lc * (ey * bz - ez * by) + lc * (px * pe - ex * pp) - g[0]
+    fy = -lc * (ez * bx - ex * bz) + lc * (py * pe - ey * pp) - g[1]
+    fz = -lc * (ex * by - ey * bx) + lc * (pz * pe - ez * pp) - g[2]
+    # L = J_p beta + omega_p x J_p omega_p = J_t beta + k (e . beta) e + k (e . w_p) w_p x e
+    eb = ex * bx + ey * by + ez * bz
+    Lx = Jt * bx + k * eb * ex + k * pe * (py * ez - pz * ey)
+    Ly = Jt * by + k * eb * ey + k * pe * (pz * ex - px * ez)
+    Lz = Jt * bz + k * eb * ez + k * pe * (px * ey - py * ex)
+    mR = m * R
+    h[0] = mR * g[1] + mp * (ry * fz - rz * fy) + Lx
+    h[1] = -mR * g[0] + mp * (rz * fx - rx * fz) + Ly
+    h[2] = mp * (rx * fy - ry * fx) + Lz
+    tx = Lx + mpl * (ey * fz - ez * fy)
+    ty = Ly + mpl * (ez * fx - ex * fz)
+    tz = Lz + mpl * (ex * fy - ey * fx)
+    h[3] = a1x * tx + a1y * ty + a1z * tz
+    h[4] = a2x * tx + a2y * ty + a2z * tz
+
+
+@njit(cache=True)
+def _solve5(A: NDArray[np.float64], b: NDArray[np.float64],
+            out: NDArray[np.float64]) -> None:  # pragma: no cover
+    """Solve A out = b (n x n, Gaussian elimination, partial pivoting); A and b are destroyed."""
+    n = b.shape[0]
+    for c in range(n):
+        piv = c
+        best = abs(A[c, c])
+        for r in range(c + 1, n):
+            v = abs(A[r, c])
+            if v > best:
+                best = v
+                piv = r
+        if piv != c:
+            for j in range(c, n):
+                tmp = A[c, j]
+                A[c, j] = A[piv, j]
+                A[piv, j] = tmp
+            tmp = b[c]
+            b[c] = b[piv]
+            b[piv] = tmp
+        d = A[c, c]
+        if d == 0.0:
+            d = np.nan
+        inv = 1.0 / d
+        for r in range(c + 1, n):
+            f = A[r, c] * inv
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    A[r, j] -= f * A[c, j]
+                b[r] -= f * b[c]
+    for c in range(n - 1, -1, -1):
+        acc = b[c]
+        for j in range(c + 1, n):
+            acc -= A[c, j] * out[j]
+        out[c] = acc / A[c, c]
+
+
+@njit(cache=True)
+def _accel_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
+                  x: NDArray[np.float64], tau: NDArray[np.float64], t: float,
+                  H: NDArray[np.float64], h: NDArray[np.float64],
+                  acc: NDArray[np.float64]) -> None:  # pragma: no cover
+    """Generalized acceleration (5,) into ``acc``, with the perturbation torques ``pert``."""
+    _blocks_kernel(p, g, x, H, h)
+    sn = math.sin(pert[8] * t + pert[9])
+    h[0] = pert[2] + pert[5] * sn - pert[0] * x[6] - h[0]
+    h[1] = pert[3] + pert[6] * sn - pert[0] * x[7] - h[1]
+    h[2] = pert[4] + pert[7] * sn - pert[1] * x[8] - h[2]
+    h[3] = tau[0] - h[3]
+    h[4] = tau[1] - h[4]
+    _solve5(H, h, acc)
+
+
+@njit(cache=True)
+def _rhs_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
+                x: NDArray[np.float64], tau: NDArray[np.float64], t: float,
+                H: NDArray[np.float64], h: NDArray[np.float64], acc: NDArray[np.float64],
+                xdot: NDArray[np.float64]) -> None:  # pragma: no cover
+    """State derivative (13,) into ``xdot``."""
+    _accel_kernel(p, g, pert, x, tau, t, H, h, acc)
+    R = p[1]
+    wx = x[6]
+    wy = x[7]
+    wz = x[8]
+    qx = x[2]
+    qy = x[3]
+    qz = x[4]
+    qw = x[5]
+    xdot[0] = R * wy
+    xdot[1] = -R * wx
+    xdot[2] = 0.5 * (qw * wx + wy * qz - wz * qy)
+    xdot[3] = 0.5 * (qw * wy + wz * qx - wx * qz)
+    xdot[4] = 0.5 * (qw * wz + wx * qy - wy * qx)
+    xdot[5] = -0.5 * (wx * qx + wy * qy + wz * qz)
+    xdot[6] = acc[0]
+    xdot[7] = acc[1]
+    xdot[8] = acc[2]
+    xdot[9] = x[11]
+    xdot[10] = x[12]
+    xdot[11] = acc[3]
+    xdot[12] = acc[4]
+
+
+@njit(cache=True)
+def _check_state(x: NDArray[np.float64], omega_max: float, q_dot_max: float,
+                 cos_q2_min: float) -> int:  # pragma: no cover
+    """Return 0 for a good state, else 1 non-finite, 2 omega, 3 q_dot, 4 gimbal singular."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return 1
+    if x[6] * x[6] + x[7] * x[7] + x[8] * x[8] > omega_max * omega_max:
+        return 2
+    if x[11] * x[11] + x[12] * x[12] > q_dot_max * q_dot_max:
+        return 3
+    if abs(math.cos(x[10])) < cos_q2_min:
+        return 4
+    return 0
+
+
+@njit(cache=True)
+def _rk4_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
+                x: NDArray[np.float64], tau: NDArray[np.float64], t0: float, hstep: float,
+                n: int, limits: NDArray[np.float64],
+                out: NDArray[np.float64]) -> int:  # pragma: no cover
+    """
+    Take ``n`` RK4 steps of size ``hstep`` from ``x`` at ``t0`` with constant ``tau``.
+
+    The quaternion is renormalised after every step. ``out`` receives the last good state;
+    the return value is the status of :func:`_check_state` (0 when all steps succeeded).
+    """
+    N = x.shape[0]
+    H = np.empty((5, 5))
+    h = np.empty(5)
+    acc = np.empty(5)
+    k1 = np.empty(N)
+    k2 = np.empty(N)
+    k3 = np.empty(N)
+    k4 = np.empty(N)
+    xt = np.empty(N)
+    xc = x.copy()
+    for i in range(N):
+        out[i] = xc[i]
+    for step in range(n):
+        t = t0 + step * hstep
+        _rhs_kernel(p, g, pert, xc, tau, t, H, h, acc, k1)
+        for i in range(N):
+            xt[i] = xc[i] + 0.5 * hstep * k1[i]
+        _rhs_kernel(p, g, pert, xt, tau, t + 0.5 * hstep, H, h, acc, k2)
+        for i in range(N):
+            xt[i] = xc[i] + 0.5 * hstep * k2[i]
+        _rhs_kernel(p, g, pert, xt, tau, t + 0.5 * hstep, H, h, acc, k3)
+        for i in range(N):
+            xt[i] = xc[i] + hstep * k3[i]
+        _rhs_kernel(p, g, pert, xt, tau, t + hstep, H, h, acc, k4)
+        for i in range(N):
+            xc[i] += hstep / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        nq = math.sqrt(xc[2] * xc[2] + xc[3] * xc[3] + xc[4] * xc[4] + xc[5] * xc[5])
+        if nq > 0.0:
+            for i in range(2, 6):
+                xc[i] /= nq
+        status = _check_state(xc, limits[0], limits[1], limits[2])
+        if status != 0:
+            return status
+        for i in range(N):
+            out[i] = xc[i]
+    return 0
+
+
+@njit(cache=True)
+def _energy_kernel(p: NDArray[np.float64], g: NDArray[np.float64],
+                   x: NDArray[np.float64]) -> float:  # pragma: no cover
+    """Total energy (kinetic + potential) [J]."""
+    m = p[0]
+    R = p[1]
+    mp = p[2]
+    lc = p[3]
+    Jt = p[4]
+    k = p[5] - Jt
+    qx = x[2]
+    qy = x[3]
+    qz = x[4]
+    qw = x[5]
+    s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw)
+    r00 = 1.0 - s * (qy * qy + qz * qz)
+    r01 = s * (qx * qy - qz * qw)
+    r02 = s * (qx * qz + qy * qw)
+    r10 = s * (qx * qy + qz * qw)
+    r11 = 1.0 - s * (qx * qx + qz * qz)
+    r12 = s * (qy * qz - qx * qw)
+    r20 = s * (qx * qz - qy * qw)
+    r21 = s * (qy * qz + qx * qw)
+    r22 = 1.0 - s * (qx * qx + qy * qy)
+    wx = x[6]
+    wy = x[7]
+    wz = x[8]
+    c1 = math.cos(x[9])
+    s1 = math.sin(x[9])
+    c2 = math.cos(x[10])
+    s2 = math.sin(x[10])
+    dx = -s1 * c2
+    dz = -c1 * c2
+    ex = r00 * dx + r01 * s2 + r02 * dz
+    ey = r10 * dx + r11 * s2 + r12 * dz
+    ez = r20 * dx + r21 * s2 + r22 * dz
+    a2x = c1 * r00 - s1 * r02
+    a2y = c1 * r10 - s1 * r12
+    a2z = c1 * r20 - s1 * r22
+    px = wx + x[11] * r01 + x[12] * a2x
+    py = wy + x[11] * r11 + x[12] * a2y
+    pz = wz + x[11] * r21 + x[12] * a2z
+    vcx = R * wy
+    vcy = -R * wx
+    vrx = vcx + lc * (py * ez - pz * ey)
+    vry = vcy + lc * (pz * ex - px * ez)
+    vrz = lc * (px * ey - py * ex)
+    pe = px * ex + py * ey + pz * ez
+    kin = 0.5 * m * (vcx * vcx + vcy * vcy)
+    kin += (1.0 / 3.0) * m * R * R * (wx * wx + wy * wy + wz * wz)
+    kin += 0.5 * mp * (vrx * vrx + vry * vry + vrz * vrz)
+    kin += 0.5 * (Jt * (px * px + py * py + pz * pz) + k * pe * pe)
+    cx = x[0]
+    cy = x[1]
+    pot = -(m + mp) * (g[0] * cx + g[1] * cy + g[2] * R)
+    pot -= mp * lc * (g[0] * ex + g[1] * ey + g[2] * ez)
+    return kin + pot
+
+
+# --------------------------------------------------------------------------- python API
+def params_array(params: SphereParams) -> NDArray[np.float64]:
+    """Pack ``params`` for the kernels: (m, R, m_p, l_c, J_t, J_a)."""
+    if not isinstance(params, SphereParams):
+        raise InvalidInputError(f'params must be a SphereParams, got {type(params).__name__}')
+    return np.array([params.shell_mass, params.shell_radius, params.pendulum_mass,
+                     params.pendulum_com, params.pendulum_inertia_transverse,
+                     params.pendulum_inertia_axial], dtype=float)
+
+
+def gravity_of(params: SphereParams, gravity: Optional[ArrayLike] = None,
+               perturbations: Optional[Perturbations] = None) -> NDArray[np.float64]:
+    """
+    Return the gravity vector (3,) [m/s^2] in the floor frame.
+
+    An explicit ``gravity`` wins; else the slope of ``perturbations``; else (0, 0, -g).
+    """
+    if gravity is not None:
+        return _vector('gravity', gravity, 3)
+    if perturbations is not None:
+        return perturbations.gravity(params.gravity)
+    return np.array([0.0, 0.0, -params.gravity])
+
+
+def _vector(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise InvalidInputError(f'{name} must have shape ({n},), got {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f'{name} must be finite, got {arr}')
+    return arr
+
+
+def _state(x: ArrayLike) -> NDArray[np.float64]:
+    arr = _vector('x', x, STATE_SIZE)
+    if not 0.5 < float(np.dot(arr[2:6], arr[2:6])) < 2.0:
+        raise InvalidInputError('x: the quaternion x[2:6] must be (nearly) unit')
+    return arr
+
+
+def dynamics_blocks(params: SphereParams, x: ArrayLike,
+                    gravity: Optional[ArrayLike] = None
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """
+    Return the mass matrix and bias of the full model, ``H a + h = [0, 0, 0, tau1, tau2]``.
+
+    Parameters
+    ----------
+    params : SphereParams
+        Physical parameters.
+    x : array_like, shape (13,)
+        State (layout in ``core/model.py``).
+    gravity : array_like, shape (3,), optional
+        Gravity in the floor frame [m/s^2]; default (0, 0, -g). A slope tilts it.
+
+    Returns
+    -------
+    H : ndarray, shape (5, 5)
+        Symmetric positive-definite mass matrix for ``a = [omega_dot, q_ddot]``
+        [kg m^2]; blocks H_oo = H[:3, :3], H_op = H[:3, 3:], H_po = H[3:, :3], H_pp = H[3:, 3:].
+    h : ndarray, shape (5,)
+        Gravity, centripetal and gyroscopic terms [N m]; rows 0:3 the moment balance about the
+        contact point, rows 3:5 the gimbal equations.
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong shapes or non-finite values.
+
+    Notes
+    -----
+    The feedforward torque of a consistent motion is ``tau = H[3:] @ a + h[3:]`` and its
+    residual ``H[:3] @ a + h[:3]`` (THESIS_NOTES Sec. 4). For repeated calls use
+    :class:`CompiledDynamics`, which skips validation and allocation.
+
+    """
+    H = np.empty((5, 5))
+    h = np.empty(5)
+    _blocks_kernel(params_array(params), gravity_of(params, gravity), _state(x), H, h)
+    return H, h
+
+
+def accelerations(params: SphereParams, x: ArrayLike, tau: ArrayLike,
+                  gravity: Optional[ArrayLike] = None,
+                  tau_ext: Optional[ArrayLike] = None) -> NDArray[np.float64]:
+    """
+    Return the generalized acceleration ``a = [omega_dot (3), q_ddot (2)]``.
+
+    Parameters
+    ----------
+    params : SphereParams
+        Physical parameters.
+    x : array_like, shape (13,)
+        State.
+    tau : array_like, shape (2,)
+        Gimbal motor torques [N m].
+    gravity : array_like, shape (3,), optional
+        Gravity in the floor frame [m/s^2]; default (0, 0, -g).
+    tau_ext : array_like, shape (3,), optional
+        External torque on the shell, floor axes [N m]; default zero.
+
+    Returns
+    -------
+    ndarray, shape (5,)
+        [rad/s^2].
+
+    """
+    pert = _NO_PERTURBATION.copy()
+    if tau_ext is not None:
+        pert[2:5] = _vector('tau_ext', tau_ext, 3)
+    H = np.empty((5, 5))
+    h = np.empty(5)
+    acc = np.empty(5)
+    _accel_kernel(params_array(params), gravity_of(params, gravity), pert, _state(x),
+                  _vector('tau', tau, 2), 0.0, H, h, acc)
+    return acc
+
+
+def state_derivative(x: ArrayLike, tau: ArrayLike, params: SphereParams,
+                     perturbations: Optional[Perturbations] = None,
+                     t: float = 0.0) -> NDArray[np.float64]:
+    """
+    Return the state derivative of the full model.
+
+    Parameters
+    ----------
+    x : array_like, shape (13,)
+        State (layout in ``core/model.py``).
+    tau : array_like, shape (2,)
+        Gimbal motor torques (tau1, tau2) [N m].
+    params : SphereParams
+        Physical parameters of the plant.
+    perturbations : Perturbations, optional
+        Rolling resistance, spin friction, slope and disturbance torque (noise is ignored
+        here; it only affects measurements).
+    t : float
+        Time [s] (for the time-varying disturbance).
+
+    Returns
+    -------
+    ndarray, shape (13,)
+        (p_dot, quat_dot, omega_dot, q_dot, q_ddot) in the state layout.
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong shapes or non-finite values.
+
+    """
+    pert = _NO_PERTURBATION if perturbations is None else perturbations.as_array()
+    H = np.empty((5, 5))
+    h = np.empty(5)
+    acc = np.empty(5)
+    xdot = np.empty(STATE_SIZE)
+    _rhs_kernel(params_array(params), gravity_of(params, None, perturbations), pert, _state(x),
+                _vector('tau', tau, 2), float(t), H, h, acc, xdot)
+    return xdot
+
+
+def energy(params: SphereParams, x: ArrayLike, gravity: Optional[ArrayLike] = None) -> float:
+    """
+    Return the total mechanical energy, kinetic plus potential [J].
+
+    Parameters
+    ----------
+    params : SphereParams
+        Physical parameters.
+    x : array_like, shape (13,)
+        State.
+    gravity : array_like, shape (3,), optional
+        Gravity in the floor frame [m/s^2]; default (0, 0, -g). The potential is
+        ``-(m c + m_p r) . g_vec`` with c = (p_x, p_y, R) and r the pendulum COM (floor
+        frame origin at floor level), i.e. (m + m_p) g R - m_p g l_c at hanging rest on a
+        level floor.
+
+    Returns
+    -------
+    float
+
+    """
+    return float(_energy_kernel(params_array(params), gravity_of(params, gravity), _state(x)))
+
+
+def power(x: ArrayLike, tau: ArrayLike, tau_ext: Optional[ArrayLike] = None) -> float:
+    """Return the power of the motors and external torques, tau . q_dot + tau_ext . omega [W]."""
+    arr = _state(x)
+    out = float(np.dot(_vector('tau', tau, 2), arr[11:13]))
+    if tau_ext is not None:
+        out += float(np.dot(_vector('tau_ext', tau_ext, 3), arr[6:9]))
+    return out
+
+
+def pendulum_com(params: SphereParams, x: ArrayLike) -> NDArray[np.float64]:
+    """Return the pendulum COM r = c + l_c e_p (3,) [m] in the floor frame."""
+    from ros_sphere_robot.core.kinematics import pendulum_axis
+    arr = _state(x)
+    c = np.array([arr[0], arr[1], params.shell_radius])
+    return c + params.pendulum_com * pendulum_axis(arr[2:6], arr[9:11])
+
+
+def contact_point_velocity(params: SphereParams, x: ArrayLike,
+                           x_dot: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the velocity (3,) [m/s] of the shell's material point in contact with the floor.
+
+    ``v_c + omega x (-R e_z)`` with v_c = (p_x_dot, p_y_dot, 0) taken from ``x_dot``; zero for
+    rolling without slipping.
+    """
+    arr = _state(x)
+    xd = _vector('x_dot', x_dot, STATE_SIZE)
+    R = params.shell_radius
+    w = arr[6:9]
+    return np.array([xd[0], xd[1], 0.0]) + np.cross(w, np.array([0.0, 0.0, -R]))
+
+
+class CompiledDynamics:
+    """
+    Allocation-free fast path to the compiled model (for controllers and plants).
+
+    Inputs are not validated: pass contiguous float64 arrays of the right shapes.
+
+    Parameters
+    ----------
+    params : SphereParams
+        Physical parameters.
+    gravity : array_like, shape (3,), optional
+        Gravity in the floor frame [m/s^2]; default (0, 0, -g).
+    perturbations : Perturbations, optional
+        Torque perturbations used by :meth:`derivative` and :meth:`accelerations`; its slope
+        sets the gravity when ``gravity`` is not given.
+
+    Examples
+    --------
+    >>> model = CompiledDynamics(SphereParams())
+    >>> H, h = model.blocks(SphereState().to_array())  # doctest: +SKIP
+
+    """
+
+    def __init__(self, params: SphereParams, gravity: Optional[ArrayLike] = None,
+                 perturbations: Optional[Perturbations] = None) -> None:
+        self.params = params
+        self.p = params_array(params)
+        self.g = gravity_of(params, gravity, perturbations)
+        self.pert = (_NO_PERTURBATION.copy() if perturbations is None
+                     else perturbations.as_array())
+        self._H = np.empty((5, 5))
+        self._h = np.empty(5)
+        self._acc = np.empty(5)
+
+    def blocks(self, x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return fresh (H (5, 5), h (5,)) as :func:`dynamics_blocks` (no perturbations)."""
+        H = np.empty((5, 5))
+        h = np.empty(5)
+        _blocks_kernel(self.p, self.g, x, H, h)
+        return H, h
+
+    def blocks_into(self, x: NDArray[np.float64], H: NDArray[np.float64],
+                    h: NDArray[np.float64]) -> None:
+        """Fill caller-owned H (5, 5) and h (5,) in place (the cheapest call)."""
+        _blocks_kernel(self.p, self.g, x, H, h)
+
+    def accelerations(self, x: NDArray[np.float64], tau: NDArray[np.float64],
+                      t: float = 0.0) -> NDArray[np.float64]:
+        """Return a = [omega_dot, q_ddot] (5,) including the torque perturbations at ``t``."""
+        acc = np.empty(5)
+        _accel_kernel(self.p, self.g, self.pert, x, tau, t, self._H, self._h, acc)
+        return acc
+
+    def derivative(self, x: NDArray[np.float64], tau: NDArray[np.float64],
+                   t: float = 0.0) -> NDArray[np.float64]:
+        """Return the time derivative x_dot (13,), as :func:`state_derivative` does."""
+        xdot = np.empty(STATE_SIZE)
+        _rhs_kernel(self.p, self.g, self.pert, x, tau, t, self._H, self._h, self._acc, xdot)
+        return xdot
+
+    def energy(self, x: NDArray[np.float64]) -> float:
+        """Return the total energy [J] (gravity of this model)."""
+        return float(_energy_kernel(self.p, self.g, x))

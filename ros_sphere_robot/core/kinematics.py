@@ -1,0 +1,316 @@
+"""
+Rotation helpers and the thesis's contact coordinates (Montana's equations (2.2)).
+
+Conventions
+-----------
+* Quaternions are scalar-last (x, y, z, w), like ROS messages and scipy's ``Rotation``; a unit
+  quaternion ``quat`` rotates shell-frame vectors into the floor frame, ``v_floor = R v_shell``.
+* Angular velocities ``omega`` are in floor (world) axes, so ``quat_dot = 0.5 (omega, 0) * quat``
+  (quaternion product, world-frame velocity multiplies from the left).
+* Contact coordinates (thesis Sec. 2.2.1): (u_b, v_b) is the contact point on the plane, equal to
+  the shell centre (p_x, p_y); (u_o, v_o) the contact point on the sphere and psi the contact
+  angle, defined by ``R_shell = (R_y(u_o) R_x(v_o) R_z(psi))^T`` (THESIS_NOTES Sec. 2). With
+  this choice the printed Montana equations (2.2) hold exactly::
+
+      u_b' =  R omega_y
+      v_b' = -R omega_x
+      u_o' = (-sin(psi) omega_x - cos(psi) omega_y) / cos(v_o)
+      v_o' =  -cos(psi) omega_x + sin(psi) omega_y
+      psi' = -tan(v_o) (sin(psi) omega_x + cos(psi) omega_y) - omega_z
+
+  They are singular at cos(v_o) = 0; the simulator integrates the quaternion instead and uses
+  contact coordinates only as outputs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ros_sphere_robot.core.errors import InvalidInputError
+
+__all__ = ['rot_x', 'rot_y', 'rot_z', 'quat_to_matrix', 'matrix_to_quat', 'quat_multiply',
+           'quat_conjugate', 'quat_from_rotvec', 'quat_to_rotvec', 'quat_derivative',
+           'pendulum_direction_shell', 'pendulum_axis', 'gimbal_axes', 'gimbal_from_direction',
+           'contact_coordinates', 'contact_to_pose', 'montana_rates', 'centre_velocity']
+
+
+def _array(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != shape:
+        raise InvalidInputError(f'{name} must have shape {shape}, got {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f'{name} must be finite, got {arr}')
+    return arr
+
+
+def rot_x(angle: float) -> NDArray[np.float64]:
+    """Return the elementary rotation matrix about x by ``angle`` [rad]."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(angle: float) -> NDArray[np.float64]:
+    """Return the elementary rotation matrix about y by ``angle`` [rad]."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(angle: float) -> NDArray[np.float64]:
+    """Return the elementary rotation matrix about z by ``angle`` [rad]."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def quat_to_matrix(quat: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the rotation matrix of a quaternion (x, y, z, w); it need not be exactly unit.
+
+    Parameters
+    ----------
+    quat : array_like, shape (4,)
+        Scalar-last quaternion; it is normalised implicitly.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``R`` with ``v_floor = R @ v_shell``.
+
+    """
+    x, y, z, w = _array('quat', quat, (4,))
+    n2 = x * x + y * y + z * z + w * w
+    if n2 < 1e-12:
+        raise InvalidInputError('quat must be non-zero')
+    s = 2.0 / n2
+    return np.array([
+        [1.0 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
+        [s * (x * y + z * w), 1.0 - s * (x * x + z * z), s * (y * z - x * w)],
+        [s * (x * z - y * w), s * (y * z + x * w), 1.0 - s * (x * x + y * y)]])
+
+
+def matrix_to_quat(rot: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd's method).
+
+    Parameters
+    ----------
+    rot : array_like, shape (3, 3)
+        Proper rotation matrix.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+
+    """
+    m = _array('rot', rot, (3, 3))
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > max(m[0, 0], m[1, 1], m[2, 2]):
+        w = 0.5 * math.sqrt(max(1.0 + tr, 0.0))
+        f = 0.25 / w
+        q = np.array([(m[2, 1] - m[1, 2]) * f, (m[0, 2] - m[2, 0]) * f,
+                      (m[1, 0] - m[0, 1]) * f, w])
+    elif m[0, 0] >= m[1, 1] and m[0, 0] >= m[2, 2]:
+        x = 0.5 * math.sqrt(max(1.0 + m[0, 0] - m[1, 1] - m[2, 2], 0.0))
+        f = 0.25 / x
+        q = np.array([x, (m[0, 1] + m[1, 0]) * f, (m[0, 2] + m[2, 0]) * f,
+                      (m[2, 1] - m[1, 2]) * f])
+    elif m[1, 1] >= m[2, 2]:
+        y = 0.5 * math.sqrt(max(1.0 - m[0, 0] + m[1, 1] - m[2, 2], 0.0))
+        f = 0.25 / y
+        q = np.array([(m[0, 1] + m[1, 0]) * f, y, (m[1, 2] + m[2, 1]) * f,
+                      (m[0, 2] - m[2, 0]) * f])
+    else:
+        z = 0.5 * math.sqrt(max(1.0 - m[0, 0] - m[1, 1] + m[2, 2], 0.0))
+        f = 0.25 / z
+        q = np.array([(m[0, 2] + m[2, 0]) * f, (m[1, 2] + m[2, 1]) * f, z,
+                      (m[1, 0] - m[0, 1]) * f])
+    q /= np.linalg.norm(q)
+    return -q if q[3] < 0.0 else q
+
+
+def quat_multiply(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+    """Return the Hamilton product ``a * b`` of scalar-last quaternions (rotate by b, then a)."""
+    ax, ay, az, aw = _array('a', a, (4,))
+    bx, by, bz, bw = _array('b', b, (4,))
+    return np.array([aw * bx + bw * ax + ay * bz - az * by,
+                     aw * by + bw * ay + az * bx - ax * bz,
+                     aw * bz + bw * az + ax * by - ay * bx,
+                     aw * bw - ax * bx - ay * by - az * bz])
+
+
+def quat_conjugate(quat: ArrayLike) -> NDArray[np.float64]:
+    """Return the conjugate (inverse rotation for a unit quaternion) of (x, y, z, w)."""
+    x, y, z, w = _array('quat', quat, (4,))
+    return np.array([-x, -y, -z, w])
+
+
+def quat_from_rotvec(rotvec: ArrayLike) -> NDArray[np.float64]:
+    """Return the unit quaternion of a rotation vector (axis * angle [rad])."""
+    v = _array('rotvec', rotvec, (3,))
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-8:
+        # Taylor series of sin(angle / 2) / angle keeps the tiny-angle case exact to 1e-24.
+        k = 0.5 - angle * angle / 48.0
+    else:
+        k = math.sin(0.5 * angle) / angle
+    return np.array([k * v[0], k * v[1], k * v[2], math.cos(0.5 * angle)])
+
+
+def quat_to_rotvec(quat: ArrayLike) -> NDArray[np.float64]:
+    """Return the rotation vector (axis * angle, angle in [0, pi]) of a quaternion."""
+    q = _array('quat', quat, (4,))
+    q = q / np.linalg.norm(q)
+    if q[3] < 0.0:
+        q = -q
+    s = float(np.linalg.norm(q[:3]))
+    angle = 2.0 * math.atan2(s, q[3])
+    if s < 1e-12:
+        return 2.0 * q[:3]
+    return q[:3] * (angle / s)
+
+
+def quat_derivative(quat: ArrayLike, omega: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the quaternion rate for a world-axes angular velocity.
+
+    Parameters
+    ----------
+    quat : array_like, shape (4,)
+        Scalar-last quaternion.
+    omega : array_like, shape (3,)
+        Angular velocity in floor axes [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        ``0.5 * (omega, 0) * quat`` [1/s].
+
+    """
+    x, y, z, w = _array('quat', quat, (4,))
+    ox, oy, oz = _array('omega', omega, (3,))
+    return 0.5 * np.array([w * ox + oy * z - oz * y,
+                           w * oy + oz * x - ox * z,
+                           w * oz + ox * y - oy * x,
+                           -(ox * x + oy * y + oz * z)])
+
+
+def pendulum_direction_shell(q: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the pendulum body axis (towards its COM) in the shell frame.
+
+    ``d = R_y(q1) R_x(q2) (0, 0, -1) = (-sin q1 cos q2, sin q2, -cos q1 cos q2)``.
+    """
+    q1, q2 = _array('q', q, (2,))
+    return np.array([-math.sin(q1) * math.cos(q2), math.sin(q2),
+                     -math.cos(q1) * math.cos(q2)])
+
+
+def pendulum_axis(quat: ArrayLike, q: ArrayLike) -> NDArray[np.float64]:
+    """Return the pendulum body axis e_p (unit, towards the COM) in floor axes."""
+    return quat_to_matrix(quat) @ pendulum_direction_shell(q)
+
+
+def gimbal_axes(quat: ArrayLike, q1: float) -> NDArray[np.float64]:
+    """
+    Return the gimbal axes E = [a1 | a2] in floor axes, shape (3, 2).
+
+    a1 = R_o e1, a2 = R_o e2(q1) with e1 = (0, 1, 0), e2 = (cos q1, 0, -sin q1) (shell frame).
+    """
+    rot = quat_to_matrix(quat)
+    e2 = np.array([math.cos(q1), 0.0, -math.sin(q1)])
+    return np.column_stack([rot[:, 1], rot @ e2])
+
+
+def gimbal_from_direction(d_shell: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return gimbal angles (q1, q2) [rad] that point the pendulum along ``d_shell``.
+
+    Inverse of :func:`pendulum_direction_shell`: q2 = asin(d_y), q1 = atan2(-d_x, -d_z)
+    (THESIS_NOTES Sec. 4); ``d_shell`` is normalised first.
+    """
+    d = _array('d_shell', d_shell, (3,))
+    n = float(np.linalg.norm(d))
+    if n < 1e-12:
+        raise InvalidInputError('d_shell must be non-zero')
+    d = d / n
+    return np.array([math.atan2(-d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1])))])
+
+
+def contact_coordinates(position: ArrayLike, quat: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the thesis's contact coordinates of a pose.
+
+    Parameters
+    ----------
+    position : array_like, shape (2,)
+        Shell centre (p_x, p_y) [m].
+    quat : array_like, shape (4,)
+        Shell orientation (x, y, z, w).
+
+    Returns
+    -------
+    ndarray, shape (5,)
+        (u_b, v_b, u_o, v_o, psi) [m, m, rad, rad, rad] with
+        ``R_shell^T = R_y(u_o) R_x(v_o) R_z(psi)``, v_o in [-pi/2, pi/2].
+
+    """
+    p = _array('position', position, (2,))
+    n = quat_to_matrix(quat).T
+    v_o = math.asin(max(-1.0, min(1.0, -n[1, 2])))
+    u_o = math.atan2(n[0, 2], n[2, 2])
+    psi = math.atan2(n[1, 0], n[1, 1])
+    return np.array([p[0], p[1], u_o, v_o, psi])
+
+
+def contact_to_pose(coords: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """
+    Return (position (2,), quaternion (4,)) from contact coordinates (u_b, v_b, u_o, v_o, psi).
+
+    Inverse of :func:`contact_coordinates`.
+    """
+    c = _array('coords', coords, (5,))
+    rot = (rot_y(c[2]) @ rot_x(c[3]) @ rot_z(c[4])).T
+    return np.array([c[0], c[1]]), matrix_to_quat(rot)
+
+
+def montana_rates(coords: ArrayLike, omega: ArrayLike, radius: float) -> NDArray[np.float64]:
+    """
+    Return the contact-coordinate rates of Montana's equations (2.2).
+
+    Parameters
+    ----------
+    coords : array_like, shape (5,)
+        (u_b, v_b, u_o, v_o, psi) [m, m, rad, rad, rad].
+    omega : array_like, shape (3,)
+        Shell angular velocity in floor axes [rad/s].
+    radius : float
+        Shell radius R [m].
+
+    Returns
+    -------
+    ndarray, shape (5,)
+        (u_b', v_b', u_o', v_o', psi') [m/s, m/s, rad/s, rad/s, rad/s].
+
+    Raises
+    ------
+    InvalidInputError
+        At the coordinate singularity cos(v_o) = 0.
+
+    """
+    c = _array('coords', coords, (5,))
+    ox, oy, oz = _array('omega', omega, (3,))
+    cv = math.cos(c[3])
+    if abs(cv) < 1e-9:
+        raise InvalidInputError('contact coordinates are singular at cos(v_o) = 0')
+    sp, cp = math.sin(c[4]), math.cos(c[4])
+    tv = math.sin(c[3]) / cv
+    return np.array([radius * oy, -radius * ox, (-sp * ox - cp * oy) / cv, -cp * ox + sp * oy,
+                     -sp * tv * ox - cp * tv * oy - oz])
+
+
+def centre_velocity(omega: ArrayLike, radius: float) -> NDArray[np.float64]:
+    """Return the shell centre velocity (3,) [m/s] of rolling without slip, omega x (R e_z)."""
+    ox, oy, _ = _array('omega', omega, (3,))
+    return np.array([radius * oy, -radius * ox, 0.0])
