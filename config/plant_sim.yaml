@@ -1,0 +1,24 @@
+# Overrides for the plant_sim node (defaults, units and ranges live in the parameter
+# dataclasses: PlantSimParams, SphereParams 'robot.*', InitialState 'initial.*',
+# Perturbations 'perturbation.*'; `ros2 param describe` shows them). Every parameter is listed
+# in docs/interfaces_plant_controller.md. Floats are written as floats (an integer for a
+# float parameter is an error at declaration). '/**/plant_sim' matches any robot namespace.
+/**/plant_sim:
+  ros__parameters:
+    publish_rate_hz: 200.0        # odom + joint_states tick [Hz]
+    integration_step_s: 0.001     # RK4 step: 1 kHz of simulated time [s]
+    markers_rate_hz: 20.0         # [Hz], 0.0 disables the markers
+    diagnostics_rate_hz: 1.0      # [Hz]
+    command_timeout_s: 0.1        # effort_cmd older than this -> zero torque [s]
+    frame_id: 'odom'
+    child_frame_id: 'base_link'
+    publish_clock: false          # true: the plant drives /clock (others use_sim_time)
+    real_time_factor: 1.0         # simulated s per wall s with publish_clock
+    robot.shell_radius: 0.1       # [m]
+    robot.shell_mass: 1.0         # [kg]
+    robot.pendulum_mass: 1.5      # [kg]
+    robot.pendulum_com: 0.04      # [m]
+    initial.position: [0.0, 0.0]  # [m]
+    perturbation.rolling_resistance: 0.0   # [N m s/rad]
+    perturbation.slope: 0.0                # [rad]
+    perturbation.noise.position: 0.0       # std [m]

@@ -1,0 +1,339 @@
+"""
+``plant_sim``: the simulated ball-pendulum robot (``core.simulation.SpherePlant``) as a node.
+
+Every tick of a timer at ``publish_rate_hz`` integrates the clock time elapsed since the last
+tick in fixed ``integration_step_s`` RK4 steps (1 kHz by default) with the last torque command
+held (zero-order hold), then publishes the measured state. The simulated time is an integer
+number of steps from the first tick, so the integration rate is exact and the run is
+deterministic for a given command sequence; the state is stamped with its own simulated time.
+
+With ``publish_clock`` the plant *is* the clock: a steady (wall) timer advances the simulated
+time by one publication period per tick (scaled by ``real_time_factor``) and publishes it on
+``/clock`` before the state; the other nodes then run with ``use_sim_time:=true``.
+
+Topics (relative names: one namespace per robot)
+------------------------------------------------
+============== ================================ ===== =================================
+topic           type                             dir   notes
+============== ================================ ===== =================================
+effort_cmd      std_msgs/Float64MultiArray       sub   [tau1, tau2] N m, COMMAND_QOS
+odom            nav_msgs/Odometry                pub   publish_rate_hz, STATE_QOS
+joint_states    sensor_msgs/JointState           pub   publish_rate_hz, STATE_QOS
+markers         visualization_msgs/MarkerArray   pub   markers_rate_hz, MARKERS_QOS
+diagnostics     diagnostic_msgs/DiagnosticArray  pub   diagnostics_rate_hz
+/clock          rosgraph_msgs/Clock              pub   only with publish_clock
+reset           std_srvs/Trigger                 srv   back to the initial state
+============== ================================ ===== =================================
+
+Parameters: :class:`PlantSimParams` (no prefix), ``robot.*`` (``SphereParams``),
+``initial.*`` (:class:`InitialState`), ``perturbation.*`` (``Perturbations``); see
+``docs/interfaces_plant_controller.md``. A command older than ``command_timeout_s`` is replaced
+by zero torque (and reported); a malformed command (wrong length, NaN/Inf) is rejected with a
+throttled log line and the last good command is kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from ros_sphere_robot.adapters.markers import markers_from_state
+from ros_sphere_robot.adapters.state import (effort_from_msg, joint_state_from_state,
+                                             odometry_from_state, stamp_from_ns)
+from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
+from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.perturbations import Perturbations
+from ros_sphere_robot.core.simulation import ADAPTIVE_METHODS, SpherePlant
+from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, ERROR, MARKERS_QOS,
+                                           NodeDiagnostics, OK, RateMonitor, run_node,
+                                           StalenessWatchdog, STATE_QOS, Status, WARN)
+from ros_sphere_robot.nodes.parameters import DataclassParameters
+
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+__all__ = ['PlantSimParams', 'InitialState', 'PlantSimNode', 'main']
+
+_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class PlantSimParams:
+    """Rates, frames, timeouts and modes of the plant node (``robot.*`` etc. are separate)."""
+
+    publish_rate_hz: float = param(200.0, unit='Hz', low=1.0, high=2000.0, read_only=True,
+                                   description='Rate of the tick that integrates and publishes '
+                                               'odom and joint_states.')
+    integration_step_s: float = param(1e-3, unit='s', low=1e-5, high=0.01, read_only=True,
+                                      description='Fixed RK4 step of the simulation '
+                                                  '(1 ms = 1 kHz of simulated time).')
+    markers_rate_hz: float = param(20.0, unit='Hz', low=0.0, high=200.0, read_only=True,
+                                   description='Rate of the markers topic (0 disables it).')
+    diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=50.0, read_only=True,
+                                       description='Rate of the diagnostics topic.')
+    command_timeout_s: float = param(0.1, unit='s', low=1e-3, high=60.0,
+                                     description='An effort_cmd older than this is replaced by '
+                                                 'zero torque.')
+    max_catch_up_s: float = param(0.25, unit='s', low=1e-3, high=60.0,
+                                  description='Most simulated time integrated in one tick; '
+                                              'a longer stall of the process is skipped and '
+                                              'reported, not integrated.')
+    frame_id: str = param('odom', unit='-', read_only=True,
+                          description='Floor frame of odom and markers.')
+    child_frame_id: str = param('base_link', unit='-', read_only=True,
+                                description='Shell frame (child_frame_id of odom).')
+    publish_clock: bool = param(False, unit='-', read_only=True,
+                                description='Drive simulated time: publish /clock from a wall '
+                                            'timer (run the other nodes with use_sim_time).')
+    real_time_factor: float = param(1.0, unit='', low=0.01, high=100.0, read_only=True,
+                                    description='Simulated seconds per wall second when '
+                                                'publish_clock is true.')
+    seed: int = param(0, unit='-', low=0, high=2 ** 31 - 1, read_only=True,
+                      description='Seed of the measurement-noise generator.')
+    method: str = param('rk4', unit='-', read_only=True, choices=('rk4',) + ADAPTIVE_METHODS,
+                        description="Integrator: 'rk4' (compiled fixed step) or a scipy "
+                                    'adaptive method (slow; offline checks only).')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        ratio = 1.0 / (self.publish_rate_hz * self.integration_step_s)
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ParameterError(f'PlantSimParams: the publication period 1/{self.publish_rate_hz}'
+                                 f' Hz must be a whole number of integration steps of '
+                                 f'{self.integration_step_s} s')
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial state of the simulation (and of ``reset``); layout as ``SphereState``."""
+
+    position: tuple[float, float] = param((0.0, 0.0), unit='m', low=-1e6, high=1e6,
+                                          description='Shell centre (x, y) in the floor frame.')
+    quaternion: tuple[float, float, float, float] = param(
+        (0.0, 0.0, 0.0, 1.0), unit='', low=-1.0, high=1.0,
+        description='Shell orientation (x, y, z, w), shell -> floor; normalised.')
+    omega: tuple[float, float, float] = param((0.0, 0.0, 0.0), unit='rad/s', low=-100.0,
+                                              high=100.0,
+                                              description='Shell angular velocity, floor axes.')
+    pendulum_hanging: bool = param(True, unit='-',
+                                   description='Start with the pendulum hanging straight down '
+                                               '(q computed from the orientation; q ignored).')
+    q: tuple[float, float] = param((0.0, 0.0), unit='rad', low=-math.pi, high=math.pi,
+                                   description='Gimbal angles (q1, q2) when not hanging.')
+    q_dot: tuple[float, float] = param((0.0, 0.0), unit='rad/s', low=-100.0, high=100.0,
+                                       description='Gimbal rates (q1_dot, q2_dot).')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        try:
+            self.to_state()
+        except InvalidInputError as exc:
+            raise ParameterError(f'InitialState: {exc}') from exc
+
+    def to_state(self) -> SphereState:
+        """Return the initial :class:`SphereState`."""
+        if self.pendulum_hanging:
+            rest = SphereState.at_rest(self.position[0], self.position[1], self.quaternion)
+            return SphereState(position=rest.position, quaternion=rest.quaternion,
+                               omega=np.asarray(self.omega), q=rest.q,
+                               q_dot=np.asarray(self.q_dot))
+        return SphereState(position=np.asarray(self.position),
+                           quaternion=np.asarray(self.quaternion), omega=np.asarray(self.omega),
+                           q=np.asarray(self.q), q_dot=np.asarray(self.q_dot))
+
+
+class PlantSimNode(Node):
+    """Simulated pendulum-driven spherical robot: integrates at 1 kHz, publishes its state."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('plant_sim', **kwargs)
+        self._cfg = DataclassParameters(self, PlantSimParams, on_change=self._on_config)
+        self._robot = DataclassParameters(self, SphereParams, prefix='robot.',
+                                          on_change=self._on_model)
+        self._initial = DataclassParameters(self, InitialState, prefix='initial.')
+        self._perturb = DataclassParameters(self, Perturbations, prefix='perturbation.',
+                                            on_change=self._on_model)
+        cfg = self._cfg.value
+        self._step_ns = int(round(cfg.integration_step_s * _NS))
+        self._period_ns = int(round(_NS / cfg.publish_rate_hz))
+        self._plant = self._make_plant(self._initial.value.to_state())
+        self._t_ns: int | None = None        # node-clock time of the plant state
+        self._t0_ns = 0                       # node-clock time of the core's t = 0
+        self._command = np.zeros(2)           # last good effort_cmd [N m]
+        self._applied = np.zeros(2)           # torque applied over the last tick [N m]
+        self._watchdog = StalenessWatchdog(cfg.command_timeout_s)
+        self._rate = RateMonitor(cfg.publish_rate_hz)
+        self._rejected = 0
+        self._rejected_reported = 0
+        self._last_rejection = ''
+        self._skipped_ns = 0
+        self._clock_jumps = 0
+        self._failure = ''
+
+        self._odom_pub = self.create_publisher(Odometry, 'odom', STATE_QOS)
+        self._joints_pub = self.create_publisher(JointState, 'joint_states', STATE_QOS)
+        self._clock_pub = (self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
+                           if cfg.publish_clock else None)
+        self._markers_pub = self.create_publisher(MarkerArray, 'markers', MARKERS_QOS)
+        self.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort_cmd,
+                                 COMMAND_QOS)
+        self.create_service(Trigger, 'reset', self._on_reset)
+        if cfg.publish_clock:
+            self._t_ns = 0
+            wall = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(1.0 / (cfg.publish_rate_hz * cfg.real_time_factor),
+                              self._on_clock_tick, clock=wall)
+        else:
+            self.create_timer(1.0 / cfg.publish_rate_hz, self._on_tick)
+        if cfg.markers_rate_hz > 0.0:
+            self.create_timer(1.0 / cfg.markers_rate_hz, self._on_markers)
+        self._diagnostics = NodeDiagnostics(self, 'plant', self._status,
+                                            rate_hz=cfg.diagnostics_rate_hz)
+        self.get_logger().info(
+            f'plant_sim: {cfg.publish_rate_hz:g} Hz publication, '
+            f'{1.0 / cfg.integration_step_s:g} Hz RK4 integration'
+            + (', publishing /clock' if cfg.publish_clock else ''))
+
+    # -- construction and parameter changes --------------------------------------------
+    def _make_plant(self, state: SphereState | np.ndarray, t: float = 0.0) -> SpherePlant:
+        cfg = self._cfg.value
+        plant = SpherePlant(self._robot.value, self._perturb.value, dt=cfg.integration_step_s,
+                            method=cfg.method, seed=cfg.seed)
+        plant.reset(state, t=t)
+        return plant
+
+    def _on_config(self, cfg: PlantSimParams) -> None:
+        self._watchdog.timeout_s = cfg.command_timeout_s
+
+    def _on_model(self, _value: object) -> None:
+        # A changed robot or perturbation continues from the current state.
+        self._plant = self._make_plant(self._plant.state, self._plant.time)
+
+    # -- callbacks -------------------------------------------------------------------
+    def _on_effort_cmd(self, msg: Float64MultiArray) -> None:
+        try:
+            self._command = effort_from_msg(msg)
+        except InvalidInputError as exc:
+            self._rejected += 1
+            self._last_rejection = str(exc)
+            self.get_logger().warning(f'rejected effort_cmd ({self._rejected} so far): {exc}; '
+                                      'keeping the last good command',
+                                      throttle_duration_sec=5.0)
+            return
+        self._watchdog.feed(self.get_clock().now().nanoseconds)
+
+    def _on_tick(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        self._rate.tick(now_ns)
+        if self._t_ns is None or now_ns < self._t_ns:
+            if self._t_ns is not None:
+                self._clock_jumps += 1
+                self.get_logger().warning('clock jumped backwards: re-anchoring the simulation '
+                                          'time (state kept)')
+            self._t_ns = now_ns
+            self._t0_ns = now_ns - int(round(self._plant.time * _NS))
+        else:
+            self._advance(now_ns)
+        self._publish_state()
+
+    def _on_clock_tick(self) -> None:
+        self._rate.tick(Clock(clock_type=ClockType.STEADY_TIME).now().nanoseconds)
+        self._advance(self._t_ns + self._period_ns)
+        self._clock_pub.publish(ClockMsg(clock=stamp_from_ns(self._t_ns)))
+        self._publish_state()
+
+    def _advance(self, target_ns: int) -> None:
+        """Integrate whole steps from the plant time up to ``target_ns`` with the held torque."""
+        steps = (target_ns - self._t_ns) // self._step_ns
+        limit = max(1, int(self._cfg.value.max_catch_up_s * _NS) // self._step_ns)
+        if steps > limit:
+            self._skipped_ns += (steps - limit) * self._step_ns
+            self._t_ns += (steps - limit) * self._step_ns
+            steps = limit
+        if steps <= 0 or self._failure:
+            return
+        stale, changed = self._watchdog.check(self.get_clock().now().nanoseconds)
+        if changed and stale and self._watchdog.ever_fed():
+            self.get_logger().warning(f'no effort_cmd for {self._watchdog.timeout_s:g} s: '
+                                      'applying zero torque')
+        self._applied = np.zeros(2) if stale else self._command
+        dt = steps * self._step_ns / _NS
+        try:
+            self._plant.step((self._t_ns - self._t0_ns) / _NS, dt, self._applied)
+        except SimulationError as exc:
+            self._failure = str(exc)
+            self.get_logger().error(f'simulation stopped: {exc}; call the reset service')
+            return
+        self._t_ns += steps * self._step_ns
+
+    def _publish_state(self) -> None:
+        stamp = stamp_from_ns(self._t_ns)
+        measured = SphereState.from_array(self._plant.measure())
+        self._odom_pub.publish(odometry_from_state(
+            measured, stamp, self._robot.value.shell_radius, self._cfg.value.frame_id,
+            self._cfg.value.child_frame_id, self._perturb.value.noise))
+        self._joints_pub.publish(joint_state_from_state(measured, self._applied, stamp))
+
+    def _on_markers(self) -> None:
+        if self._t_ns is None:
+            return
+        state = SphereState.from_array(self._plant.state)
+        self._markers_pub.publish(markers_from_state(
+            state, self._robot.value, stamp_from_ns(self._t_ns), self._cfg.value.frame_id))
+
+    def _on_reset(self, _request: Trigger.Request,
+                  response: Trigger.Response) -> Trigger.Response:
+        self._plant = self._make_plant(self._initial.value.to_state())
+        if self._t_ns is not None:
+            self._t0_ns = self._t_ns
+        self._failure = ''
+        self._command = np.zeros(2)
+        response.success = True
+        response.message = 'plant reset to the initial state'
+        self.get_logger().info(response.message)
+        return response
+
+    def _status(self) -> Status:
+        now_ns = self.get_clock().now().nanoseconds
+        age = self._watchdog.age_s(now_ns)
+        values = {
+            'sim_time_s': self._plant.time,
+            'integration_rate_hz': 1.0 / self._cfg.value.integration_step_s,
+            **self._rate.stats().as_values('tick_'),
+            'command_age_s': age if age is not None else float('nan'),
+            'commands_received': self._watchdog.count,
+            'commands_rejected': self._rejected,
+            'applied_torque_nm': f'{self._applied[0]:.6g}, {self._applied[1]:.6g}',
+            'skipped_time_s': self._skipped_ns / _NS,
+            'clock_jumps': self._clock_jumps,
+        }
+        rejected_now = self._rejected > self._rejected_reported
+        self._rejected_reported = self._rejected
+        if self._failure:
+            return Status(ERROR, f'simulation stopped: {self._failure}', values)
+        if not self._watchdog.ever_fed():
+            return Status(OK, 'simulating; no effort_cmd received yet (zero torque)', values)
+        if self._watchdog.is_stale(now_ns):
+            return Status(WARN, f'effort_cmd stale (> {self._watchdog.timeout_s:g} s): '
+                                'zero torque', values)
+        if rejected_now:
+            return Status(WARN, f'rejected effort_cmd: {self._last_rejection}', values)
+        return Status(OK, 'simulating', values)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``plant_sim`` executable."""
+    return run_node(PlantSimNode, argv)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
