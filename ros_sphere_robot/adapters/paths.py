@@ -30,13 +30,13 @@ from dataclasses import dataclass, field
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from std_msgs.msg import Header
 
 __all__ = ['StampedPoses', 'stamp_to_ns', 'ns_to_stamp', 'path_to_poses', 'poses_to_path',
-           'pose_stamped_to_poses', 'poses_to_pose_stamped', 'xy_to_path']
+           'pose_stamped_to_poses', 'poses_to_pose_stamped', 'odometry_to_poses', 'xy_to_path']
 
 _NS = 1_000_000_000
 
@@ -184,6 +184,18 @@ def poses_to_pose_stamped(poses: StampedPoses, index: int = -1) -> PoseStamped:
     header = Header(frame_id=poses.frame_id, stamp=ns_to_stamp(poses.stamp_ns))
     return PoseStamped(header=header,
                        pose=_arrays_to_pose(poses.positions[index], poses.quaternions[index]))
+
+
+def odometry_to_poses(msg: Odometry) -> StampedPoses:
+    """
+    Return the pose of a ``nav_msgs/Odometry`` (the shell centre and orientation).
+
+    The twist is not converted (see :func:`ros_sphere_robot.adapters.state.state_from_messages`
+    for the full state); a path's start needs only the pose.
+    """
+    p, q = _pose_to_arrays(msg.pose.pose)
+    return StampedPoses(frame_id=msg.header.frame_id, stamp_ns=stamp_to_ns(msg.header.stamp),
+                        positions=np.array([p]), quaternions=np.array([q]))
 
 
 def xy_to_path(points: ArrayLike, frame_id: str, stamp_ns: int, z: float = 0.0,

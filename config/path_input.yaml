@@ -1,0 +1,23 @@
+# path_input: goal paths / goal poses -> contact path. Keys match any namespace (/**), so one
+# file serves every robot. Floats must be written with a decimal point (a declared float
+# parameter refuses an integer). Every parameter, its unit and range:
+# docs/interfaces_paths_generator.md.
+/**/path_input:
+  ros__parameters:
+    frame_id: odom
+    odom_timeout_s: 0.5
+    diagnostics_rate_hz: 1.0
+    limits:
+      max_poses: 5000
+      max_coordinate_m: 1000.0
+      min_segment_m: 0.0001
+      simplify_tolerance_m: 0.01
+      start_tolerance_m: 0.01
+    pose_goal:
+      n_segments: 4
+      max_starts: 64
+      n_solutions: 4
+      tolerance: 1.0e-10
+      max_length_m: 100.0
+      min_segment_m: 1.0e-09
+      seed: 0

@@ -1,0 +1,322 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+path_input: goal paths and goal poses -> the contact path the robot rolls.
+
+Subscribed (relative names, one namespace per robot)
+    ``goal_path`` (nav_msgs/Path, reliable): waypoints in the floor frame; z and the
+    orientations are ignored.
+    ``goal_pose`` (geometry_msgs/PoseStamped, reliable): a position and a shell orientation to
+    reach; an all-zero quaternion asks for the position only.
+    ``odom`` (nav_msgs/Odometry, ``STATE_QOS``): the robot's position and orientation.
+Published
+    ``contact_path`` (nav_msgs/Path, latched: reliable + transient_local, depth 1): polyline
+    from the robot's position (pose 0) to the goal, z = 0, identity orientations; the robot
+    stops at every pose.
+    ``diagnostics`` (diagnostic_msgs/DiagnosticArray): status at ``diagnostics_rate_hz`` and
+    immediately after every input.
+Parameters
+    :class:`PathInputParams` (no prefix), :class:`~ros_sphere_robot.core.paths.PathLimits`
+    (``limits.``), :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions`
+    (``pose_goal.``), :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``; the
+    shell radius sets how far the shell rolls per turn).
+
+Bad input (empty path, one pose, NaN/Inf, absurd coordinates, too many poses, wrong frame_id,
+an orientation that cannot be reached) is refused with one log line and an ERROR diagnostic;
+the last good contact path stays published (latched). Duplicate poses and zero-length segments
+are removed with one warning and the cleaned path is used.
+
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Any, Callable
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from ros_sphere_robot.adapters.paths import (odometry_to_poses, path_to_poses,
+                                             pose_stamped_to_poses, StampedPoses, xy_to_path)
+from ros_sphere_robot.core.errors import PathError, SphereRobotError
+from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.core.orientation import PoseGoalOptions, solve_pose_goal
+from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.paths import contact_path, path_length, PathLimits, prepare_path
+from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
+                                           STATE_QOS, StalenessWatchdog, Status, WARN)
+from ros_sphere_robot.nodes.parameters import DataclassParameters
+
+__all__ = ['PathInputParams', 'PathInputNode', 'ReportedParameters', 'INPUT_QOS', 'main']
+
+# Goals come from people and from other robots' planners: reliable, volatile (a transient_local
+# subscription would refuse volatile publishers), a few deep so a burst is not lost.
+INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+# What a goal becomes: the contact path's vertices (M, 2) and a note on removed poses.
+_Made = tuple[np.ndarray, str]
+
+
+@dataclass(frozen=True)
+class PathInputParams:
+    """
+    Parameters of the path_input node itself.
+
+    Attributes
+    ----------
+    frame_id : str
+        Floor frame every goal must be expressed in (no transforms are applied) [-].
+    odom_timeout_s : float
+        Odometry older than this does not give the robot's position; goals wait for fresh
+        odometry [s].
+    diagnostics_rate_hz : float
+        Rate of the periodic status [Hz].
+
+    """
+
+    frame_id: str = param('odom', unit='-', description='Floor frame goals must be given in '
+                                                        '(no transforms are applied).')
+    odom_timeout_s: float = param(1.0, unit='s', low=0.01, high=3600.0,
+                                  description='Odometry older than this is not used as the '
+                                              'start of a contact path.')
+    diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=100.0, read_only=True,
+                                       description='Rate of the periodic diagnostics status.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class ReportedParameters:
+    """
+    Mixin for a ``Node``: remember every parameter refused at start or at run time.
+
+    Out-of-range and mistyped values are refused by rclpy's descriptors (at declaration and on
+    ``set_parameters``) before any callback sees them; this mixin records each refusal so the
+    node's diagnostics can report it (the log line comes from
+    :class:`~ros_sphere_robot.nodes.parameters.DataclassParameters` at start, from here at run
+    time).
+    """
+
+    parameter_errors: list[str]
+
+    def _init_reported_parameters(self) -> None:
+        self.__dict__.setdefault('parameter_errors', [])
+        self._declaring = True
+
+    def _done_declaring(self) -> None:
+        self._declaring = False
+
+    def declare_parameter(self, name: str, value: Any = None, descriptor: Any = None,
+                          ignore_override: bool = False) -> Parameter:
+        """Declare as ``Node.declare_parameter``; record a refused override."""
+        try:
+            return super().declare_parameter(name, value, descriptor,  # type: ignore[misc]
+                                              ignore_override)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            # Node.__init__ declares use_sim_time before _init_reported_parameters runs.
+            self.__dict__.setdefault('parameter_errors', []).append(
+                f'parameter {name} at start: {exc}')
+            raise
+
+    def _record(self, params: list[Parameter], result: SetParametersResult) -> None:
+        if getattr(self, '_declaring', False):
+            # DataclassParameters sets fields only after a cross-field rejection at start
+            # (which it has logged): it is resetting them to the defaults.
+            text = 'parameters rejected at start; running on the documented defaults'
+            if text not in self.parameter_errors:
+                self.parameter_errors.append(text)
+            return
+        if not result.successful:
+            names = ', '.join(p.name for p in params)
+            text = f'parameter change refused ({names}): {result.reason}'
+            self.parameter_errors.append(text)
+            self.get_logger().error(text)  # type: ignore[attr-defined]
+
+    def set_parameters(self, parameter_list: list[Parameter]) -> list[SetParametersResult]:
+        """Set as ``Node.set_parameters``; record refusals."""
+        results = super().set_parameters(parameter_list)  # type: ignore[misc]
+        for p, r in zip(parameter_list, results):
+            self._record([p], r)
+        return results
+
+    def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
+        """Set as ``Node.set_parameters_atomically`` (the parameter service); record refusals."""
+        result = super().set_parameters_atomically(parameter_list)  # type: ignore[misc]
+        self._record(parameter_list, result)
+        return result
+
+
+class PathInputNode(ReportedParameters, Node):
+    """Turn goal paths and goal poses into the contact path the trajectory generator plans."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('path_input', **kwargs)
+        self._init_reported_parameters()
+        self._cfg = DataclassParameters(self, PathInputParams)
+        self._limits = DataclassParameters(self, PathLimits, prefix='limits.')
+        self._pose_opts = DataclassParameters(self, PoseGoalOptions, prefix='pose_goal.')
+        self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
+        self._done_declaring()
+        self._n_param_errors_seen = len(self.parameter_errors)
+        self._odom: StampedPoses | None = None
+        self._odom_watch = StalenessWatchdog(self._cfg.value.odom_timeout_s)
+        self._pending: tuple[str, Callable[[StampedPoses], _Made]] | None = None
+        self._status = Status(OK, 'waiting for a goal', {})
+        self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0}
+        self._last_vertices: np.ndarray | None = None
+        self._last_error = ''
+        self._pub = self.create_publisher(Path, 'contact_path', LATCHED_QOS)
+        self.create_subscription(Path, 'goal_path', self._on_goal_path, INPUT_QOS)
+        self.create_subscription(PoseStamped, 'goal_pose', self._on_goal_pose, INPUT_QOS)
+        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
+        self._diag = NodeDiagnostics(self, 'path input', self._collect,
+                                     self._cfg.value.diagnostics_rate_hz)
+        if self.parameter_errors:
+            self._status = Status(ERROR, self.parameter_errors[-1], {})
+
+    # --- callbacks -------------------------------------------------------------------------
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self._odom = odometry_to_poses(msg)
+        self._odom_watch.timeout_s = self._cfg.value.odom_timeout_s
+        self._odom_watch.feed(self._now_ns())
+        if self._pending is not None:
+            source, make = self._pending
+            self._pending = None
+            self._process(source, make)
+
+    def _on_goal_path(self, msg: Path) -> None:
+        self._counts['goal_paths'] += 1
+        self._process('goal_path', self._path_vertices(path_to_poses(msg)))
+
+    def _on_goal_pose(self, msg: PoseStamped) -> None:
+        self._counts['goal_poses'] += 1
+        self._process('goal_pose', self._pose_vertices(pose_stamped_to_poses(msg)))
+
+    # --- one goal -> one contact path ------------------------------------------------------
+
+    def _check_frame(self, source: str, poses: StampedPoses) -> None:
+        want = self._cfg.value.frame_id
+        if poses.frame_id != want:
+            raise PathError(f"{source} frame_id '{poses.frame_id}' is not the floor frame "
+                            f"'{want}' (no transforms are applied)")
+
+    def _path_vertices(self, poses: StampedPoses) -> Callable[[StampedPoses], _Made]:
+        def make(odom: StampedPoses) -> _Made:
+            self._check_frame('goal_path', poses)
+            prepared = prepare_path(odom.xy[0], poses.positions, self._limits.value)
+            info = prepared.info
+            # Dropping the robot's own position and merging collinear poses is routine;
+            # duplicates / zero-length segments point at a sender's bug: worth a warning.
+            return prepared.vertices, info.summary() if info.n_duplicates else ''
+        return make
+
+    def _pose_vertices(self, poses: StampedPoses) -> Callable[[StampedPoses], _Made]:
+        def make(odom: StampedPoses) -> _Made:
+            self._check_frame('goal_pose', poses)
+            limits = self._limits.value
+            goal = poses.positions[0]
+            if not np.all(np.isfinite(goal)) or not np.all(np.isfinite(poses.quaternions)):
+                raise PathError(f'goal_pose is not finite (NaN or Inf): position '
+                                f'{goal.tolist()}, orientation {poses.quaternions[0].tolist()}')
+            if np.any(np.abs(goal) > limits.max_coordinate_m):
+                raise PathError(f'goal_pose position {goal.tolist()} has a coordinate beyond '
+                                f'max_coordinate_m = {limits.max_coordinate_m:g} m')
+            if not np.any(poses.quaternions[0]):
+                # No orientation asked for: roll straight to the position.
+                return contact_path(odom.xy[0], goal[None, :2], limits)[0], ''
+            sol = solve_pose_goal(odom.xy[0], odom.quaternions[0], goal[:2],
+                                  poses.quaternions[0], self._robot.value.shell_radius,
+                                  self._pose_opts.value)
+            return sol.vertices, ''
+        return make
+
+    def _process(self, source: str, make: Callable[[StampedPoses], _Made]) -> None:
+        now = self._now_ns()
+        if self._odom is None or self._odom_watch.is_stale(now):
+            if self._pending is None:
+                self.get_logger().info(f'{source}: waiting for odom to start the contact '
+                                       'path at the robot')
+            self._pending = (source, make)
+            self._status = Status(WARN, f'{source} waiting for odom', {})
+            return
+        try:
+            vertices, note = make(self._odom)
+        except (SphereRobotError, ValueError) as exc:
+            self._reject(source, str(exc))
+            return
+        if len(vertices) < 2:
+            self.get_logger().info(f'{source}: the robot is already at the goal; nothing to do')
+            self._status = Status(OK, f'{source}: already at the goal', {})
+            self._diag.publish()
+            return
+        self._pub.publish(xy_to_path(vertices, self._cfg.value.frame_id, now))
+        self._counts['published'] += 1
+        self._last_vertices = vertices
+        text = (f'{source}: contact path of {len(vertices)} vertices, '
+                f'{path_length(vertices):.3f} m published')
+        if note:
+            # Duplicates and zero-length segments: warn once, use the cleaned path.
+            self.get_logger().warning(f'{source}: {note}')
+            self._status = Status(WARN, f'{source}: {note}', {})
+        else:
+            self._status = Status(OK, text, {})
+        self.get_logger().info(text)
+        self._diag.publish()
+
+    def _reject(self, source: str, reason: str) -> None:
+        self._counts['rejected'] += 1
+        self._last_error = f'{source} rejected: {reason}'
+        self.get_logger().error(f'{self._last_error}; keeping the last good contact path')
+        self._status = Status(ERROR, self._last_error, {})
+        self._diag.publish()
+
+    # --- diagnostics -----------------------------------------------------------------------
+
+    def _collect(self) -> Status:
+        status = self._status
+        if len(self.parameter_errors) > self._n_param_errors_seen:
+            self._n_param_errors_seen = len(self.parameter_errors)
+            status = self._status = Status(ERROR, self.parameter_errors[-1], {})
+        now = self._now_ns()
+        age = self._odom_watch.age_s(now)
+        values: dict[str, Any] = dict(self._counts)
+        values['odom_age_s'] = math.nan if age is None else age
+        values['contact_path_vertices'] = (0 if self._last_vertices is None
+                                           else len(self._last_vertices))
+        values['contact_path_length_m'] = (0.0 if self._last_vertices is None
+                                           else path_length(self._last_vertices))
+        values['last_error'] = self._last_error
+        values['parameter_errors'] = len(self.parameter_errors)
+        return Status(status.level, status.message, values)
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the path_input node (``ros2 run ros_sphere_robot path_input``)."""
+    return run_node(PathInputNode, argv)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

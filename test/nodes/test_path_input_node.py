@@ -1,0 +1,280 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+path_input node in-process: goals become contact paths; every bad input is refused clearly.
+
+Each case checks the three promises of issue 6: one clear log line (the diagnostic carries the
+same text), an ERROR diagnostic naming the problem, and the last good contact path kept.
+"""
+
+import math
+from pathlib import Path as FsPath
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ros_sphere_robot.adapters.diagnostics import ERROR, OK, values_from_status, WARN
+from ros_sphere_robot.adapters.paths import path_to_poses, xy_to_path
+from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
+from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
+from ros_sphere_robot.nodes.path_input_node import INPUT_QOS, PathInputNode
+
+pytestmark = pytest.mark.ros
+CONFIG = FsPath(__file__).resolve().parents[2] / 'config' / 'path_input.yaml'
+
+
+class Rig:
+    """A path_input node plus a peer node that plays odometry and goals and listens."""
+
+    def __init__(self, ctx, overrides=(), cli_args=None, namespace='/pi_test'):
+        self.node = PathInputNode(context=ctx, namespace=namespace,
+                                  parameter_overrides=list(overrides), cli_args=cli_args)
+        self.peer = Node('peer', context=ctx, namespace=namespace)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+        self.executor.add_node(self.peer)
+        self.paths, self.diags = [], []
+        self.peer.create_subscription(Path, 'contact_path', self.paths.append, LATCHED_QOS)
+        self.peer.create_subscription(DiagnosticArray, 'diagnostics', self._on_diag, 10)
+        self.odom_pub = self.peer.create_publisher(Odometry, 'odom', STATE_QOS)
+        self.path_pub = self.peer.create_publisher(Path, 'goal_path', INPUT_QOS)
+        self.pose_pub = self.peer.create_publisher(PoseStamped, 'goal_pose', INPUT_QOS)
+
+    def _on_diag(self, msg):
+        self.diags.extend(msg.status)
+
+    def spin_until(self, cond, timeout=5.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+            if cond():
+                return True
+        return False
+
+    def odom(self, x=0.0, y=0.0, quat=(0.0, 0.0, 0.0, 1.0)):
+        msg = Odometry()
+        msg.header.frame_id = 'odom'
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        o = msg.pose.pose.orientation
+        o.x, o.y, o.z, o.w = quat
+        self.odom_pub.publish(msg)
+        self.spin_until(lambda: self.node._odom is not None, 2.0)
+
+    def send_path(self, points, frame='odom'):
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        return self._send(self.path_pub, xy_to_path(pts, frame, 0))
+
+    def send_pose(self, xy, quat, frame='odom'):
+        msg = PoseStamped()
+        msg.header.frame_id = frame
+        msg.pose.position.x, msg.pose.position.y = xy
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = quat
+        return self._send(self.pose_pub, msg)
+
+    def _send(self, pub, msg):
+        n_diag, n_paths = len(self.diags), len(self.paths)
+        self.spin_until(lambda: pub.get_subscription_count() > 0, 3.0)
+        pub.publish(msg)
+        assert self.spin_until(lambda: any(d.message and 'waiting' not in d.message
+                                           for d in self.diags[n_diag:]), 10.0), \
+            'every goal must be answered by a diagnostic at once'
+        self.spin_until(lambda: len(self.paths) > n_paths, 0.3)
+        status = [d for d in self.diags[n_diag:] if d.values][-1]
+        return status, self.paths[n_paths:]
+
+    def close(self):
+        self.executor.shutdown()
+        self.peer.destroy_node()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def rig(ros_context):
+    r = Rig(ros_context)
+    r.odom()
+    yield r
+    r.close()
+
+
+def _level(status):
+    return int.from_bytes(status.level, 'little')
+
+
+def test_path_becomes_contact_path_from_the_robot(rig):
+    rig.odom(0.2, 0.1)
+    status, paths = rig.send_path([[0.2, 0.1], [1.0, 0.1], [1.0, 0.8]])
+    assert _level(status) == OK, status.message
+    assert len(paths) == 1, 'one contact path per accepted goal'
+    got = path_to_poses(paths[0])
+    np.testing.assert_allclose(got.xy, [[0.2, 0.1], [1.0, 0.1], [1.0, 0.8]], atol=1e-12,
+                               err_msg='the contact path starts at the robot and keeps corners')
+    assert got.frame_id == 'odom' and np.all(got.positions[:, 2] == 0.0)
+    assert values_from_status(status)['contact_path_vertices'] == '3'
+
+
+def _assert_refused(rig, status, paths, *words):
+    assert _level(status) == ERROR, f'expected an ERROR diagnostic, got {status.message!r}'
+    for w in words:
+        assert w in status.message, f'the diagnostic must name the problem ({w!r}): ' \
+            f'{status.message!r}'
+    assert not paths, 'a refused goal must not publish a contact path'
+    assert rig.node._last_vertices is not None, 'the last good contact path is kept'
+
+
+@pytest.mark.parametrize('points, words', [
+    ([], ('empty',)),
+    ([[1.0, 1.0]], ('single pose',)),
+    ([[0.0, 0.0], [math.nan, 1.0]], ('not finite',)),
+    ([[0.0, 0.0], [1.0, math.inf]], ('not finite',)),
+    ([[0.0, 0.0], [1e6, 0.0]], ('max_coordinate_m',)),
+    ([[0.5, 0.5], [0.5, 0.5], [0.5, 0.5]], ('coincide',)),
+])
+def test_bad_paths_are_refused_and_the_last_good_path_kept(rig, points, words):
+    status, paths = rig.send_path([[0.0, 0.0], [0.5, 0.0]])
+    assert _level(status) == OK and paths
+    good = rig.paths[-1]
+    status, paths = rig.send_path(points)
+    _assert_refused(rig, status, paths, *words)
+    assert rig.paths[-1] is good
+    assert rig.node.count_subscribers('contact_path') >= 1
+
+
+def test_wrong_frame_is_refused(rig):
+    rig.send_path([[0.0, 0.0], [0.5, 0.0]])
+    status, paths = rig.send_path([[0.0, 0.0], [0.5, 0.5]], frame='map')
+    _assert_refused(rig, status, paths, "'map'", "'odom'")
+
+
+def test_too_many_poses_is_refused(ros_context):
+    r = Rig(ros_context, overrides=[Parameter('limits.max_poses', value=10)])
+    try:
+        r.odom()
+        r.send_path([[0.0, 0.0], [0.5, 0.0]])
+        status, paths = r.send_path(np.column_stack([np.linspace(0, 1, 11), np.zeros(11)]))
+        _assert_refused(r, status, paths, '11 poses', 'max_poses = 10')
+    finally:
+        r.close()
+
+
+def test_duplicates_and_zero_length_segments_warn_and_use_the_cleaned_path(rig):
+    status, paths = rig.send_path([[0.0, 0.0], [0.5, 0.0], [0.5, 0.0], [0.5, 0.0],
+                                   [0.5, 0.5], [0.5, 0.5]])
+    assert _level(status) == WARN, 'removed duplicates are worth one warning'
+    assert 'duplicate' in status.message
+    np.testing.assert_allclose(path_to_poses(paths[0]).xy, [[0, 0], [0.5, 0], [0.5, 0.5]])
+
+
+def test_goal_pose_gives_a_polyline_that_rolls_to_the_orientation(rig):
+    # A quarter turn about the vertical: only reachable by rolling a loop (holonomy).
+    goal_q = (0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8))
+    status, paths = rig.send_pose((0.3, 0.2), goal_q)
+    assert _level(status) == OK, status.message
+    xy = path_to_poses(paths[0]).xy
+    np.testing.assert_allclose(xy[0], [0, 0], atol=1e-12)
+    np.testing.assert_allclose(xy[-1], [0.3, 0.2], atol=1e-6)
+    rolled = roll_polyline([0, 0, 0, 1.0], xy, 0.1)[-1]
+    assert orientation_error(rolled, goal_q) < 1e-6, \
+        'rolling the published polyline without slip or spin must reach the goal orientation'
+
+
+def test_goal_pose_without_orientation_goes_straight(rig):
+    status, paths = rig.send_pose((0.4, -0.3), (0.0, 0.0, 0.0, 0.0))
+    assert _level(status) == OK, status.message
+    np.testing.assert_allclose(path_to_poses(paths[0]).xy, [[0, 0], [0.4, -0.3]])
+
+
+@pytest.mark.parametrize('xy, quat, words', [
+    ((math.nan, 0.0), (0, 0, 0, 1.0), ('not finite',)),
+    ((5e6, 0.0), (0, 0, 0, 1.0), ('max_coordinate_m',)),
+    ((0.3, 0.0), (0, 0, 0, 5.0), ('unit quaternion',)),
+])
+def test_bad_goal_poses_are_refused(rig, xy, quat, words):
+    rig.send_path([[0.0, 0.0], [0.5, 0.0]])
+    status, paths = rig.send_pose(xy, quat)
+    _assert_refused(rig, status, paths, *words)
+
+
+def test_unreachable_goal_pose_is_refused(ros_context):
+    # A half turn about the vertical cannot be rolled within 5 cm of path.
+    r = Rig(ros_context, overrides=[Parameter('pose_goal.max_length_m', value=0.05)])
+    try:
+        r.odom()
+        r.send_path([[0.0, 0.0], [0.5, 0.0]])
+        status, paths = r.send_pose((0.0, 0.0), (0.0, 0.0, 1.0, 0.0))
+        _assert_refused(r, status, paths, 'pose goal')
+    finally:
+        r.close()
+
+
+def test_goal_before_odometry_waits_for_it(ros_context):
+    r = Rig(ros_context)
+    try:
+        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        r.path_pub.publish(xy_to_path([[1.0, 0.0], [1.0, 1.0]], 'odom', 0))
+        r.spin_until(lambda: r.node._pending is not None, 3.0)
+        assert not r.paths, 'without odometry there is no start for the contact path'
+        r.odom(0.5, 0.0)
+        assert r.spin_until(lambda: r.paths, 3.0), 'the goal is served when odometry arrives'
+        np.testing.assert_allclose(path_to_poses(r.paths[0]).xy,
+                                   [[0.5, 0.0], [1.0, 0.0], [1.0, 1.0]],
+                                   err_msg='the path starts where odometry says the robot is')
+    finally:
+        r.close()
+
+
+def test_out_of_range_parameters_at_start_and_at_runtime(ros_context):
+    r = Rig(ros_context, overrides=[Parameter('limits.max_poses', value=-3)])
+    try:
+        assert r.node._limits.value.max_poses == 5000, 'a bad value falls back to the default'
+        diag = r.node._diag.publish().status[0]
+        assert _level(diag) == ERROR and 'limits.max_poses' in diag.message
+        result = r.node.set_parameters([Parameter('limits.max_coordinate_m', value=-1.0)])[0]
+        assert not result.successful, 'a negative coordinate bound must be refused'
+        assert r.node._limits.value.max_coordinate_m == 1000.0, 'the last good value is kept'
+        diag = r.node._diag.publish().status[0]
+        assert _level(diag) == ERROR and 'limits.max_coordinate_m' in diag.message
+        ok = r.node.set_parameters([Parameter('limits.max_coordinate_m', value=10.0)])[0]
+        assert ok.successful and r.node._limits.value.max_coordinate_m == 10.0
+        r.odom()
+        status, paths = r.send_path([[0.0, 0.0], [20.0, 0.0]])
+        _assert_refused_no_last(status, paths, 'max_coordinate_m = 10 m')
+    finally:
+        r.close()
+
+
+def _assert_refused_no_last(status, paths, *words):
+    assert _level(status) == ERROR and not paths
+    for w in words:
+        assert w in status.message, status.message
+
+
+def test_config_file_applies_to_a_namespaced_node(ros_context):
+    r = Rig(ros_context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
+            namespace='/robot7')
+    try:
+        assert r.node.get_namespace() == '/robot7'
+        assert r.node._cfg.value.odom_timeout_s == 0.5, 'the YAML value must apply'
+        assert not r.node.parameter_errors, r.node.parameter_errors
+    finally:
+        r.close()
