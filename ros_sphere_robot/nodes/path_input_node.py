@@ -27,7 +27,7 @@ Published
     stops at every pose.
     ``diagnostics`` (diagnostic_msgs/DiagnosticArray): status at ``diagnostics_rate_hz`` and
     immediately after every input.
-Parameters
+ROS parameters
     :class:`PathInputParams` (no prefix), :class:`~ros_sphere_robot.core.paths.PathLimits`
     (``limits.``), :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions`
     (``pose_goal.``), :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``; the
@@ -63,7 +63,7 @@ from ros_sphere_robot.core.orientation import PoseGoalOptions, solve_pose_goal
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, path_length, PathLimits, prepare_path
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
-                                           STATE_QOS, StalenessWatchdog, Status, WARN)
+                                           StalenessWatchdog, STATE_QOS, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 __all__ = ['PathInputParams', 'PathInputNode', 'ReportedParameters', 'INPUT_QOS', 'main']
@@ -129,8 +129,8 @@ class ReportedParameters:
                           ignore_override: bool = False) -> Parameter:
         """Declare as ``Node.declare_parameter``; record a refused override."""
         try:
-            return super().declare_parameter(name, value, descriptor,  # type: ignore[misc]
-                                              ignore_override)
+            return super().declare_parameter(  # type: ignore[misc]
+                name, value, descriptor, ignore_override)
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
             # Node.__init__ declares use_sim_time before _init_reported_parameters runs.
             self.__dict__.setdefault('parameter_errors', []).append(
