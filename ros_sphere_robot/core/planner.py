@@ -1,0 +1,805 @@
+"""
+Geometric-phase rest-to-rest planner for base-free reduced systems, with durations from limits.
+
+Method (thesis Sec. 2.3.3; THESIS_NOTES Sec. 3)
+-----------------------------------------------
+For a system in the form ``theta_ddot = u``, ``phi_ddot = F(theta, theta_dot, u)``
+(:mod:`ros_sphere_robot.core.reduced`) the base follows one closed swing::
+
+    theta(t) = theta_m s(t / T),   s(x) = 25 sqrt(5) x^2 (1 - x)^2 (1 - 2 x)
+
+``s`` is the second derivative of the regularised incomplete Beta function ``B(4, 4, x)``
+(eqs. (2.35)-(2.36), with the sign of (2.35) corrected) normalised to a peak of 1 at
+``x = (1 - 1/sqrt(5)) / 2``. ``s`` is odd about ``T/2`` and ``F`` is odd in ``(theta, u)``
+and even in ``theta_dot``, so the swing ends with ``phi_dot(T) = 0`` for every amplitude, and
+the geometric phase is the scalar quadrature (no ODE solve)::
+
+    phi(T) = int_0^T (T - t) F(theta, theta_dot, theta_ddot) dt
+
+evaluated with fixed Gauss-Legendre nodes. ``theta_m`` solves ``phi(T) = phi_des`` on the
+*first rising branch* of ``|phi(T)|`` versus ``|theta_m|`` (the curve rises, peaks, then falls
+when the pendulum swings past about 100 degrees): a vectorised scan over amplitudes brackets the
+root before the first maximum, then safeguarded Newton steps (analytic derivative) polish it.
+The maximum of that branch is the *reach* ``phi_max(T)``; a ``phi_des`` beyond it raises
+:class:`~ros_sphere_robot.core.errors.UnreachableError` stating the reach and the shortest
+feasible duration. Small moves reduce to the linear closed form (2.33)-(2.34):
+``theta_m = 7.5132 phi_des / (a T^2)``. The cost reported is that of eq. (2.30) with
+``u = theta_ddot``: ``J = 1/2 int u^2 dt = theta_m^2 int_0^1 s''(x)^2 dx / (2 T^3)``.
+
+Amplitudes are capped at ``pi`` for the hoop-pendulum (pendulum upright) and at 80 % of the
+admissible base range for the cart-pole and the ballbot (``|theta| < pi/2``), our choice.
+
+Durations from limits
+---------------------
+:class:`PlanLimits` holds the user's limits (maximum swing, physical input, speed, duration);
+:meth:`GeometricPhasePlanner.plan_with_limits` picks the shortest duration that respects them
+and splits a move into several equal rest-to-rest swings when one cannot fit in the maximum
+duration. A fixed duration per swing stays possible.
+
+Time ``t`` is an argument everywhere; outside ``[0, T]`` a plan holds rest (at ``phi = 0``
+before, ``phi = phi_des`` after).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from typing import Callable
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+from numpy.typing import ArrayLike, NDArray
+
+from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
+from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.reduced import BaseFibreSystem
+
+__all__ = ['GeometricPhasePlanner', 'RestToRestPlan', 'PlanSample', 'PlanLimits', 'Reach',
+           'swing_shape', 'LINEAR_GAIN', 'SWING_PEAK']
+
+FloatArray = NDArray[np.float64]
+
+#: Normalisation of ``s``: ``s = B_ddot(4, 4, x) T^2 / 420 * SHAPE_SCALE``.
+_SHAPE_SCALE = 25.0 * math.sqrt(5.0)
+#: ``theta_m = LINEAR_GAIN phi_des / (a T^2)`` for small moves (= 420 / (25 sqrt 5)).
+LINEAR_GAIN = 420.0 / _SHAPE_SCALE
+#: Normalised time of the swing's peak ``s = 1``.
+SWING_PEAK = 0.5 * (1.0 - 1.0 / math.sqrt(5.0))
+
+_S = _SHAPE_SCALE * npoly.polymul(npoly.polymul([0.0, 0.0, 1.0], [1.0, -2.0, 1.0]),
+                                  [1.0, -2.0])
+_S1 = npoly.polyder(_S)
+_S2 = npoly.polyder(_S, 2)
+_S3 = npoly.polyder(_S, 3)
+_S2_SQUARED_INTEGRAL = float(npoly.polyval(1.0, npoly.polyint(npoly.polymul(_S2, _S2))))
+
+_N_QUAD = 96          # Gauss-Legendre nodes on [0, 1] for phi(T) (converged to ~1e-13)
+_N_SCAN = 33          # amplitudes in the branch scan
+_N_PANELS = 128       # panels of the dense grid used by RestToRestPlan.sample
+_N_PANEL_QUAD = 8     # Gauss-Legendre nodes per panel
+_HOOP_CAP = math.pi
+_RESTRICTED_CAP_FRACTION = 0.8
+
+
+def swing_shape(x: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """
+    Return the normalised swing shape ``s(x)`` and its first three derivatives in ``x``.
+
+    Parameters
+    ----------
+    x : array_like
+        Normalised time ``t / T`` (not clipped).
+
+    Returns
+    -------
+    s, s1, s2, s3 : ndarray
+        ``s = 25 sqrt(5) x^2 (1 - x)^2 (1 - 2 x)`` (peak 1 at :data:`SWING_PEAK`) and its
+        derivatives ``ds/dx``, ``d2s/dx2``, ``d3s/dx3``.
+
+    """
+    xx = np.asarray(x, dtype=float)
+    return (npoly.polyval(xx, _S), npoly.polyval(xx, _S1), npoly.polyval(xx, _S2),
+            npoly.polyval(xx, _S3))
+
+
+def _gauss(n: int) -> tuple[FloatArray, FloatArray]:
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+# Nodes for phi(T): by the odd symmetry F(1 - x) = -F(x), the pair (x, 1 - x) contributes
+# w (1 - 2 x) F(x), so only the lower half of the symmetric node set is evaluated.
+_QX, _QW = _gauss(_N_QUAD)
+_HALF = _QX < 0.5
+_HX = _QX[_HALF]
+_HW_PHI = _QW[_HALF] * (1.0 - 2.0 * _HX)
+_H0, _H1, _H2, _H3 = swing_shape(_HX)
+_F0, _F1, _F2, _F3 = swing_shape(_QX)
+
+# Septic Hermite interpolation on a panel: p(s) = sum c_j s^j with p, p', p'', p''' given at
+# s = 0 and s = 1 (derivatives in s). _HERMITE maps [y0, y0', y0'', y0''', y1, ...] to c.
+_HERMITE = np.linalg.inv(np.array(
+    [[math.factorial(j) / math.factorial(j - k) * (0.0 ** (j - k) if j > k else 1.0)
+      if j >= k else 0.0 for j in range(8)] for k in range(4)]
+    + [[math.factorial(j) / math.factorial(j - k) if j >= k else 0.0 for j in range(8)]
+       for k in range(4)]))
+
+
+@dataclass(frozen=True)
+class Reach:
+    """
+    Reach of one swing of duration ``duration``.
+
+    Attributes
+    ----------
+    duration : float
+        Swing duration T [s].
+    phi_max : float
+        Largest ``|phi(T)|`` on the first rising branch [fibre unit].
+    theta_m : float
+        Amplitude ``|theta_m|`` at which it is attained [rad].
+    capped : bool
+        True when the branch still rises at the amplitude cap (the reach is set by the cap).
+
+    """
+
+    duration: float
+    phi_max: float
+    theta_m: float
+    capped: bool
+
+
+@dataclass(frozen=True)
+class PlanSample:
+    """
+    Samples of a rest-to-rest plan at times ``t`` (arrays of the shape of ``t``).
+
+    Attributes
+    ----------
+    theta, theta_dot, theta_ddot : ndarray
+        Base angle [rad], rate [rad/s], acceleration ``u`` [rad/s^2].
+    phi, phi_dot, phi_ddot : ndarray
+        Fibre coordinate [rad or m] and its derivatives.
+    physical_input : ndarray
+        Motor torque [N m] (hoop: ``tau1`` of the straight-rolling robot) or cart force [N].
+
+    """
+
+    theta: FloatArray
+    theta_dot: FloatArray
+    theta_ddot: FloatArray
+    phi: FloatArray
+    phi_dot: FloatArray
+    phi_ddot: FloatArray
+    physical_input: FloatArray
+
+
+@dataclass(frozen=True)
+class RestToRestPlan:
+    """
+    One geometric-phase swing from rest at ``phi = 0`` to rest at ``phi = phi_des``.
+
+    Attributes
+    ----------
+    system : BaseFibreSystem
+        The reduced system planned for.
+    phi_des : float
+        Fibre displacement [rad or m].
+    duration : float
+        Swing duration T [s].
+    theta_m : float
+        Signed amplitude of ``theta(t) = theta_m s(t/T)`` [rad].
+    cost : float
+        ``J = 1/2 int_0^T u^2 dt`` with ``u = theta_ddot`` (eq. (2.30)) [rad^2/s^3].
+    phi_end : float
+        ``phi(T)`` by quadrature (equals ``phi_des`` to the solver tolerance).
+    phi_dot_end : float
+        ``phi_dot(T)`` by full-interval quadrature (zero by symmetry; a check).
+
+    """
+
+    system: BaseFibreSystem
+    phi_des: float
+    duration: float
+    theta_m: float
+    cost: float
+    phi_end: float
+    phi_dot_end: float
+    _knots: FloatArray = field(repr=False, compare=False)
+    _coeffs: FloatArray = field(repr=False, compare=False)
+
+    def base(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """
+        Return ``theta``, ``theta_dot``, ``theta_ddot`` and a mask of times inside ``[0, T]``.
+
+        Parameters
+        ----------
+        t : array_like
+            Times from the start of the swing [s].
+
+        Returns
+        -------
+        theta, theta_dot, theta_ddot : ndarray
+            Base motion (zero outside ``[0, T]``) [rad, rad/s, rad/s^2].
+        inside : ndarray of bool
+            ``0 <= t <= T``.
+
+        """
+        tt = np.asarray(t, dtype=float)
+        T = self.duration
+        inside = (tt >= 0.0) & (tt <= T)
+        x = np.where(inside, tt / T, 0.0)
+        s0, s1, s2, _ = swing_shape(x)
+        m = self.theta_m
+        zero = np.zeros_like(x)
+        return (np.where(inside, m * s0, zero), np.where(inside, m * s1 / T, zero),
+                np.where(inside, m * s2 / T ** 2, zero), inside)
+
+    def sample(self, t: ArrayLike) -> PlanSample:
+        """
+        Sample the plan at times ``t`` (vectorised; rest outside ``[0, T]``).
+
+        The base is analytic; ``phi`` and ``phi_dot`` come from septic Hermite interpolation of
+        a cumulative Gauss-Legendre integral of ``F`` precomputed at plan time (accurate to
+        ~1e-12 relative); ``phi_ddot = F`` is exact. At ``t = 0`` and ``t = T`` the inside
+        values are returned (``theta_ddot`` jumps there, as in the minimum-effort solution).
+
+        Parameters
+        ----------
+        t : array_like
+            Times from the start of the swing [s].
+
+        Returns
+        -------
+        PlanSample
+            Arrays of the shape of ``t``.
+
+        Raises
+        ------
+        InvalidInputError
+            When ``t`` holds NaN or Inf.
+
+        """
+        tt = np.asarray(t, dtype=float)
+        if not np.all(np.isfinite(tt)):
+            raise InvalidInputError('t must be finite')
+        theta, theta_dot, theta_ddot, inside = self.base(tt)
+        T = self.duration
+        n = self._coeffs.shape[0]
+        h = T / n
+        tc = np.clip(tt, 0.0, T)
+        idx = np.minimum((tc / h).astype(int), n - 1)
+        s = tc / h - idx
+        c = self._coeffs[idx]
+        p = c[..., 7]
+        dp = 7.0 * c[..., 7]
+        for j in range(6, -1, -1):
+            p = p * s + c[..., j]
+            if j >= 1:
+                dp = dp * s + j * c[..., j]
+        phi = np.where(tt < 0.0, 0.0, np.where(tt > T, self.phi_end, p))
+        phi_dot = np.where(inside, dp / h, 0.0)
+        phi_ddot = np.where(inside, self.system.fibre_acceleration(theta, theta_dot, theta_ddot),
+                            0.0)
+        phys = np.where(inside, self.system.physical_input(theta, theta_dot, theta_ddot), 0.0)
+        return PlanSample(theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot, phi=phi,
+                          phi_dot=phi_dot, phi_ddot=phi_ddot, physical_input=phys)
+
+    @property
+    def peak_swing(self) -> float:
+        """Largest ``|theta|`` of the swing [rad] (``|theta_m|``)."""
+        return abs(self.theta_m)
+
+    def peaks(self, n: int = 1025) -> tuple[float, float]:
+        """
+        Return the peak ``|physical input|`` and peak speed ``speed_scale |phi_dot|``.
+
+        Parameters
+        ----------
+        n : int
+            Number of uniform samples over ``[0, T]`` (the ends included).
+
+        Returns
+        -------
+        peak_input : float
+            [N m] or [N].
+        peak_speed : float
+            [m/s].
+
+        """
+        smp = self.sample(np.linspace(0.0, self.duration, n))
+        return (float(np.max(np.abs(smp.physical_input))),
+                float(self.system.speed_scale * np.max(np.abs(smp.phi_dot))))
+
+
+@dataclass(frozen=True)
+class PlanLimits:
+    """
+    Limits from which the planner chooses swing durations (ROS parameters of the generator).
+
+    A zero for ``max_torque_nm``, ``max_speed_mps`` or ``max_duration_s`` means "no limit";
+    ``fixed_duration_s > 0`` imposes the duration of every swing (splitting into several swings
+    still happens when one cannot reach or respect the limits).
+    """
+
+    max_swing_rad: float = param(1.2, unit='rad', low=0.01, high=math.pi,
+                                 description='Maximum base swing |theta| (pendulum angle from '
+                                             'the vertical).')
+    max_torque_nm: float = param(0.0, unit='N m', low=0.0, high=1e4,
+                                 description='Maximum |physical input| along a swing (the '
+                                             'motor torque tau1; a force in N for a cart); 0: '
+                                             'no limit.')
+    max_speed_mps: float = param(0.0, unit='m/s', low=0.0, high=100.0,
+                                 description='Maximum speed R |phi_dot| of the shell centre; '
+                                             '0: no limit.')
+    min_duration_s: float = param(0.2, unit='s', low=0.01, high=100.0,
+                                  description='Shortest swing duration considered.')
+    max_duration_s: float = param(0.0, unit='s', low=0.0, high=1000.0,
+                                  description='Longest duration of one swing; longer moves are '
+                                              'split into equal swings; 0: no limit.')
+    fixed_duration_s: float = param(0.0, unit='s', low=0.0, high=1000.0,
+                                    description='Duration of every swing; 0: choose the '
+                                                'shortest that respects the limits.')
+    max_swings: int = param(32, unit='-', low=1, high=10000,
+                            description='Most rest-to-rest swings one segment may be split '
+                                        'into.')
+    duration_resolution_s: float = param(1e-3, unit='s', low=1e-6, high=1.0,
+                                         description='Resolution of the chosen duration.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if 0.0 < self.max_duration_s < self.min_duration_s:
+            raise InvalidInputError(f'PlanLimits.max_duration_s = {self.max_duration_s} s is '
+                                    f'below min_duration_s = {self.min_duration_s} s')
+
+
+class GeometricPhasePlanner:
+    """
+    Geometric-phase rest-to-rest planner for one reduced system (module docstring).
+
+    Parameters
+    ----------
+    system : BaseFibreSystem
+        Hoop-pendulum, cart-pole, planar ballbot, ...
+    amplitude_cap : float, optional
+        Largest ``|theta_m|`` considered [rad]. Default: ``pi`` for an unrestricted base, else
+        80 % of ``system.base_limit``.
+
+    """
+
+    def __init__(self, system: BaseFibreSystem, amplitude_cap: float | None = None) -> None:
+        if not isinstance(system, BaseFibreSystem):
+            raise InvalidInputError(f'system must be a BaseFibreSystem, got {type(system)}')
+        default = (_HOOP_CAP if not math.isfinite(system.base_limit)
+                   else _RESTRICTED_CAP_FRACTION * system.base_limit)
+        cap = default if amplitude_cap is None else float(amplitude_cap)
+        if not (0.0 < cap <= min(system.base_limit, _HOOP_CAP)):
+            raise InvalidInputError(f'amplitude_cap = {cap} rad must lie in (0, '
+                                    f'{min(system.base_limit, _HOOP_CAP):.6g}]')
+        self.system = system
+        self.amplitude_cap = cap
+        self._sign_a = 1.0 if system.a >= 0.0 else -1.0
+        self._reach_cache: dict[float, Reach] = {}
+
+    # -- the scalar map theta_m -> phi(T) -------------------------------------------------
+    def _phase(self, m: FloatArray, T: float) -> tuple[FloatArray, FloatArray]:
+        """Return ``phi(T)`` and ``d phi(T) / d theta_m`` for amplitudes ``m`` (any shape)."""
+        mm = np.asarray(m, dtype=float)[..., None]
+        th = mm * _H0
+        thd = mm * (_H1 / T)
+        u = mm * (_H2 / T ** 2)
+        F, F_th, F_thd, F_u = self.system.fibre_jet(th, thd, u)
+        dF = F_th * _H0 + F_thd * (_H1 / T) + F_u * (_H2 / T ** 2)
+        T2 = T * T
+        return T2 * (F @ _HW_PHI), T2 * (dF @ _HW_PHI)
+
+    def phase(self, theta_m: ArrayLike, duration: float) -> FloatArray:
+        """
+        Return the geometric phase ``phi(T)`` of swings of amplitude ``theta_m`` (vectorised).
+
+        Parameters
+        ----------
+        theta_m : array_like
+            Signed amplitudes [rad].
+        duration : float
+            Swing duration T [s].
+
+        Returns
+        -------
+        ndarray
+            ``phi(T) = int_0^T (T - t) F dt`` [fibre unit], shape of ``theta_m``.
+
+        """
+        T = _check_duration(duration)
+        return self._phase(np.asarray(theta_m, dtype=float), T)[0]
+
+    def _scan(self, T: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """
+        Return ``(m, G(m), G'(m))`` on the amplitude grid, ``G(m) = phi(T; sign(a) m)``.
+
+        ``G`` is positive and rising for small ``m``; by the odd symmetry of ``F``,
+        ``phi(T; -theta_m) = -phi(T; theta_m)``, so one branch serves both directions.
+        """
+        grid = np.linspace(0.0, self.amplitude_cap, _N_SCAN)
+        G, dG = self._phase(self._sign_a * grid, T)
+        return grid, G, self._sign_a * dG
+
+    def _G(self, m: float, T: float) -> tuple[float, float]:
+        val, der = self._phase(np.array(self._sign_a * m), T)
+        return float(val), self._sign_a * float(der)
+
+    def _first_max(self, T: float, grid: FloatArray, G: FloatArray,
+                   dG: FloatArray) -> tuple[int, float, float, bool]:
+        """Return (index of the first grid point past the max, m*, G(m*), capped)."""
+        falling = np.nonzero(dG[1:] <= 0.0)[0]
+        if falling.size == 0:
+            return grid.size, float(grid[-1]), float(G[-1]), True
+        i = int(falling[0]) + 1
+        lo, hi = float(grid[i - 1]), float(grid[i])
+        m_star = _brent_root(lambda m: self._G(m, T)[1], lo, hi, float(dG[i - 1]),
+                             float(dG[i]), 1e-13)
+        return i, m_star, self._G(m_star, T)[0], False
+
+    def reach(self, duration: float) -> Reach:
+        """
+        Return the reach of one swing of duration ``duration`` (cached per duration).
+
+        Parameters
+        ----------
+        duration : float
+            Swing duration T [s].
+
+        Returns
+        -------
+        Reach
+            ``phi_max``: the maximum of ``|phi(T)|`` on the first rising branch, and where.
+
+        """
+        T = _check_duration(duration)
+        hit = self._reach_cache.get(T)
+        if hit is not None:
+            return hit
+        grid, G, dG = self._scan(T)
+        _, m_star, g_star, capped = self._first_max(T, grid, G, dG)
+        out = Reach(duration=T, phi_max=g_star, theta_m=m_star, capped=capped)
+        if len(self._reach_cache) > 256:
+            self._reach_cache.clear()
+        self._reach_cache[T] = out
+        return out
+
+    def shortest_duration(self, phi_des: float) -> float:
+        """
+        Return the shortest duration whose reach covers ``|phi_des|`` (one swing) [s].
+
+        Parameters
+        ----------
+        phi_des : float
+            Fibre displacement [rad or m].
+
+        Returns
+        -------
+        float
+            ``T_min`` with ``phi_max(T_min) = |phi_des|`` (to 1e-9 relative).
+
+        """
+        y = abs(_check_finite('phi_des', phi_des))
+        if y == 0.0:
+            return 0.0
+        lo = 0.5
+        while self.reach(lo).phi_max >= y:
+            lo *= 0.5
+            if lo < 1e-6:
+                return lo
+        hi = 2.0 * lo
+        while self.reach(hi).phi_max < y:
+            lo, hi = hi, 2.0 * hi
+            if hi > 1e6:
+                raise UnreachableError(f'phi_des = {phi_des:.6g} is out of reach for any '
+                                       f'duration below 1e6 s')
+
+        def excess(logt: float) -> float:
+            return math.log(self.reach(math.exp(logt)).phi_max / y)
+
+        llo, lhi = math.log(lo), math.log(hi)
+        root = _brent_root(excess, llo, lhi, excess(llo), excess(lhi), 1e-10)
+        self._reach_cache.clear()  # the search filled it with one-off durations
+        return math.exp(root) * (1.0 + 1e-9)
+
+    # -- planning ------------------------------------------------------------------------
+    def solve_amplitude(self, phi_des: float, duration: float) -> float:
+        """
+        Return the signed amplitude ``theta_m`` with ``phi(T) = phi_des`` on the first branch.
+
+        Parameters
+        ----------
+        phi_des : float
+            Fibre displacement [rad or m].
+        duration : float
+            Swing duration T [s].
+
+        Returns
+        -------
+        float
+            ``theta_m`` [rad], ``|phi(T) - phi_des| <= 1e-12 max(1, |phi_des|)``.
+
+        Raises
+        ------
+        UnreachableError
+            ``|phi_des|`` exceeds the reach of a swing of this duration; the message states
+            the reach and the shortest feasible duration.
+        ConvergenceError
+            The polishing iteration failed (not observed).
+
+        """
+        phi_des = _check_finite('phi_des', phi_des)
+        T = _check_duration(duration)
+        if phi_des == 0.0:
+            return 0.0
+        out_sign = math.copysign(1.0, phi_des) * self._sign_a
+        y = abs(phi_des)
+        grid, G, dG = self._scan(T)
+        falling = np.nonzero(dG[1:] <= 0.0)[0]
+        i_max = int(falling[0]) + 1 if falling.size else grid.size
+        above = np.nonzero(G[:i_max] >= y)[0]
+        if above.size:
+            j = int(above[0])
+            lo, hi, g_lo, g_hi = float(grid[j - 1]), float(grid[j]), float(G[j - 1]), \
+                float(G[j])
+        else:
+            # The root, if any, lies between the last rising grid point and the first maximum.
+            _, m_star, g_star, _ = self._first_max(T, grid, G, dG)
+            if y > g_star * (1.0 + 1e-12):
+                self._raise_unreachable(phi_des, T, g_star)
+            k = i_max - 1
+            lo, hi, g_lo, g_hi = float(grid[k]), m_star, float(G[k]), g_star
+            if y >= g_hi:
+                return out_sign * hi
+
+        def residual(m: float) -> tuple[float, float]:
+            val, der = self._G(m, T)
+            return val - y, der
+
+        m = _newton_bracketed(residual, lo, hi, g_lo - y, g_hi - y, 1e-12 * max(1.0, y))
+        return out_sign * m
+
+    def _raise_unreachable(self, phi_des: float, T: float, g_star: float) -> None:
+        t_min = self.shortest_duration(phi_des)
+        raise UnreachableError(
+            f'{self.system.name}: |phi_des| = {abs(phi_des):.6g} {self.system.fibre_unit} is '
+            f'beyond the reach phi_max = {g_star:.6g} {self.system.fibre_unit} of one swing of '
+            f'T = {T:.6g} s; the shortest feasible duration is T = {t_min:.6g} s (or split '
+            f'the move into several swings)')
+
+    def plan(self, phi_des: float, duration: float) -> RestToRestPlan:
+        """
+        Plan one rest-to-rest swing ``phi: 0 -> phi_des`` in ``duration`` seconds.
+
+        Parameters
+        ----------
+        phi_des : float
+            Fibre displacement [rad for the hoop/ballbot, m for the cart-pole]. The robot's
+            travel is ``R phi_des`` (THESIS_NOTES Sec. 1.5).
+        duration : float
+            Swing duration T [s].
+
+        Returns
+        -------
+        RestToRestPlan
+            With ``theta_m``, ``cost`` and a vectorised ``sample(t)``.
+
+        Raises
+        ------
+        UnreachableError
+            Beyond the reach (the message gives the reach and the shortest duration).
+        InvalidInputError
+            Non-finite ``phi_des`` or a non-positive duration.
+
+        """
+        T = _check_duration(duration)
+        phi_des = _check_finite('phi_des', phi_des)
+        m = self.solve_amplitude(phi_des, T)
+        return self._build(phi_des, T, m)
+
+    def _build(self, phi_des: float, T: float, m: float) -> RestToRestPlan:
+        sysm = self.system
+        # phi(T) (half-node formula) and phi_dot(T) on the full symmetric node set (a check).
+        phi_end = float(self._phase(np.array(m), T)[0])
+        F_full = sysm.fibre_acceleration(m * _F0, m * _F1 / T, m * _F2 / T ** 2)
+        phi_dot_end = float(T * (F_full @ _QW))
+        cost = 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
+        knots, coeffs = _dense_grid(sysm, m, T, phi_end)
+        return RestToRestPlan(system=sysm, phi_des=phi_des, duration=T, theta_m=m, cost=cost,
+                              phi_end=phi_end, phi_dot_end=phi_dot_end, _knots=knots,
+                              _coeffs=coeffs)
+
+    def linear_plan_amplitude(self, phi_des: float, duration: float) -> float:
+        """Return the linear closed-form amplitude ``7.5132 phi_des / (a T^2)`` (2.34) [rad]."""
+        T = _check_duration(duration)
+        return LINEAR_GAIN * float(phi_des) / (self.system.a * T * T)
+
+    # -- durations from limits -----------------------------------------------------------
+    def _feasible(self, phi: float, T: float, limits: PlanLimits) -> RestToRestPlan | None:
+        try:
+            plan = self.plan(phi, T)
+        except UnreachableError:
+            return None
+        if plan.peak_swing > limits.max_swing_rad:
+            return None
+        if limits.max_torque_nm > 0.0 or limits.max_speed_mps > 0.0:
+            peak_input, peak_speed = plan.peaks()
+            if limits.max_torque_nm > 0.0 and peak_input > limits.max_torque_nm:
+                return None
+            if limits.max_speed_mps > 0.0 and peak_speed > limits.max_speed_mps:
+                return None
+        return plan
+
+    def _reachable_quick(self, phi: float, T: float) -> bool:
+        return abs(phi) <= self.reach(T).phi_max
+
+    def _shortest_feasible(self, phi: float, limits: PlanLimits,
+                           t_max: float) -> RestToRestPlan | None:
+        """Shortest-duration feasible swing for ``phi`` with ``T <= t_max`` (inf: none)."""
+        lo = limits.min_duration_s
+        best = self._feasible(phi, lo, limits)
+        if best is not None:
+            return best
+        hi = lo
+        plan_hi = None
+        while plan_hi is None:
+            hi = min(2.0 * hi, t_max)
+            plan_hi = self._feasible(phi, hi, limits)
+            if plan_hi is None:
+                if hi >= t_max:
+                    return None
+                lo = hi
+        # Bisection: lo infeasible, hi feasible (feasibility is monotone in T for these
+        # limits: swing, input and speed all shrink as the swing slows down).
+        while hi - lo > limits.duration_resolution_s:
+            mid = 0.5 * (lo + hi)
+            plan_mid = self._feasible(phi, mid, limits)
+            if plan_mid is None:
+                lo = mid
+            else:
+                hi, plan_hi = mid, plan_mid
+        return plan_hi
+
+    def plan_with_limits(self, phi_des: float, limits: PlanLimits) -> list[RestToRestPlan]:
+        """
+        Plan ``phi: 0 -> phi_des`` as the fewest, shortest rest-to-rest swings within limits.
+
+        One swing of the shortest duration that respects ``limits`` when possible; with
+        ``max_duration_s`` set (or ``fixed_duration_s``) and one swing unable to fit, the move
+        is split into ``n`` equal swings of ``phi_des / n`` (the smallest such ``n``), each of
+        the shortest admissible duration. Chain them by offsetting ``phi`` by the swings done.
+
+        Parameters
+        ----------
+        phi_des : float
+            Fibre displacement [rad or m].
+        limits : PlanLimits
+            The limits.
+
+        Returns
+        -------
+        list of RestToRestPlan
+            ``n >= 1`` identical swings; a zero move gives one rest swing of
+            ``min_duration_s`` (or ``fixed_duration_s``).
+
+        Raises
+        ------
+        UnreachableError
+            When even ``max_swings`` swings cannot respect the limits, or the limits cannot be
+            met by one swing of any duration (e.g. a swing limit far below need at any T).
+
+        """
+        phi_des = _check_finite('phi_des', phi_des)
+        if not isinstance(limits, PlanLimits):
+            raise InvalidInputError(f'limits must be a PlanLimits, got {type(limits)}')
+        fixed = limits.fixed_duration_s
+        if phi_des == 0.0:
+            T0 = fixed if fixed > 0.0 else limits.min_duration_s
+            return [self._build(0.0, T0, 0.0)]
+        t_max = limits.max_duration_s if limits.max_duration_s > 0.0 else math.inf
+        for n in range(1, limits.max_swings + 1):
+            phi = phi_des / n
+            if fixed > 0.0:
+                plan = self._feasible(phi, fixed, limits)
+            else:
+                plan = self._shortest_feasible(phi, limits, t_max)
+            if plan is not None:
+                return [plan] * n
+            if fixed <= 0.0 and not math.isfinite(t_max):
+                break
+        what = (f'fixed duration {fixed:.6g} s' if fixed > 0.0
+                else f'maximum duration {t_max:.6g} s' if math.isfinite(t_max)
+                else 'any duration')
+        raise UnreachableError(
+            f'{self.system.name}: phi_des = {phi_des:.6g} {self.system.fibre_unit} cannot be '
+            f'planned within {limits.max_swings} swing(s) of {what} under the limits '
+            f'(swing <= {limits.max_swing_rad:.6g} rad, input <= {limits.max_torque_nm:.6g}, '
+            f'speed <= {limits.max_speed_mps:.6g} m/s; 0 = none); one swing of T = '
+            f'{self.shortest_duration(phi_des):.6g} s would reach it')
+
+
+def _dense_grid(system: BaseFibreSystem, m: float, T: float,
+                phi_end: float) -> tuple[FloatArray, FloatArray]:
+    """Knots and septic Hermite coefficients of phi on ``_N_PANELS`` uniform panels."""
+    n = _N_PANELS
+    h = T / n
+    knots = np.linspace(0.0, T, n + 1)
+    gx, gw = _gauss(_N_PANEL_QUAD)
+    tq = (knots[:-1, None] + h * gx[None, :])          # (n, q)
+    s0, s1, s2, _ = swing_shape(tq / T)
+    F = system.fibre_acceleration(m * s0, m * s1 / T, m * s2 / T ** 2)
+    dphi = h * (F @ gw)                                 # int over the panel of F
+    dmom = h * h * (F @ (gw * (1.0 - gx)))             # int (t_{k+1} - tau) F dtau
+    phi_dot = np.concatenate([[0.0], np.cumsum(dphi)])
+    phi = np.zeros(n + 1)
+    phi[1:] = np.cumsum(phi_dot[:-1] * h + dmom)
+    # phi_ddot = F and phi_dddot = dF/dt at the knots (analytic).
+    k0, k1, k2, k3 = swing_shape(knots / T)
+    th, thd, u, ud = m * k0, m * k1 / T, m * k2 / T ** 2, m * k3 / T ** 3
+    f0, f1 = system.fibre_terms(th, thd)
+    f0_th, f0_thd, f1_th = system.fibre_terms_partials(th, thd)
+    phi_dd = f0 + f1 * u
+    phi_ddd = (f0_th + f1_th * u) * thd + f0_thd * u + f1 * ud
+    # Exact symmetric end values: the quadrature sums are accurate to ~1e-14; pin the end.
+    phi[-1] = phi_end
+    phi_dot[-1] = 0.0 if abs(phi_dot[-1]) < 1e-9 * max(1.0, abs(phi_end)) else phi_dot[-1]
+    y = np.stack([phi[:-1], h * phi_dot[:-1], h ** 2 * phi_dd[:-1], h ** 3 * phi_ddd[:-1],
+                  phi[1:], h * phi_dot[1:], h ** 2 * phi_dd[1:], h ** 3 * phi_ddd[1:]], axis=1)
+    coeffs = y @ _HERMITE.T
+    return knots, coeffs
+
+
+def _check_duration(duration: float) -> float:
+    T = float(duration)
+    if not (math.isfinite(T) and T > 0.0):
+        raise InvalidInputError(f'duration must be a positive finite number of seconds, got '
+                                f'{duration!r}')
+    return T
+
+
+def _check_finite(name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise InvalidInputError(f'{name} must be finite, got {value!r}')
+    return v
+
+
+def _brent_root(fun: Callable[[float], float], lo: float, hi: float, f_lo: float, f_hi: float,
+                xtol: float) -> float:
+    """Brent's method on a sign-changing bracket (scipy's brentq, with known end values)."""
+    from scipy.optimize import brentq
+    if f_lo == 0.0:
+        return lo
+    if f_hi == 0.0:
+        return hi
+    if f_lo * f_hi > 0.0:
+        raise ConvergenceError(f'root bracket [{lo:.6g}, {hi:.6g}] does not change sign')
+    return float(brentq(fun, lo, hi, xtol=xtol, rtol=4.0 * np.finfo(float).eps, maxiter=200))
+
+
+def _newton_bracketed(fun: Callable[[float], tuple[float, float]], lo: float, hi: float,
+                      r_lo: float, r_hi: float, ftol: float) -> float:
+    """Safeguarded Newton (rtsafe) for an increasing residual with ``r_lo < 0 <= r_hi``."""
+    if r_hi == 0.0:
+        return hi
+    # Start from the secant point of the bracket.
+    x = lo - r_lo * (hi - lo) / (r_hi - r_lo)
+    for _ in range(60):
+        r, d = fun(x)
+        if abs(r) <= ftol:
+            return x
+        if r < 0.0:
+            lo = x
+        else:
+            hi = x
+        step_ok = d > 0.0
+        x_new = x - r / d if step_ok else 0.5 * (lo + hi)
+        if not (lo < x_new < hi):
+            x_new = 0.5 * (lo + hi)
+        if abs(x_new - x) <= 1e-15 * max(1.0, abs(x)):
+            return x_new
+        x = x_new
+    raise ConvergenceError(f'theta_m iteration did not converge in [{lo:.6g}, {hi:.6g}]')
