@@ -58,6 +58,7 @@ allocation-free fast path for controllers and plants.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Optional
 
@@ -412,12 +413,30 @@ def _energy_kernel(p: NDArray[np.float64], g: NDArray[np.float64],
 
 # --------------------------------------------------------------------------- python API
 def params_array(params: SphereParams) -> NDArray[np.float64]:
-    """Pack ``params`` for the kernels: (m, R, m_p, l_c, J_t, J_a)."""
+    """Pack ``params`` for the kernels: (m, R, m_p, l_c, J_t, J_a) (a fresh array)."""
     if not isinstance(params, SphereParams):
         raise InvalidInputError(f'params must be a SphereParams, got {type(params).__name__}')
-    return np.array([params.shell_mass, params.shell_radius, params.pendulum_mass,
-                     params.pendulum_com, params.pendulum_inertia_transverse,
-                     params.pendulum_inertia_axial], dtype=float)
+    return _params_array_cached(params).copy()
+
+
+def _checked_params(params: SphereParams) -> NDArray[np.float64]:
+    if not isinstance(params, SphereParams):
+        raise InvalidInputError(f'params must be a SphereParams, got {type(params).__name__}')
+    return _params_array_cached(params)
+
+
+@functools.lru_cache(maxsize=64)
+def _params_array_cached(params: SphereParams) -> NDArray[np.float64]:
+    arr = np.array([params.shell_mass, params.shell_radius, params.pendulum_mass,
+                    params.pendulum_com, params.pendulum_inertia_transverse,
+                    params.pendulum_inertia_axial], dtype=float)
+    return arr
+
+
+@functools.lru_cache(maxsize=64)
+def _perturbation_array_cached(perturbations: Perturbations) -> NDArray[np.float64]:
+    arr = perturbations.as_array()
+    return arr
 
 
 def gravity_of(params: SphereParams, gravity: Optional[ArrayLike] = None,
@@ -488,7 +507,7 @@ def dynamics_blocks(params: SphereParams, x: ArrayLike,
     """
     H = np.empty((5, 5))
     h = np.empty(5)
-    _blocks_kernel(params_array(params), gravity_of(params, gravity), _state(x), H, h)
+    _blocks_kernel(_checked_params(params), gravity_of(params, gravity), _state(x), H, h)
     return H, h
 
 
@@ -523,7 +542,7 @@ def accelerations(params: SphereParams, x: ArrayLike, tau: ArrayLike,
     H = np.empty((5, 5))
     h = np.empty(5)
     acc = np.empty(5)
-    _accel_kernel(params_array(params), gravity_of(params, gravity), pert, _state(x),
+    _accel_kernel(_checked_params(params), gravity_of(params, gravity), pert, _state(x),
                   _vector('tau', tau, 2), 0.0, H, h, acc)
     return acc
 
@@ -559,13 +578,19 @@ def state_derivative(x: ArrayLike, tau: ArrayLike, params: SphereParams,
         Wrong shapes or non-finite values.
 
     """
-    pert = _NO_PERTURBATION if perturbations is None else perturbations.as_array()
+    if perturbations is None:
+        pert = _NO_PERTURBATION
+    elif isinstance(perturbations, Perturbations):
+        pert = _perturbation_array_cached(perturbations)
+    else:
+        raise InvalidInputError('perturbations must be a Perturbations or None, got '
+                                f'{type(perturbations).__name__}')
     H = np.empty((5, 5))
     h = np.empty(5)
     acc = np.empty(5)
     xdot = np.empty(STATE_SIZE)
-    _rhs_kernel(params_array(params), gravity_of(params, None, perturbations), pert, _state(x),
-                _vector('tau', tau, 2), float(t), H, h, acc, xdot)
+    _rhs_kernel(_checked_params(params), gravity_of(params, None, perturbations), pert,
+                _state(x), _vector('tau', tau, 2), float(t), H, h, acc, xdot)
     return xdot
 
 
@@ -590,7 +615,8 @@ def energy(params: SphereParams, x: ArrayLike, gravity: Optional[ArrayLike] = No
     float
 
     """
-    return float(_energy_kernel(params_array(params), gravity_of(params, gravity), _state(x)))
+    return float(_energy_kernel(_checked_params(params), gravity_of(params, gravity),
+                                _state(x)))
 
 
 def power(x: ArrayLike, tau: ArrayLike, tau_ext: Optional[ArrayLike] = None) -> float:
