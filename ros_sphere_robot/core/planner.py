@@ -49,6 +49,7 @@ from typing import Callable
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
 
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -68,9 +69,7 @@ SWING_PEAK = 0.5 * (1.0 - 1.0 / math.sqrt(5.0))
 
 _S = _SHAPE_SCALE * npoly.polymul(npoly.polymul([0.0, 0.0, 1.0], [1.0, -2.0, 1.0]),
                                   [1.0, -2.0])
-_S1 = npoly.polyder(_S)
 _S2 = npoly.polyder(_S, 2)
-_S3 = npoly.polyder(_S, 3)
 _S2_SQUARED_INTEGRAL = float(npoly.polyval(1.0, npoly.polyint(npoly.polymul(_S2, _S2))))
 
 _N_QUAD = 96          # Gauss-Legendre nodes on [0, 1] for phi(T) (converged to ~1e-13)
@@ -98,8 +97,13 @@ def swing_shape(x: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, Float
 
     """
     xx = np.asarray(x, dtype=float)
-    return (npoly.polyval(xx, _S), npoly.polyval(xx, _S1), npoly.polyval(xx, _S2),
-            npoly.polyval(xx, _S3))
+    # Factored with y = x (1 - x) and z = 1 - 2 x (y' = z, z' = -2): exact zeros at the ends.
+    y = xx * (1.0 - xx)
+    z = 1.0 - 2.0 * xx
+    z2 = z * z
+    c = _SHAPE_SCALE
+    return (c * y * y * z, c * y * (2.0 * z2 - 2.0 * y), c * z * (2.0 * z2 - 12.0 * y),
+            c * (24.0 * y - 24.0 * z2))
 
 
 def _gauss(n: int) -> tuple[FloatArray, FloatArray]:
@@ -700,16 +704,40 @@ class GeometricPhasePlanner:
             T0 = fixed if fixed > 0.0 else limits.min_duration_s
             return [self._build(0.0, T0, 0.0)]
         t_max = limits.max_duration_s if limits.max_duration_s > 0.0 else math.inf
-        for n in range(1, limits.max_swings + 1):
-            phi = phi_des / n
-            if fixed > 0.0:
-                plan = self._feasible(phi, fixed, limits)
-            else:
-                plan = self._shortest_feasible(phi, limits, t_max)
+        if fixed <= 0.0 and not math.isfinite(t_max):
+            plan = self._shortest_feasible(phi_des, limits, t_max)
             if plan is not None:
-                return [plan] * n
-            if fixed <= 0.0 and not math.isfinite(t_max):
-                break
+                return [plan]
+        else:
+            # Smallest swing count n whose swings phi_des / n fit at the longest admissible
+            # duration (feasibility is monotone in n), by doubling then bisection.
+            t_check = fixed if fixed > 0.0 else t_max
+            n_max = limits.max_swings
+
+            def fits(n: int) -> RestToRestPlan | None:
+                return self._feasible(phi_des / n, t_check, limits)
+
+            first = fits(1)
+            n_ok: int | None = 1 if first is not None else None
+            if n_ok is None:
+                lo_n, hi_n = 1, 2
+                while hi_n <= n_max and fits(hi_n) is None:
+                    lo_n, hi_n = hi_n, 2 * hi_n
+                hi_n = min(hi_n, n_max)
+                if hi_n > lo_n and fits(hi_n) is not None:
+                    while hi_n - lo_n > 1:
+                        mid = (lo_n + hi_n) // 2
+                        if fits(mid) is None:
+                            lo_n = mid
+                        else:
+                            hi_n = mid
+                    n_ok = hi_n
+            if n_ok is not None:
+                phi = phi_des / n_ok
+                plan = (self._feasible(phi, fixed, limits) if fixed > 0.0
+                        else self._shortest_feasible(phi, limits, t_max))
+                if plan is not None:
+                    return [plan] * n_ok
         what = (f'fixed duration {fixed:.6g} s' if fixed > 0.0
                 else f'maximum duration {t_max:.6g} s' if math.isfinite(t_max)
                 else 'any duration')
@@ -770,7 +798,6 @@ def _check_finite(name: str, value: float) -> float:
 def _brent_root(fun: Callable[[float], float], lo: float, hi: float, f_lo: float, f_hi: float,
                 xtol: float) -> float:
     """Brent's method on a sign-changing bracket (scipy's brentq, with known end values)."""
-    from scipy.optimize import brentq
     if f_lo == 0.0:
         return lo
     if f_hi == 0.0:

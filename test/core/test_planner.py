@@ -1,0 +1,269 @@
+"""Geometric-phase planner: accuracy, linear limit, reach, first branch, sampling, limits."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from ros_sphere_robot.core.errors import InvalidInputError, UnreachableError
+from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.core.planner import (GeometricPhasePlanner, LINEAR_GAIN, PlanLimits,
+                                           swing_shape, SWING_PEAK)
+from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
+
+HOOP = HoopPendulum.from_sphere(SphereParams())
+SYSTEMS = [HOOP, CartPole(), PlanarBallbot()]
+IDS = [s.name for s in SYSTEMS]
+
+
+def _integrate(plan, t_eval):
+    """Integrate phi_ddot = F(theta(t), ...) independently of the planner's quadrature."""
+    system = plan.system
+
+    def rhs(t, y):
+        th, thd, thdd, _ = plan.base(t)
+        return [y[1], float(system.fibre_acceleration(th, thd, thdd))]
+
+    sol = solve_ivp(rhs, (0.0, plan.duration), [0.0, 0.0], method='DOP853', t_eval=t_eval,
+                    rtol=1e-13, atol=1e-13)
+    assert sol.success
+    return sol.y
+
+
+def test_swing_shape():
+    x = np.linspace(0, 1, 2001)
+    s, s1, s2, _ = swing_shape(x)
+    assert np.max(s) == pytest.approx(1.0, abs=1e-6), 's is normalised to a peak of 1'
+    assert float(swing_shape(SWING_PEAK)[1]) == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(s, -s[::-1], atol=1e-14, err_msg='s is odd about x = 1/2')
+    # s = B_ddot(4, 4, x) T^2 / LINEAR_GAIN with B_ddot (2.36) = 420 x^2 (1-x)^2 (1-2x) / T^2.
+    np.testing.assert_allclose(LINEAR_GAIN * s, 420 * x**2 * (1 - x)**2 * (1 - 2 * x),
+                               atol=1e-12)
+    assert LINEAR_GAIN == pytest.approx(7.5132, abs=1e-4)
+    assert s[0] == s1[0] == 0.0 and s2[0] != 0.0, 'theta_ddot jumps at the start (u(0) != 0)'
+
+
+@pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
+@pytest.mark.parametrize('duration', [0.5, 1.0, 2.0])
+def test_phi_end_and_rest_over_a_grid_inside_the_reach(system, duration):
+    planner = GeometricPhasePlanner(system)
+    reach = planner.reach(duration).phi_max
+    for frac in (-0.95, -0.4, 0.02, 0.3, 0.7, 0.999):
+        phi_des = frac * reach
+        plan = planner.plan(phi_des, duration)
+        assert abs(plan.phi_end - phi_des) <= 1e-9 * max(1.0, abs(phi_des)), 'phi(T) by quad'
+        assert abs(plan.phi_dot_end) <= 1e-9 * max(1.0, abs(phi_des)), 'phi_dot(T) = 0'
+        phi, phi_dot = _integrate(plan, [duration])
+        assert abs(phi[-1] - phi_des) <= 1e-9 * max(1.0, abs(phi_des)), (
+            f'{system.name}: independent ODE gives phi(T) - phi_des = {phi[-1] - phi_des:.2e}')
+        assert abs(phi_dot[-1]) <= 1e-9 * max(1.0, abs(phi_des)), 'ends at rest'
+
+
+@pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
+def test_small_moves_equal_the_linear_closed_form(system):
+    """(2.33)-(2.34): theta = (phi_des/a) B_ddot, phi = phi_des B + (b/a) phi_des B_ddot."""
+    planner = GeometricPhasePlanner(system)
+    T = 1.0
+    phi_des = 1e-4 * planner.reach(T).phi_max
+    plan = planner.plan(phi_des, T)
+    theta_lin = planner.linear_plan_amplitude(phi_des, T)
+    assert plan.theta_m == pytest.approx(theta_lin, rel=1e-6), 'theta_m -> 7.5132 phi/(a T^2)'
+    t = np.linspace(0.0, T, 101)
+    x = t / T
+    B = x**4 * (20 * x**3 - 70 * x**2 + 84 * x - 35) * -1.0
+    B_ddot = 420 * x**2 * (1 - x)**2 * (1 - 2 * x) / T**2
+    smp = plan.sample(t)
+    np.testing.assert_allclose(smp.theta, phi_des / system.a * B_ddot, rtol=0,
+                               atol=1e-6 * abs(plan.theta_m), err_msg='(2.34)')
+    np.testing.assert_allclose(smp.phi, phi_des * B + system.b / system.a * B_ddot * phi_des,
+                               rtol=0, atol=1e-6 * abs(phi_des), err_msg='(2.33)')
+    j_lin = 50400 * phi_des**2 / (system.a**2 * T**7)
+    assert plan.cost == pytest.approx(j_lin, rel=1e-6), 'J_lin = 50400 phi^2 / (a^2 T^7)'
+
+
+def test_hoop_reach_matches_the_notes():
+    planner = GeometricPhasePlanner(HOOP)
+    for T, expected in ((0.5, 0.97), (1.0, 3.29), (2.0, 13.07), (4.0, 52.2)):
+        reach = planner.reach(T)
+        assert reach.phi_max == pytest.approx(expected, rel=5e-3), f'phi_max({T} s)'
+        assert not reach.capped, 'the hoop reach is a true maximum (pendulum past ~100 deg)'
+        assert 1.7 < reach.theta_m < 3.1
+    assert planner.reach(8.0).phi_max / 64.0 == pytest.approx(3.26, rel=1e-2), '~3.26 T^2'
+
+
+@pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
+def test_root_is_on_the_first_rising_branch(system):
+    planner = GeometricPhasePlanner(system)
+    T = 1.0
+    reach = planner.reach(T)
+    for frac in (0.5, 0.9, 0.999):
+        phi_des = frac * reach.phi_max
+        m = planner.solve_amplitude(phi_des, T)
+        assert abs(m) <= reach.theta_m + 1e-12, 'the smallest amplitude reaching phi_des'
+        phases = planner.phase(np.linspace(0.0, m, 400), T)
+        assert np.all(np.diff(phases) > 0) if phi_des > 0 else np.all(np.diff(phases) < 0), (
+            '|phi(T)| rises monotonically from 0 up to the chosen amplitude')
+    # Beyond the first maximum the hoop curve falls: the second (falling-branch) root exists
+    # but must not be returned.
+    if not reach.capped:
+        m_far = reach.theta_m + 0.3
+        phi_far = float(planner.phase(math.copysign(m_far, planner.phase(reach.theta_m, T)
+                                                    * system.a), T))
+        assert abs(phi_far) < reach.phi_max
+        m = planner.solve_amplitude(phi_far, T)
+        assert abs(m) < reach.theta_m, 'first branch, not the falling one'
+
+
+@pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
+def test_phi_dot_end_vanishes_for_any_amplitude(system):
+    """Parity: F odd in (theta, u), even in theta_dot, s odd about T/2 => phi_dot(T) = 0."""
+    planner = GeometricPhasePlanner(system)
+    rng = np.random.default_rng(4)
+    for m in rng.uniform(-planner.amplitude_cap, planner.amplitude_cap, 5):
+        plan = planner._build(0.0, 0.8, float(m))
+        assert abs(plan.phi_dot_end) < 1e-10 * max(1.0, abs(plan.phi_end))
+
+
+def test_beyond_reach_error_states_reach_and_shortest_duration():
+    planner = GeometricPhasePlanner(HOOP)
+    with pytest.raises(UnreachableError) as info:
+        planner.plan(5.0, 1.0)
+    msg = str(info.value)
+    t_min = planner.shortest_duration(5.0)
+    assert '3.29' in msg, f'the message states the reach: {msg}'
+    assert f'{t_min:.6g}' in msg, f'the message states the shortest duration: {msg}'
+    assert planner.reach(t_min).phi_max == pytest.approx(5.0, rel=1e-8)
+    plan = planner.plan(5.0, t_min)
+    assert plan.phi_end == pytest.approx(5.0, abs=1e-9)
+    with pytest.raises(UnreachableError):
+        planner.plan(5.0, 0.99 * t_min)
+    assert isinstance(info.value, ValueError), 'UnreachableError is a ValueError'
+
+
+@pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
+def test_sample_is_accurate_vectorised_and_at_rest_outside(system):
+    planner = GeometricPhasePlanner(system)
+    T = 1.3
+    plan = planner.plan(-0.8 * planner.reach(T).phi_max, T)
+    rng = np.random.default_rng(5)
+    t = np.sort(rng.uniform(0.0, T, 60))
+    phi, phi_dot = _integrate(plan, t)
+    smp = plan.sample(t)
+    scale = max(1.0, abs(plan.phi_des))
+    np.testing.assert_allclose(smp.phi, phi, rtol=0, atol=1e-9 * scale,
+                               err_msg='interpolated phi(t) against an independent ODE')
+    np.testing.assert_allclose(smp.phi_dot, phi_dot, rtol=0, atol=1e-9 * scale / T)
+    np.testing.assert_allclose(
+        smp.phi_ddot, system.fibre_acceleration(smp.theta, smp.theta_dot, smp.theta_ddot),
+        rtol=1e-14, atol=1e-12)
+    grid = plan.sample(np.array([[0.2, 0.4], [0.6, 0.8]]))
+    assert grid.phi.shape == (2, 2), 'sample keeps the shape of t'
+    outside = plan.sample(np.array([-1.0, -1e-9, T + 1e-9, T + 5.0]))
+    np.testing.assert_array_equal(outside.theta, 0.0)
+    np.testing.assert_array_equal(outside.theta_dot, 0.0)
+    np.testing.assert_array_equal(outside.theta_ddot, 0.0)
+    np.testing.assert_array_equal(outside.phi_dot, 0.0)
+    np.testing.assert_array_equal(outside.physical_input, 0.0)
+    np.testing.assert_allclose(outside.phi, [0, 0, plan.phi_des, plan.phi_des], atol=1e-9)
+    with pytest.raises(InvalidInputError):
+        plan.sample(np.array([0.1, np.nan]))
+
+
+@pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
+def test_cost_is_half_the_integral_of_u_squared(system):
+    planner = GeometricPhasePlanner(system)
+    plan = planner.plan(0.5 * planner.reach(1.0).phi_max, 1.0)
+    x, w = np.polynomial.legendre.leggauss(40)
+    t = 0.5 * (x + 1.0)
+    u = plan.sample(t).theta_ddot
+    assert plan.cost == pytest.approx(0.5 * np.sum(0.5 * w * u**2), rel=1e-12), '(2.30)'
+
+
+def test_input_validation():
+    planner = GeometricPhasePlanner(HOOP)
+    for bad in ((math.nan, 1.0), (1.0, 0.0), (1.0, -1.0), (1.0, math.inf)):
+        with pytest.raises(InvalidInputError):
+            planner.plan(*bad)
+    with pytest.raises(InvalidInputError):
+        GeometricPhasePlanner(CartPole(), amplitude_cap=2.0)
+    zero = planner.plan(0.0, 1.0)
+    assert zero.theta_m == 0.0 and zero.cost == 0.0
+    np.testing.assert_array_equal(zero.sample(np.linspace(0, 1, 5)).phi, 0.0)
+
+
+# -- durations from limits -------------------------------------------------------------------
+def _check_respects(plans, limits, phi_des):
+    assert sum(p.phi_des for p in plans) == pytest.approx(phi_des, rel=1e-12)
+    for p in plans:
+        peak_input, peak_speed = p.peaks()
+        assert p.peak_swing <= limits.max_swing_rad + 1e-12, 'swing limit'
+        if limits.max_torque_nm:
+            assert peak_input <= limits.max_torque_nm * (1 + 1e-12), 'torque limit'
+        if limits.max_speed_mps:
+            assert peak_speed <= limits.max_speed_mps * (1 + 1e-12), 'speed limit'
+        if limits.max_duration_s:
+            assert p.duration <= limits.max_duration_s + 1e-12, 'duration limit'
+        assert abs(p.phi_end - p.phi_des) < 1e-9
+
+
+@pytest.mark.parametrize('limits', [
+    PlanLimits(),
+    PlanLimits(max_swing_rad=0.6),
+    PlanLimits(max_torque_nm=0.3),
+    PlanLimits(max_speed_mps=0.5),
+    PlanLimits(max_swing_rad=1.5, max_torque_nm=0.5, max_speed_mps=1.0),
+], ids=['default', 'swing', 'torque', 'speed', 'all'])
+def test_chosen_duration_is_the_shortest_that_respects_the_limits(limits):
+    planner = GeometricPhasePlanner(HOOP)
+    phi_des = 12.0  # 1.2 m of travel
+    plans = planner.plan_with_limits(phi_des, limits)
+    assert len(plans) == 1, 'no maximum duration: one swing'
+    _check_respects(plans, limits, phi_des)
+    # A swing shorter by two resolution steps violates a limit (or is out of reach).
+    shorter = plans[0].duration - 2 * limits.duration_resolution_s
+    try:
+        plan = planner.plan(phi_des, shorter)
+    except UnreachableError:
+        return
+    peak_input, peak_speed = plan.peaks()
+    violated = (plan.peak_swing > limits.max_swing_rad
+                or (limits.max_torque_nm and peak_input > limits.max_torque_nm)
+                or (limits.max_speed_mps and peak_speed > limits.max_speed_mps))
+    assert violated, f'T = {shorter:.4f} s would also respect the limits: not the shortest'
+
+
+def test_splitting_into_several_swings_when_a_maximum_duration_is_set():
+    planner = GeometricPhasePlanner(HOOP)
+    limits = PlanLimits(max_duration_s=1.0, max_swing_rad=1.2)
+    plans = planner.plan_with_limits(20.0, limits)
+    n = len(plans)
+    assert n > 1, 'one swing of <= 1 s cannot travel 2 m'
+    _check_respects(plans, limits, 20.0)
+    assert planner.plan_with_limits(20.0 / n, limits)[0].duration == pytest.approx(
+        plans[0].duration)
+    # n is the smallest count: n - 1 swings cannot fit in 1 s within the swing limit.
+    fewer = PlanLimits(max_duration_s=1.0, max_swing_rad=1.2, max_swings=n - 1)
+    with pytest.raises(UnreachableError, match='swing'):
+        planner.plan_with_limits(20.0, fewer)
+
+
+def test_fixed_duration_stays_possible():
+    planner = GeometricPhasePlanner(HOOP)
+    plans = planner.plan_with_limits(-2.0, PlanLimits(fixed_duration_s=1.5))
+    assert len(plans) == 1 and plans[0].duration == 1.5
+    assert plans[0].phi_end == pytest.approx(-2.0, abs=1e-9)
+    split = planner.plan_with_limits(8.0, PlanLimits(fixed_duration_s=1.0, max_swing_rad=3.0))
+    assert len(split) == 3 and all(p.duration == 1.0 for p in split), (
+        'beyond the 3.29 rad reach of 1 s: three swings of 8/3 rad')
+    rest = planner.plan_with_limits(0.0, PlanLimits())
+    assert len(rest) == 1 and rest[0].theta_m == 0.0
+
+
+@pytest.mark.parametrize('system', [CartPole(), PlanarBallbot()], ids=['cart-pole', 'ballbot'])
+def test_limits_on_the_other_systems(system):
+    planner = GeometricPhasePlanner(system)
+    limits = PlanLimits(max_swing_rad=0.5, max_torque_nm=5.0 if system.input_unit == 'N'
+                        else 20.0)
+    plans = planner.plan_with_limits(1.0, limits)
+    _check_respects(plans, limits, 1.0)
