@@ -49,11 +49,11 @@ from typing import Callable
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.reduced import BaseFibreSystem
+from scipy.optimize import brentq
 
 __all__ = ['GeometricPhasePlanner', 'RestToRestPlan', 'PlanSample', 'PlanLimits', 'Reach',
            'swing_shape', 'LINEAR_GAIN', 'SWING_PEAK']

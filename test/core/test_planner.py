@@ -4,13 +4,13 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from ros_sphere_robot.core.errors import InvalidInputError, UnreachableError
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.planner import (GeometricPhasePlanner, LINEAR_GAIN, PlanLimits,
-                                           swing_shape, SWING_PEAK)
+                                           SWING_PEAK, swing_shape)
 from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
+from scipy.integrate import solve_ivp
 
 HOOP = HoopPendulum.from_sphere(SphereParams())
 SYSTEMS = [HOOP, CartPole(), PlanarBallbot()]

@@ -4,13 +4,13 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.model import OMEGA, POS, Q, QDOT, SphereParams, SphereState
 from ros_sphere_robot.core.planner import GeometricPhasePlanner
 from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
 from ros_sphere_robot.core.simulation import simulate
+from scipy.integrate import solve_ivp
 
 SYSTEMS = [HoopPendulum.from_sphere(SphereParams()), CartPole(), PlanarBallbot()]
 IDS = [s.name for s in SYSTEMS]
