@@ -355,7 +355,8 @@ def simulate(params: SphereParams, x0: Union[SphereState, ArrayLike],
     Raises
     ------
     InvalidInputError
-        Malformed arguments.
+        Malformed arguments, or an initial state beyond the blow-up limits or at the gimbal
+        singularity.
     ParameterError
         Unknown method or bad ``dt``/``substeps``.
     SimulationError
@@ -372,12 +373,15 @@ def simulate(params: SphereParams, x0: Union[SphereState, ArrayLike],
     if not zoh and method == 'rk4':
         raise ParameterError("zoh=False needs an adaptive method; 'rk4' holds the torque")
     x = _as_state(x0)
+    limits = np.array([omega_max, q_dot_max, COS_Q2_MIN])
+    status = _check_state(x, limits[0], limits[1], limits[2])
+    if status != 0:
+        raise InvalidInputError('x0: ' + _status_message(status, t0, limits))
     n = max(1, math.ceil((t_end - t0) / dt - 1e-9))
     times = t0 + dt * np.arange(n + 1, dtype=float)
     times[-1] = t_end
     law = _torque_law(torque)
     model = CompiledDynamics(params, perturbations=perturbations)
-    limits = np.array([omega_max, q_dot_max, COS_Q2_MIN])
     out = np.empty((n + 1, STATE_SIZE))
     out[0] = x
     constant = torque is None or not callable(torque)

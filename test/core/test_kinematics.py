@@ -1,0 +1,114 @@
+"""Tests of the rotation helpers and the contact coordinates (Montana's equations (2.2))."""
+
+import math
+
+import numpy as np
+import pytest
+from ros_sphere_robot.core import kinematics as kin
+from ros_sphere_robot.core.errors import InvalidInputError
+from scipy.spatial.transform import Rotation
+
+
+def random_quat(rng):
+    q = rng.normal(size=4)
+    return q / np.linalg.norm(q)
+
+
+def test_quaternion_matrix_conventions_match_scipy():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        q = random_quat(rng)
+        assert np.allclose(kin.quat_to_matrix(q), Rotation.from_quat(q).as_matrix(), atol=1e-14)
+        back = kin.matrix_to_quat(kin.quat_to_matrix(q))
+        assert np.allclose(back, q if q[3] >= 0 else -q, atol=1e-13)
+        a, b = random_quat(rng), random_quat(rng)
+        assert np.allclose(kin.quat_to_matrix(kin.quat_multiply(a, b)),
+                           kin.quat_to_matrix(a) @ kin.quat_to_matrix(b), atol=1e-14)
+        assert np.allclose(kin.quat_multiply(q, kin.quat_conjugate(q)), [0, 0, 0, 1],
+                           atol=1e-15)
+        rv = rng.normal(size=3)
+        assert np.allclose(kin.quat_to_matrix(kin.quat_from_rotvec(rv)),
+                           Rotation.from_rotvec(rv).as_matrix(), atol=1e-14)
+        rv = rv / np.linalg.norm(rv) * rng.uniform(0, 3.0)
+        assert np.allclose(kin.quat_to_rotvec(kin.quat_from_rotvec(rv)), rv, atol=1e-12)
+    assert np.allclose(kin.quat_from_rotvec(np.zeros(3)), [0, 0, 0, 1])
+    assert np.allclose(kin.rot_z(0.3), Rotation.from_euler('z', 0.3).as_matrix())
+    assert np.allclose(kin.rot_y(0.3), Rotation.from_euler('y', 0.3).as_matrix())
+    assert np.allclose(kin.rot_x(0.3), Rotation.from_euler('x', 0.3).as_matrix())
+
+
+def test_quaternion_rate_is_world_axes_angular_velocity():
+    # R_dot = [omega]x R for omega in floor axes.
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = random_quat(rng)
+        w = rng.normal(size=3)
+        qd = kin.quat_derivative(q, w)
+        eps = 1e-6
+        rdot = (kin.quat_to_matrix(q + eps * qd) - kin.quat_to_matrix(q - eps * qd)) / (2 * eps)
+        skew = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+        assert np.allclose(rdot, skew @ kin.quat_to_matrix(q), atol=1e-8)
+
+
+def test_contact_coordinates_round_trip_and_definition():
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        c = np.array([*rng.normal(size=2), rng.uniform(-3, 3), rng.uniform(-1.4, 1.4),
+                      rng.uniform(-3, 3)])
+        pos, q = kin.contact_to_pose(c)
+        rot = kin.quat_to_matrix(q)
+        assert np.allclose(rot.T, kin.rot_y(c[2]) @ kin.rot_x(c[3]) @ kin.rot_z(c[4]),
+                           atol=1e-13), 'R_shell = (R_y(u_o) R_x(v_o) R_z(psi))^T'
+        assert np.allclose(kin.contact_coordinates(pos, q), c, atol=1e-11)
+        # (2.1): the contact point (floor -R e_z) seen in the shell frame
+        rho = rot.T @ np.array([0.0, 0.0, -1.0])
+        expected = kin.rot_y(c[2]) @ kin.rot_x(c[3]) @ np.array([0.0, 0.0, -1.0])
+        # R_z(psi) leaves e_z fixed, so the contact point on the sphere is R_y(u_o) R_x(v_o)(-e_z)
+        assert np.allclose(rho, expected, atol=1e-13)
+
+
+def test_montana_equations_hold_for_the_quaternion_kinematics():
+    # Differentiate the contact coordinates of the integrated pose (p_dot = R (w_y, -w_x),
+    # quaternion rate from omega) and compare with (2.2) as printed.
+    rng = np.random.default_rng(3)
+    radius = 0.1
+    for _ in range(50):
+        c = np.array([*rng.normal(size=2), rng.uniform(-3, 3), rng.uniform(-1.2, 1.2),
+                      rng.uniform(-3, 3)])
+        pos, q = kin.contact_to_pose(c)
+        w = rng.normal(size=3)
+        pdot = radius * np.array([w[1], -w[0]])
+        qd = kin.quat_derivative(q, w)
+        eps = 1e-6
+        plus = kin.contact_coordinates(pos + eps * pdot, q + eps * qd)
+        minus = kin.contact_coordinates(pos - eps * pdot, q - eps * qd)
+        diff = plus - minus
+        diff[2:] = (diff[2:] + math.pi) % (2 * math.pi) - math.pi
+        rates = diff / (2 * eps)
+        assert np.allclose(rates, kin.montana_rates(c, w, radius), atol=1e-7), (
+            "Montana's equations (2.2) must hold with R_shell = (R_y R_x R_z)^T")
+    with pytest.raises(InvalidInputError, match='singular'):
+        kin.montana_rates([0, 0, 0, math.pi / 2, 0], [1, 0, 0], radius)
+
+
+def test_pendulum_direction_and_gimbal_inverse():
+    rng = np.random.default_rng(4)
+    for _ in range(30):
+        q = np.array([rng.uniform(-3, 3), rng.uniform(-1.5, 1.5)])
+        d = kin.pendulum_direction_shell(q)
+        assert np.allclose(d, kin.rot_y(q[0]) @ kin.rot_x(q[1]) @ [0, 0, -1], atol=1e-15)
+        assert np.allclose(kin.gimbal_from_direction(d), q, atol=1e-10)
+        quat = random_quat(rng)
+        axes = kin.gimbal_axes(quat, q[0])
+        assert abs(axes[:, 0] @ axes[:, 1]) < 1e-14, 'the gimbal axes are orthogonal'
+        assert np.allclose(kin.pendulum_axis(quat, q), kin.quat_to_matrix(quat) @ d)
+    assert np.allclose(kin.centre_velocity([1.0, 2.0, 3.0], 0.1), [0.2, -0.1, 0.0])
+
+
+def test_bad_inputs_raise():
+    with pytest.raises(InvalidInputError, match='quat'):
+        kin.quat_to_matrix([0, 0, 0])
+    with pytest.raises(InvalidInputError, match='non-zero'):
+        kin.quat_to_matrix([0, 0, 0, 0])
+    with pytest.raises(InvalidInputError, match='finite'):
+        kin.quat_derivative([0, 0, 0, 1], [np.nan, 0, 0])
