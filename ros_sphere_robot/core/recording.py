@@ -35,6 +35,7 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass, field
 import datetime as _dt
+import fnmatch
 import json
 import os
 from pathlib import Path
@@ -52,7 +53,8 @@ __all__ = ['BAG_VERSION', 'INFINITE_NS', 'BagError', 'QosProfile', 'TypeLibrary'
            'BagWriterOptions', 'BagWriter', 'TopicInfo', 'BagInfo', 'RawMessage',
            'new_bag_dir', 'resolve_bag_file', 'read_bag_info', 'iter_messages',
            'iter_decoded', 'recover_bag', 'read_metadata_yaml', 'qos_yaml',
-           'parse_qos_yaml', 'PlaybackEvent', 'playback_events']
+           'parse_qos_yaml', 'PlaybackEvent', 'playback_events', 'expand_pattern',
+           'topic_selected', 'full_type_name', 'remap_topic']
 
 BAG_VERSION = 9
 """rosbag2 metadata version written (Jazzy)."""
@@ -1130,3 +1132,69 @@ def playback_events(messages: Iterable[RawMessage], start_ns: int, rate: float =
                 yield PlaybackEvent(due(next_tick), next_tick, None)
                 next_tick += clock_period_ns
         yield PlaybackEvent(due(msg.log_time_ns), msg.log_time_ns, msg)
+
+
+# --------------------------------------------------------------------------- topic selection
+def expand_pattern(pattern: str, namespace: str) -> str:
+    """Return an absolute topic pattern: relative patterns are taken under ``namespace``."""
+    if pattern.startswith('/'):
+        return pattern
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return f'{ns}/{pattern}'
+
+
+def topic_selected(name: str, patterns: Sequence[str], exclude: Sequence[str] = (),
+                   namespace: str = '/') -> bool:
+    """
+    Tell whether a topic is to be recorded.
+
+    Parameters
+    ----------
+    name : str
+        Absolute topic name.
+    patterns : sequence of str
+        ``fnmatch`` patterns (``*`` also matches ``/``); relative ones are under ``namespace``,
+        so ``'*'`` is "every topic of this robot".
+    exclude : sequence of str
+        Patterns that win over ``patterns``.
+    namespace : str
+        The recorder's namespace (``/robot1``).
+
+    Returns
+    -------
+    bool
+
+    """
+    if any(fnmatch.fnmatchcase(name, expand_pattern(p, namespace)) for p in exclude):
+        return False
+    return any(fnmatch.fnmatchcase(name, expand_pattern(p, namespace)) for p in patterns)
+
+
+def remap_topic(name: str, remaps: Mapping[str, str]) -> str:
+    """
+    Apply topic remappings: an exact match first, else the longest namespace prefix.
+
+    Parameters
+    ----------
+    name : str
+        Absolute topic name.
+    remaps : mapping of str to str
+        ``{'/robot1/goal_path': '/robot2/goal_path'}`` renames one topic;
+        ``{'/robot1': '/robot2'}`` moves every topic under ``/robot1``.
+
+    Returns
+    -------
+    str
+        The remapped name (``name`` when nothing matches).
+
+    """
+    if name in remaps:
+        return remaps[name]
+    best = ''
+    for src in remaps:
+        prefix = src.rstrip('/')
+        if prefix and name.startswith(prefix + '/') and len(prefix) > len(best):
+            best = prefix
+    if not best:
+        return name
+    return remaps[best if best in remaps else best + '/'].rstrip('/') + name[len(best):]

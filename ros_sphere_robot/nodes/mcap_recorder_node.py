@@ -1,0 +1,253 @@
+"""
+``mcap_recorder``: record the robot's topics as raw CDR into a rosbag2-compatible MCAP bag.
+
+Every ``discovery_period_s`` the node looks at the ROS graph; each topic that matches
+``topics`` (and not ``exclude``) and has a publisher gets a raw subscription whose QoS is
+adapted to the publishers' offers (reliable / transient_local when all of them offer it, so
+latched plans are received even when published before the recorder started). Topics that
+appear later are picked up the same way. Messages are written by
+:class:`ros_sphere_robot.core.recording.BagWriter` with ``log_time`` = receive time [ns] (the
+node's clock when ``use_sim_time`` is true) and ``publish_time`` = the publisher's source time.
+
+A new bag directory ``output_dir/<bag_prefix>_YYYY_MM_DD-HH_MM_SS`` per run (never an existing
+one), or exactly ``bag_name`` if given (refused if it exists). SIGINT / SIGTERM finish the bag
+(summary, statistics, metadata.yaml); a SIGKILL loses at most the last ``flush_interval_s``.
+
+Topics
+------
+Subscribes to the selected topics of the graph (default: every topic under the node's namespace
+and ``/clock``); publishes nothing.
+
+Parameters (:class:`RecorderParams`, all read-only)
+---------------------------------------------------
+``topics``, ``exclude``, ``output_dir``, ``bag_name``, ``bag_prefix``, ``chunk_size``,
+``flush_interval_s``, ``compression``, ``fsync``, ``discovery_period_s``, ``queue_depth``.
+Command-line options (``mcap_recorder --help``) set the same parameters.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+import sys
+import time
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.utilities import remove_ros_args
+
+from ros_sphere_robot.adapters.recording import message_class, qos_from_rclpy, request_qos
+from ros_sphere_robot.core.errors import SphereRobotError
+from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.recording import (BagWriter, BagWriterOptions, new_bag_dir,
+                                             topic_selected)
+from ros_sphere_robot.nodes.parameters import DataclassParameters
+
+__all__ = ['RecorderParams', 'McapRecorderNode', 'main']
+
+
+@dataclass(frozen=True)
+class RecorderParams:
+    """Parameters of the recorder (read-only: fixed for one bag)."""
+
+    topics: str = param(
+        '*, /clock', unit='-', read_only=True,
+        description='Comma-separated topic patterns to record (fnmatch; relative ones are '
+                    'under the node namespace, so * is every topic of this robot)')
+    exclude: str = param(
+        '/rosout, /parameter_events, */_action/*', unit='-', read_only=True,
+        description='Comma-separated topic patterns never recorded (win over topics)')
+    output_dir: str = param('.', unit='-', read_only=True,
+                            description='Directory in which a new bag directory is created')
+    bag_name: str = param('', unit='-', read_only=True,
+                          description='Exact bag directory (must not exist); empty: a new '
+                                      'time-stamped name under output_dir')
+    bag_prefix: str = param('rosbag2', unit='-', read_only=True,
+                            description='Prefix of time-stamped bag names')
+    chunk_size: int = param(256 * 1024, unit='B', low=1024, high=1 << 30, read_only=True,
+                            description='A chunk is closed and flushed once this large')
+    flush_interval_s: float = param(0.5, unit='s', low=0.05, high=60.0, read_only=True,
+                                    description='The open chunk is closed and flushed this '
+                                                'often (bounds what a crash loses)')
+    compression: str = param('zstd', unit='-', read_only=True, choices=('none', 'zstd', 'lz4'),
+                             description='Chunk compression')
+    fsync: bool = param(False, unit='-', read_only=True,
+                        description='fsync on every flush (survives power loss)')
+    discovery_period_s: float = param(0.5, unit='s', low=0.05, high=60.0, read_only=True,
+                                      description='How often the graph is searched for new '
+                                                  'topics')
+    queue_depth: int = param(100, unit='-', low=1, high=100000, read_only=True,
+                             description='Subscription history depth (keep_last)')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @property
+    def topic_patterns(self) -> list[str]:
+        """Return the ``topics`` patterns as a list."""
+        return _split(self.topics)
+
+    @property
+    def exclude_patterns(self) -> list[str]:
+        """Return the ``exclude`` patterns as a list."""
+        return _split(self.exclude)
+
+
+def _split(text: str) -> list[str]:
+    return [t.strip() for t in text.split(',') if t.strip()]
+
+
+class McapRecorderNode(Node):
+    """Record the robot's topics into a rosbag2-compatible MCAP bag (one new bag per run)."""
+
+    def __init__(self, parameter_overrides: Sequence[Parameter] = (), **kwargs: Any) -> None:
+        super().__init__('mcap_recorder', parameter_overrides=list(parameter_overrides),
+                         **kwargs)
+        self.params = DataclassParameters(self, RecorderParams).value
+        p = self.params
+        options = BagWriterOptions(chunk_size=p.chunk_size, flush_interval_s=p.flush_interval_s,
+                                   compression=p.compression, fsync=p.fsync)
+        bag_dir = p.bag_name if p.bag_name else new_bag_dir(p.output_dir, p.bag_prefix)
+        self.writer = BagWriter(bag_dir, options, custom_data={
+            'recorder': self.get_fully_qualified_name()})
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self._recorded: dict[str, Any] = {}
+        self._failed: set[str] = set()
+        self.get_logger().info(f'recording to {self.writer.path}')
+        self._discover_timer = self.create_timer(p.discovery_period_s, self._on_discover)
+        self._flush_timer = self.create_timer(min(0.1, p.flush_interval_s / 5.0),
+                                              self._on_flush)
+        self._on_discover()
+
+    @property
+    def recorded_topics(self) -> list[str]:
+        """Topics subscribed so far."""
+        return sorted(self._recorded)
+
+    def _callback(self, channel_id: int) -> Callable[[bytes, dict], None]:
+        write = self.writer.write
+        if self._sim_time:
+            clock = self.get_clock()
+
+            def on_sim_message(data: bytes, info: dict) -> None:
+                write(channel_id, data, clock.now().nanoseconds, info.get('source_timestamp'))
+            return on_sim_message
+
+        def on_message(data: bytes, info: dict) -> None:
+            write(channel_id, data, info.get('received_timestamp') or time.time_ns(),
+                  info.get('source_timestamp'))
+        return on_message
+
+    def _on_discover(self) -> None:
+        p = self.params
+        ns = self.get_namespace()
+        for name, types in self.get_topic_names_and_types():
+            if name in self._recorded or name in self._failed:
+                continue
+            if not topic_selected(name, p.topic_patterns, p.exclude_patterns, ns):
+                continue
+            infos = self.get_publishers_info_by_topic(name)
+            if not infos:
+                continue
+            type_name = types[0]
+            offers = [qos_from_rclpy(i.qos_profile) for i in infos]
+            digest = next((str(i.topic_type_hash) for i in infos
+                           if _valid_hash(str(i.topic_type_hash))), None)
+            try:
+                cid = self.writer.add_topic(name, type_name, offers, digest)
+                msg_type = message_class(type_name)
+            except (SphereRobotError, ImportError, AttributeError, ValueError) as exc:
+                self._failed.add(name)
+                self.get_logger().error(f'not recording {name} ({type_name}): {exc}')
+                continue
+            self._recorded[name] = self.create_subscription(
+                msg_type, name, self._callback(cid), request_qos(offers, p.queue_depth),
+                raw=True)
+            self.get_logger().info(f'recording {name} [{type_name}]')
+
+    def _on_flush(self) -> None:
+        self.writer.flush_if_due(time.monotonic_ns())
+
+    def finish(self) -> None:
+        """Finish the bag (summary, statistics, metadata.yaml); idempotent."""
+        if self.writer.closed:
+            return
+        info = self.writer.close()
+        counts = ', '.join(f'{t.name}: {t.message_count}' for t in info.topics)
+        text = f'bag {info.path} closed: {info.message_count} messages ({counts})'
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:  # after SIGINT/SIGTERM the context (and /rosout) is already shut down
+            print(f'mcap_recorder: {text}', file=sys.stderr)
+
+
+def _valid_hash(digest: str) -> bool:
+    # Discovery reports an all-zero hash for publishers that do not send one.
+    return digest.startswith('RIHS01_') and set(digest[7:]) != {'0'}
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='mcap_recorder', description=McapRecorderNode.__doc__,
+        epilog='Examples:\n'
+               '  ros2 run ros_sphere_robot mcap_recorder --ros-args -r __ns:=/robot1\n'
+               '  mcap_recorder -d bags --topics odom joint_states --ros-args -r '
+               '__ns:=/robot1\n'
+               'ROS parameters (--ros-args -p name:=value) are the same as the options.',
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('topics', nargs='*',
+                        help='topic patterns (default: every topic under the namespace, and '
+                             '/clock)')
+    parser.add_argument('-o', '--output', dest='bag_name', help='exact bag directory to create')
+    parser.add_argument('-d', '--output-dir', dest='output_dir',
+                        help='directory for a new time-stamped bag (default .)')
+    parser.add_argument('--prefix', dest='bag_prefix', help='bag name prefix (rosbag2)')
+    parser.add_argument('--exclude', nargs='+', help='topic patterns not to record')
+    parser.add_argument('--chunk-size', dest='chunk_size', type=int, help='bytes per chunk')
+    parser.add_argument('--flush-interval', dest='flush_interval_s', type=float,
+                        help='seconds between flushes (what a crash may lose)')
+    parser.add_argument('--compression', choices=('none', 'zstd', 'lz4'))
+    return parser
+
+
+def _overrides(args: argparse.Namespace) -> list[Parameter]:
+    out = []
+    for name in ('bag_name', 'output_dir', 'bag_prefix', 'chunk_size', 'flush_interval_s',
+                 'compression'):
+        value = getattr(args, name)
+        if value is not None:
+            out.append(Parameter(name, value=value))
+    if args.topics:
+        out.append(Parameter('topics', value=', '.join(args.topics)))
+    if args.exclude:
+        out.append(Parameter('exclude', value=', '.join(args.exclude)))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT/SIGTERM, then finish the bag."""
+    argv = list(sys.argv if argv is None else argv)
+    args = _parser().parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = McapRecorderNode(_overrides(args))
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SphereRobotError as exc:
+        print(f'mcap_recorder: {exc}', file=sys.stderr)
+        return 1
+    finally:
+        if node is not None:
+            node.finish()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
