@@ -319,10 +319,11 @@ class PlantSimNode(Node):
     def _status(self) -> Status:
         now_ns = self.get_clock().now().nanoseconds
         age = self._watchdog.age_s(now_ns)
+        ticks = self._rate.stats()
         values = {
             'sim_time_s': self._plant.time,
             'integration_rate_hz': 1.0 / self._cfg.value.integration_step_s,
-            **self._rate.stats().as_values('tick_'),
+            **ticks.as_values('tick_'),
             'command_age_s': age if age is not None else float('nan'),
             'commands_received': self._watchdog.count,
             'commands_rejected': self._rejected,
@@ -330,6 +331,8 @@ class PlantSimNode(Node):
             'skipped_time_s': self._skipped_ns / _NS,
             'clock_jumps': self._clock_jumps,
         }
+        if self._clock_pub is not None:
+            values['real_time_factor_achieved'] = ticks.rate_hz / self._cfg.value.publish_rate_hz
         rejected_now = self._rejected > self._rejected_reported
         self._rejected_reported = self._rejected
         if self._failure:

@@ -1,0 +1,303 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+plant_sim node: rates, command hold and watchdog, bad input, parameters, /clock mode.
+
+The node runs in-process in an isolated rclpy context next to a probe node; the shared helpers
+it relies on (``StalenessWatchdog``, ``RateMonitor``) are checked first without ROS.
+"""
+
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import time
+
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ros_sphere_robot.adapters.diagnostics import values_from_status
+from ros_sphere_robot.adapters.state import effort_to_msg, ns_from_stamp
+from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, RateMonitor,
+                                           StalenessWatchdog, STATE_QOS)
+from ros_sphere_robot.nodes.plant_sim_node import PlantSimNode
+
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from visualization_msgs.msg import MarkerArray
+
+pytestmark = pytest.mark.ros
+MS = 1_000_000
+PKG = 'ros_sphere_robot'
+
+
+# -- shared helpers, no ROS ------------------------------------------------------------------
+def test_watchdog_goes_stale_after_the_timeout_and_on_a_backwards_clock():
+    dog = StalenessWatchdog(0.1)
+    assert dog.is_stale(0) and not dog.ever_fed(), 'never fed is stale'
+    dog.feed(1000 * MS)
+    assert dog.check(1050 * MS) == (False, True), 'fresh after a feed (a transition)'
+    assert dog.check(1099 * MS) == (False, False)
+    assert dog.check(1101 * MS) == (True, True), 'stale once older than the timeout'
+    assert dog.is_stale(900 * MS), 'a clock that went backwards cannot vouch for freshness'
+    dog.timeout_s = 1.0
+    assert not dog.is_stale(1500 * MS)
+    with pytest.raises(ValueError):
+        dog.timeout_s = 0.0
+
+
+def test_rate_monitor_reports_rate_jitter_and_gaps():
+    mon = RateMonitor(200.0)
+    rng = np.random.default_rng(3)
+    t = 0
+    first = None
+    for k in range(1000):
+        t += 5 * MS + int(rng.uniform(0, 0.2 * MS))  # late by 0..0.2 ms
+        if k == 500:
+            t += 10 * MS                             # one tick lost: a 3-period gap
+        mon.tick(t)
+        first = t if first is None else first
+    st = mon.stats()
+    assert st.count == 999
+    assert st.rate_hz == pytest.approx(1e9 * 999 / (t - first), rel=1e-9)
+    assert 0.05e-3 < st.period_error_p50_s < 0.15e-3, 'median lateness ~0.1 ms'
+    assert st.period_error_max_s == pytest.approx(10e-3, abs=0.3e-3)
+    assert st.max_gap_periods == pytest.approx(3.0, abs=0.05)
+    mon.tick(0)                                      # clock reset: window restarts
+    assert mon.stats().count == 0
+
+
+# -- the node -------------------------------------------------------------------------------
+class Probe:
+    """The plant node plus a probe node that records what the plant publishes."""
+
+    def __init__(self, ctx, overrides=(), ns='/plant_test', cli_args=None):
+        self.ns = ns
+        self.plant = PlantSimNode(context=ctx, namespace=ns, cli_args=cli_args,
+                                  parameter_overrides=list(overrides))
+        self.node = Node('probe', context=ctx, namespace=ns)
+        self.odom, self.joints, self.diag, self.markers, self.clock = [], [], [], [], []
+        self.node.create_subscription(
+            Odometry, 'odom', lambda m: self.odom.append((time.monotonic(), m)), STATE_QOS)
+        self.node.create_subscription(JointState, 'joint_states', self.joints.append,
+                                      STATE_QOS)
+        self.node.create_subscription(DiagnosticArray, 'diagnostics', self.diag.append,
+                                      DIAGNOSTICS_QOS)
+        self.node.create_subscription(MarkerArray, 'markers', self.markers.append, 10)
+        self.node.create_subscription(Clock, '/clock', self.clock.append, 10)
+        self.cmd = self.node.create_publisher(Float64MultiArray, 'effort_cmd', COMMAND_QOS)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.plant)
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds, command=None, every=2):
+        """Spin for ``seconds``; publish ``command`` (a message) every ``every`` odom."""
+        end = time.monotonic() + seconds
+        n = len(self.odom)
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.005)
+            if command is not None and len(self.odom) >= n + every:
+                n = len(self.odom)
+                self.cmd.publish(command)
+
+    def wait_for_odom(self, timeout=10.0):
+        end = time.monotonic() + timeout
+        while not self.odom and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+        assert self.odom, 'plant_sim published no odom'
+
+    def status(self):
+        return self.diag[-1].status[0]
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.plant.destroy_node()
+
+
+@pytest.fixture
+def probe(ros_context):
+    made = []
+
+    def make(*args, **kwargs):
+        made.append(Probe(ros_context, *args, **kwargs))
+        return made[-1]
+
+    yield make
+    for p in made:
+        p.close()
+
+
+@pytest.fixture
+def plant_process():
+    """Start the installed plant_sim executable in its own process (killed afterwards)."""
+    procs = []
+
+    def start(ns, *ros_args):
+        exe = Path(get_package_prefix(PKG)) / 'lib' / PKG / 'plant_sim'
+        procs.append(subprocess.Popen([str(exe), '--ros-args', '-r', f'__ns:={ns}', *ros_args],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE))
+        return procs[-1]
+
+    yield start
+    for proc in procs:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def test_rates_and_exact_integration_time(ros_context, plant_process):
+    ns = f'/plant_rate_{os.getpid()}'
+    proc = plant_process(ns, '-p', 'markers_rate_hz:=20.0', '-p', 'diagnostics_rate_hz:=2.0')
+    node = Node('rate_probe', context=ros_context, namespace=ns)
+    odom, joints, markers, diag = [], [], [], []
+    node.create_subscription(Odometry, 'odom', lambda m: odom.append((time.monotonic(), m)),
+                             STATE_QOS)
+    node.create_subscription(JointState, 'joint_states', joints.append, STATE_QOS)
+    node.create_subscription(MarkerArray, 'markers', markers.append, 10)
+    node.create_subscription(DiagnosticArray, 'diagnostics', diag.append, DIAGNOSTICS_QOS)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        end = time.monotonic() + 30.0
+        while len(odom) < 200 and time.monotonic() < end and proc.poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+        assert len(odom) >= 200, f'plant_sim published no odom: {proc.stderr.read1()!r}'
+        odom.clear()
+        markers.clear()
+        end = time.monotonic() + 4.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+    recv = np.array([t for t, _ in odom])
+    stamps = np.array([ns_from_stamp(m.header.stamp) for _, m in odom])
+    rate = (len(recv) - 1) / (recv[-1] - recv[0])
+    assert rate == pytest.approx(200.0, rel=0.05), f'odom at {rate:.1f} Hz, configured 200'
+    assert len(joints) >= len(recv), 'joint_states are published with every odom'
+    assert len(markers) == pytest.approx(20 * 4.0, rel=0.25), 'markers at ~20 Hz'
+    steps = np.diff(stamps)
+    assert np.all(steps % MS == 0) and np.all(steps > 0), (
+        'the state advances by whole 1 ms integration steps')
+    sim = (stamps[-1] - stamps[0]) / 1e9
+    wall = recv[-1] - recv[0]
+    assert sim == pytest.approx(wall, abs=0.02), (
+        f'simulated time must follow the clock: {sim:.3f} s simulated in {wall:.3f} s')
+    vals = values_from_status(diag[-1].status[0])
+    assert float(vals['tick_rate_hz']) == pytest.approx(200.0, rel=0.05), vals
+    assert float(vals['integration_rate_hz']) == 1000.0
+    assert list(joints[-1].effort) == [0.0, 0.0], 'no command: zero torque'
+    last = odom[-1][1]
+    assert (last.header.frame_id, last.child_frame_id) == ('odom', 'base_link')
+    assert abs(last.pose.pose.position.x) < 1e-12, 'at rest with zero torque: stays at rest'
+
+
+def test_command_is_held_then_dropped_by_the_watchdog(probe):
+    p = probe([Parameter('command_timeout_s', value=0.2),
+               Parameter('diagnostics_rate_hz', value=10.0)])
+    p.wait_for_odom()
+    p.spin(1.0, command=effort_to_msg([0.05, -0.03]))
+    applied = p.joints[-1]
+    assert list(applied.effort) == [0.05, -0.03], 'the held command is the applied torque'
+    q_dot = np.array(applied.velocity)
+    assert q_dot[0] > 0.0 and q_dot[1] < 0.0, (
+        'a positive tau1 / negative tau2 swings the pendulum the same ways')
+    assert p.status().level == DiagnosticStatus.OK
+    p.spin(0.6)  # no more commands: stale after 0.2 s
+    assert list(p.joints[-1].effort) == [0.0, 0.0], 'a stale command must become zero torque'
+    st = p.status()
+    assert st.level == DiagnosticStatus.WARN and 'stale' in st.message
+    assert int(values_from_status(st)['commands_received']) >= 50
+
+
+def test_bad_commands_are_rejected_and_the_last_good_one_kept(probe):
+    p = probe([Parameter('command_timeout_s', value=5.0),
+               Parameter('diagnostics_rate_hz', value=10.0)])
+    p.wait_for_odom()
+    p.spin(0.3, command=effort_to_msg([0.02, 0.01]))
+    for data in ([math.nan, 0.0], [1.0], [0.0, math.inf, 1.0]):
+        p.spin(0.2, command=Float64MultiArray(data=data))
+    assert list(p.joints[-1].effort) == [0.02, 0.01], 'bad commands must not be applied'
+    p.spin(0.25)
+    st = p.status()
+    vals = values_from_status(st)
+    assert int(vals['commands_rejected']) >= 3
+    assert p.odom[-1][1].header.stamp != p.odom[-10][1].header.stamp, 'the node keeps running'
+
+
+def test_parameters_validated_at_start_and_at_runtime(probe):
+    p = probe([Parameter('publish_rate_hz', value=-5.0),
+               Parameter('robot.pendulum_com', value=0.5),      # beyond the radius
+               Parameter('initial.position', value=[0.5, -0.25])])
+    assert p.plant.get_parameter('publish_rate_hz').value == 200.0, (
+        'an out-of-range rate falls back to the documented default')
+    p.wait_for_odom()
+    pose = p.odom[-1][1].pose.pose
+    assert (pose.position.x, pose.position.y) == (0.5, -0.25), 'initial state from parameters'
+    bad = p.plant.set_parameters([Parameter('command_timeout_s', value=-1.0)])[0]
+    assert not bad.successful and 'command_timeout_s' in bad.reason
+    ro = p.plant.set_parameters([Parameter('publish_rate_hz', value=100.0)])[0]
+    assert not ro.successful, 'rates are read-only at run time'
+    ok = p.plant.set_parameters([Parameter('robot.shell_radius', value=0.2)])[0]
+    assert ok.successful
+    p.odom.clear()
+    p.spin(0.2)
+    assert p.odom[-1][1].pose.pose.position.z == pytest.approx(0.2), (
+        'a new radius raises the centre of the shell')
+
+
+def test_publish_clock_mode_drives_simulated_time(probe):
+    p = probe([Parameter('publish_clock', value=True),
+               Parameter('real_time_factor', value=0.5)])
+    p.wait_for_odom()
+    p.clock.clear()
+    p.odom.clear()
+    t0 = time.monotonic()
+    p.spin(1.5)
+    wall = time.monotonic() - t0
+    clocks = np.array([ns_from_stamp(c.clock) for c in p.clock])
+    assert np.all(np.diff(clocks) == 5 * MS), '/clock advances by exactly one period per tick'
+    sim = (clocks[-1] - clocks[0]) / 1e9
+    assert sim == pytest.approx(0.5 * wall, rel=0.1), (
+        f'real_time_factor 0.5: {sim:.2f} s simulated in {wall:.2f} s')
+    stamps = np.array([ns_from_stamp(m.header.stamp) for _, m in p.odom])
+    assert np.all(stamps % (5 * MS) == 0) and np.all(np.diff(stamps) == 5 * MS), (
+        'odom is stamped with the simulated time of each tick')
+    assert abs(int(stamps[-1]) - int(clocks[-1])) <= 5 * MS
+
+
+def test_installed_config_applies_to_a_namespaced_plant(probe, tmp_path):
+    share = Path(get_package_share_directory('ros_sphere_robot'))
+    installed = share / 'config' / 'plant_sim.yaml'
+    assert installed.is_file(), 'config/plant_sim.yaml must be installed (bootstrap.sh)'
+    custom = tmp_path / 'plant.yaml'
+    custom.write_text(installed.read_text().replace('robot.shell_radius: 0.1',
+                                                    'robot.shell_radius: 0.15'))
+    p = probe(ns='/robot7', cli_args=['--ros-args', '--params-file', str(custom)])
+    assert p.plant.get_parameter('robot.shell_radius').value == 0.15, (
+        "'/**/plant_sim' must match a plant in any namespace")
+    assert p.plant.get_parameter('publish_rate_hz').value == 200.0
