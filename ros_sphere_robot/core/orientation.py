@@ -33,8 +33,8 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.parameters import check_fields, param
 
-__all__ = ['PoseGoalOptions', 'PoseSolution', 'solve_pose_goal', 'roll_polyline',
-           'roll_segments', 'orientation_error']
+__all__ = ['PoseGoalOptions', 'PoseSolution', 'solve_pose_goal', 'pose_goal_candidates',
+           'roll_polyline', 'roll_segments', 'orientation_error']
 
 
 @dataclass(frozen=True)
@@ -353,6 +353,46 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
     THESIS_NOTES Sec. 5; Li & Canny (1990); Mukherjee et al. (2002).
 
     """
+    return pose_goal_candidates(start_xy, start_quaternion, goal_xy, goal_quaternion, radius,
+                                options)[0]
+
+
+def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: ArrayLike,
+                         goal_quaternion: ArrayLike, radius: float,
+                         options: PoseGoalOptions = PoseGoalOptions()) -> list[PoseSolution]:
+    """
+    Return the converged polylines to a pose goal, shortest first.
+
+    Same method and arguments as :func:`solve_pose_goal`; up to ``options.n_solutions``
+    solutions (a caller with further constraints, such as the gimbal check of the reference
+    generator, tries them in order).
+
+    Parameters
+    ----------
+    start_xy : array_like, shape (2,)
+        Start position [m].
+    start_quaternion : array_like, shape (4,)
+        Start orientation (x, y, z, w).
+    goal_xy : array_like, shape (2,)
+        Goal position [m].
+    goal_quaternion : array_like, shape (4,)
+        Goal orientation (x, y, z, w).
+    radius : float
+        Shell radius R [m].
+    options : PoseGoalOptions
+        Segments, multistart and tolerances.
+
+    Returns
+    -------
+    list of PoseSolution
+        At least one.
+
+    Raises
+    ------
+    InvalidInputError, ConvergenceError, UnreachableError
+        As :func:`solve_pose_goal`.
+
+    """
     p0 = _check_vec('start_xy', start_xy, 2)
     q0 = _unit_quat('start_quaternion', start_quaternion)
     pg = _check_vec('goal_xy', goal_xy, 2)
@@ -373,18 +413,16 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
         return np.concatenate([(p - pg) / radius, _log(rot @ rg_t)])
 
     if float(np.linalg.norm(residual(np.zeros(2 * n)))) <= options.tolerance:
-        return PoseSolution(vertices=p0[None, :].copy(), headings=np.zeros(0),
-                            lengths=np.zeros(0), quaternions=q0[None, :].copy(),
-                            position_error_m=float(np.linalg.norm(p0 - pg)),
-                            orientation_error_rad=orientation_error(q0, qg), n_starts=0,
-                            n_converged=1)
+        return [PoseSolution(vertices=p0[None, :].copy(), headings=np.zeros(0),
+                             lengths=np.zeros(0), quaternions=q0[None, :].copy(),
+                             position_error_m=float(np.linalg.norm(p0 - pg)),
+                             orientation_error_rad=orientation_error(q0, qg), n_starts=0,
+                             n_converged=1)]
 
     rng = np.random.default_rng(options.seed)
     dist = float(np.linalg.norm(pg - p0))
     scale = max(dist / n, math.pi * radius / 2.0)
-    best: NDArray[np.float64] | None = None
-    best_len = math.inf
-    n_conv = 0
+    found: list[tuple[float, NDArray[np.float64]]] = []
     n_long = 0
     starts = 0
     for starts in range(1, options.max_starts + 1):
@@ -396,12 +434,10 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
         if total > options.max_length_m:
             n_long += 1
             continue
-        n_conv += 1
-        if total < best_len:
-            best, best_len = x, total
-        if n_conv >= options.n_solutions:
+        found.append((total, x))
+        if len(found) >= options.n_solutions:
             break
-    if best is None:
+    if not found:
         if n_long:
             raise UnreachableError(
                 f'pose goal: every one of {n_long} solutions found is longer than '
@@ -409,16 +445,20 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
         raise ConvergenceError(
             f'pose goal: no polyline of {n} segments reached position {pg.tolist()} and the '
             f'goal orientation within tolerance {options.tolerance:g} after {starts} starts')
-    a = best[:n].copy()
-    L = best[n:].copy()
-    neg = L < 0.0
-    a[neg] += math.pi
-    L[neg] = -L[neg]
-    a = np.angle(np.exp(1j * a))
-    keep = L > options.min_segment_m
-    a, L = a[keep], L[keep]
-    verts, quats = roll_segments(p0, q0, a, L, radius)
-    return PoseSolution(vertices=verts, headings=a, lengths=L, quaternions=quats,
-                        position_error_m=float(np.linalg.norm(verts[-1] - pg)),
-                        orientation_error_rad=orientation_error(quats[-1], qg),
-                        n_starts=starts, n_converged=n_conv)
+    found.sort(key=lambda item: item[0])
+    out = []
+    for _, x in found:
+        a = x[:n].copy()
+        L = x[n:].copy()
+        neg = L < 0.0
+        a[neg] += math.pi
+        L[neg] = -L[neg]
+        a = np.angle(np.exp(1j * a))
+        keep = L > options.min_segment_m
+        a, L = a[keep], L[keep]
+        verts, quats = roll_segments(p0, q0, a, L, radius)
+        out.append(PoseSolution(vertices=verts, headings=a, lengths=L, quaternions=quats,
+                                position_error_m=float(np.linalg.norm(verts[-1] - pg)),
+                                orientation_error_rad=orientation_error(quats[-1], qg),
+                                n_starts=starts, n_converged=len(found)))
+    return out

@@ -1,0 +1,940 @@
+"""
+Full 3-D references of the robot along a contact path (THESIS_NOTES Secs. 4 and 5).
+
+Method
+------
+A contact path is a polyline rolled **with rest at every vertex**: at rest the hanging pendulum
+is compatible with any new rolling direction, so the 3-D motion is exact (THESIS_NOTES Sec. 4;
+rolling through curves is not). Each straight segment of length ``L`` is planned for the
+reduced hoop-pendulum as ``phi_des = L / R`` by the geometric-phase planner under
+:class:`~ros_sphere_robot.core.planner.PlanLimits` (one or several rest-to-rest swings), and the
+hoop plan ``theta(t), phi(t)`` is mapped to the robot:
+
+* travel direction ``t = (cos a, sin a, 0)`` (heading ``a``), rolling axis ``n = z x t``;
+* centre ``p = p_k + R phi t``; ``omega = n phi_dot``; ``omega_dot = n phi_ddot``;
+* orientation ``R_o = Rot(n, phi) R_k`` (exact, from the orientation ``R_k`` at the vertex);
+* pendulum axis ``e_p = -cos(theta) z - sin(theta) t``, its shell-frame direction
+  ``d = R_o^T e_p = R_k^T Rot(n, psi) (-z)`` with the relative angle ``psi = theta - phi``,
+  and ``d = (-sin q1 cos q2, sin q2, -cos q1 cos q2)`` gives ``q`` (q1 unwrapped, the gimbal
+  branch fixed by the start state). ``q_dot`` and ``q_ddot`` are the analytic derivatives
+  (``d_dot = psi_dot R_k^T (n x e)``, ``d_ddot = psi_ddot R_k^T (n x e) - psi_dot^2 d``);
+* feedforward torques from the full model's pendulum rows (``core/dynamics.py``)
+  ``tau = H_po omega_dot + H_pp q_ddot + h_p``, and the residual of the shell rows
+  ``r = H_oo omega_dot + H_op q_ddot + h_o`` (~0 on straight segments: the motion is exact).
+
+Conventions
+-----------
+Floor frame REP 103, SI units, quaternions (x, y, z, w) shell -> floor, ``omega`` in floor
+axes, state layout of ``core/model.py``. Time ``t`` [s] runs from 0 at the start of the
+trajectory (nodes add their own stamp). Before 0 and after ``duration`` the reference holds
+rest (zero velocities and accelerations, the static torque). Positions, orientations,
+velocities and ``q``, ``q_dot`` are continuous; ``omega_dot``, ``q_ddot`` and ``tau_ff`` jump at
+the start and end of every swing (the planner's ``theta_ddot`` is non-zero at rest ends, as in
+the minimum-effort solution).
+
+Gimbal singularity: the 2-DOF gimbal is singular at ``cos q2 = 0`` (pendulum axis along the
+shell's first gimbal axis). A straight segment rolls ``d`` along a great circle of the shell
+frame, so a long segment in an unlucky direction passes near it; such a segment is rejected
+with :class:`~ros_sphere_robot.core.errors.UnreachableError` (limit
+``ReferenceOptions.min_gimbal_cos``). :func:`plan_to_pose` tries the next candidate polyline.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from typing import Protocol, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ros_sphere_robot.core.dynamics import CompiledDynamics
+from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
+from ros_sphere_robot.core.model import SphereParams, SphereState, STATE_SIZE
+from ros_sphere_robot.core.orientation import (pose_goal_candidates, PoseGoalOptions,
+                                               roll_polyline)
+from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.paths import polyline_segments
+from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, RestToRestPlan
+from ros_sphere_robot.core.reduced import HoopPendulum
+
+__all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceSource',
+           'Trajectory', 'SampledTrajectory', 'plan_polyline', 'plan_to_pose']
+
+FloatArray = NDArray[np.float64]
+_Z = np.array([0.0, 0.0, 1.0])
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class ReferenceOptions:
+    """
+    Options of the reference generator (ROS parameters of the trajectory generator).
+
+    Attributes
+    ----------
+    min_gimbal_cos : float
+        Smallest ``|cos q2|`` a planned motion may reach; segments passing nearer the gimbal
+        singularity are rejected [-].
+    dwell_s : float
+        Extra rest at every interior vertex [s].
+    grid_points : int
+        Samples per swing used to check the gimbal and unwrap q1 at plan time [-].
+    time_quantum_s : float
+        Swing durations are rounded up to a multiple of this (re-planned; a slower swing
+        stays within the limits), so that every swing starts and ends on the sample grid of
+        a fixed-rate consumer (200 Hz messages, 1 kHz control) and no torque jump falls
+        inside a sample or hold interval [s]; 0 keeps the planner's durations.
+
+    """
+
+    min_gimbal_cos: float = param(0.05, unit='', low=1e-4, high=0.9,
+                                  description='Smallest |cos q2| allowed along a reference '
+                                              '(distance from the gimbal singularity).')
+    dwell_s: float = param(0.0, unit='s', low=0.0, high=60.0,
+                           description='Extra rest at every interior vertex.')
+    grid_points: int = param(129, unit='-', low=9, high=100000,
+                             description='Samples per swing for the gimbal check and the q1 '
+                                         'unwrapping at plan time.')
+    time_quantum_s: float = param(0.005, unit='s', low=0.0, high=1.0,
+                                  description='Swing durations are rounded up to a multiple '
+                                              'of this (aligns swing ends with fixed-rate '
+                                              'sampling); 0: off.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class ReferenceSample:
+    """
+    The reference at one time.
+
+    Attributes
+    ----------
+    t : float
+        Time from the start of the trajectory [s].
+    position : ndarray, shape (2,)
+        Shell centre (x, y) [m].
+    quaternion : ndarray, shape (4,)
+        Shell orientation (x, y, z, w).
+    omega, omega_dot : ndarray, shape (3,)
+        Shell angular velocity [rad/s] and acceleration [rad/s^2], floor axes.
+    q, q_dot, q_ddot : ndarray, shape (2,)
+        Gimbal angles [rad], rates [rad/s], accelerations [rad/s^2].
+    tau_ff : ndarray, shape (2,)
+        Feedforward gimbal torques (tau1, tau2) [N m].
+    residual : ndarray, shape (3,)
+        Residual of the shell equations (moment about the contact point) [N m]; ~0 for an
+        exactly feasible motion.
+    segment : int
+        Index of the polyline segment (0 before the start, the last after the end).
+
+    """
+
+    t: float
+    position: FloatArray
+    quaternion: FloatArray
+    omega: FloatArray
+    omega_dot: FloatArray
+    q: FloatArray
+    q_dot: FloatArray
+    q_ddot: FloatArray
+    tau_ff: FloatArray
+    residual: FloatArray
+    segment: int
+
+    def state_array(self) -> FloatArray:
+        """Return the 13-element reference state (layout in ``core/model.py``)."""
+        return np.concatenate([self.position, self.quaternion, self.omega, self.q, self.q_dot])
+
+    def to_state(self) -> SphereState:
+        """Return the reference state as a :class:`SphereState`."""
+        return SphereState.from_array(self.state_array())
+
+
+@dataclass(frozen=True)
+class ReferenceArrays:
+    """
+    References at ``n`` times (the vectorised form of :class:`ReferenceSample`).
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Times [s].
+    position : ndarray, shape (n, 2)
+    quaternion : ndarray, shape (n, 4)
+    omega, omega_dot : ndarray, shape (n, 3)
+    q, q_dot, q_ddot, tau_ff : ndarray, shape (n, 2)
+    residual : ndarray, shape (n, 3)
+    segment : ndarray of int, shape (n,)
+        As the fields of :class:`ReferenceSample`.
+
+    """
+
+    t: FloatArray
+    position: FloatArray
+    quaternion: FloatArray
+    omega: FloatArray
+    omega_dot: FloatArray
+    q: FloatArray
+    q_dot: FloatArray
+    q_ddot: FloatArray
+    tau_ff: FloatArray
+    residual: FloatArray
+    segment: NDArray[np.int64]
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def at(self, i: int) -> ReferenceSample:
+        """Return sample ``i`` as a :class:`ReferenceSample`."""
+        return ReferenceSample(t=float(self.t[i]), position=self.position[i].copy(),
+                               quaternion=self.quaternion[i].copy(),
+                               omega=self.omega[i].copy(), omega_dot=self.omega_dot[i].copy(),
+                               q=self.q[i].copy(), q_dot=self.q_dot[i].copy(),
+                               q_ddot=self.q_ddot[i].copy(), tau_ff=self.tau_ff[i].copy(),
+                               residual=self.residual[i].copy(), segment=int(self.segment[i]))
+
+    def states(self) -> FloatArray:
+        """Return the reference states, shape (n, 13) (layout in ``core/model.py``)."""
+        return np.concatenate([self.position, self.quaternion, self.omega, self.q, self.q_dot],
+                              axis=1)
+
+
+class ReferenceSource(Protocol):
+    """What a controller needs from a reference (Trajectory, SampledTrajectory)."""
+
+    @property
+    def duration(self) -> float:
+        """Duration [s]; the reference holds rest after it."""
+
+    @property
+    def segment_boundaries(self) -> FloatArray:
+        """Start times of the segments and the end time, shape (K + 1,) [s]."""
+
+    def sample(self, t: float) -> ReferenceSample:
+        """Return the reference at time ``t`` [s]."""
+
+    def sample_many(self, ts: ArrayLike) -> ReferenceArrays:
+        """Return the references at times ``ts`` [s]."""
+
+
+# ----------------------------------------------------------------------------- helpers
+def _quat_to_matrix(quat: FloatArray) -> FloatArray:
+    x, y, z, w = quat
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _quat_mul(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Hamilton product of scalar-last quaternions, broadcasting over leading axes."""
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def _wrap(angle: FloatArray) -> FloatArray:
+    return (angle + math.pi) % _TWO_PI - math.pi
+
+
+def _hanging_direction(quat: FloatArray) -> FloatArray:
+    """Shell-frame direction of the downward vertical, R^T (-z)."""
+    return -_quat_to_matrix(quat)[2]
+
+
+@dataclass(frozen=True)
+class _Swing:
+    """One rest-to-rest swing along a straight segment (internal)."""
+
+    t0: float
+    plan: RestToRestPlan
+    segment: int
+    phi0: float            # rolling angle done by earlier swings of the segment [rad]
+    start_xy: FloatArray   # vertex at which the segment starts [m]
+    quat0: FloatArray      # orientation at the start of the segment
+    t_vec: FloatArray      # travel direction (3,)
+    n_vec: FloatArray      # rolling axis z x t (3,)
+    u_sh: FloatArray       # R_k^T t (shell frame)
+    w_sh: FloatArray       # R_k^T z (shell frame)
+    branch: float          # +1: cos q2 > 0 branch, -1: cos q2 < 0 branch
+    q2_offset: float       # multiple of 2 pi added to q2
+    grid_t: FloatArray = field(repr=False)   # local times of the q1 unwrapping grid
+    grid_q1: FloatArray = field(repr=False)  # unwrapped q1 on the grid
+
+    @property
+    def t1(self) -> float:
+        return self.t0 + self.plan.duration
+
+
+def _gimbal(branch: float, q2_offset: float, d: FloatArray, d1: FloatArray,
+            d2: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Gimbal angles and derivatives from the shell-frame pendulum direction (n, 3) arrays."""
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    q1_raw = np.arctan2(-branch * dx, -branch * dz)
+    s2 = np.clip(dy, -1.0, 1.0)
+    rho2 = dx * dx + dz * dz
+    rho = np.sqrt(rho2)
+    c2 = branch * rho
+    # branch +1: q2 = asin(d_y) in (-pi/2, pi/2); branch -1: q2 = pi - asin(d_y) (no wrap)
+    q2a = np.arctan2(s2, rho)
+    q2 = (q2a if branch > 0.0 else math.pi - q2a) + q2_offset
+    num = dz * d1[:, 0] - dx * d1[:, 2]
+    q1_dot = num / rho2
+    rho2_dot = 2.0 * (dx * d1[:, 0] + dz * d1[:, 2])
+    num_dot = dz * d2[:, 0] - dx * d2[:, 2]
+    q1_ddot = (num_dot * rho2 - num * rho2_dot) / (rho2 * rho2)
+    q2_dot = d1[:, 1] / c2
+    q2_ddot = (d2[:, 1] + s2 * q2_dot * q2_dot) / c2
+    return q1_raw, q2, np.column_stack([q1_dot, q2_dot]), np.column_stack([q1_ddot, q2_ddot]), c2
+
+
+def _swing_kinematics(sw: _Swing, tl: FloatArray,
+                      radius: float) -> tuple[FloatArray, ...]:
+    """Position, quaternion, omega, omega_dot, d, d_dot, d_ddot at local times ``tl``."""
+    smp = sw.plan.sample(tl)
+    phi = sw.phi0 + smp.phi
+    psi = smp.theta - phi
+    psi1 = smp.theta_dot - smp.phi_dot
+    psi2 = smp.theta_ddot - smp.phi_ddot
+    pos = sw.start_xy[None, :] + (radius * phi)[:, None] * sw.t_vec[None, :2]
+    half = 0.5 * phi
+    qn = np.column_stack([np.sin(half)[:, None] * sw.n_vec[None, :], np.cos(half)])
+    quat = _quat_mul(qn, sw.quat0[None, :])
+    omega = smp.phi_dot[:, None] * sw.n_vec[None, :]
+    omega_dot = smp.phi_ddot[:, None] * sw.n_vec[None, :]
+    sp, cp = np.sin(psi)[:, None], np.cos(psi)[:, None]
+    d = -sp * sw.u_sh - cp * sw.w_sh           # R_k^T Rot(n, psi) (-z)
+    nxe = -cp * sw.u_sh + sp * sw.w_sh         # R_k^T (n x e)
+    d1 = psi1[:, None] * nxe
+    d2 = psi2[:, None] * nxe - (psi1 * psi1)[:, None] * d
+    return pos, quat, omega, omega_dot, d, d1, d2
+
+
+def _swing_state(sw: _Swing, tl: FloatArray, radius: float) -> tuple[FloatArray, ...]:
+    """Position, quaternion, omega, omega_dot, q, q_dot, q_ddot at local times ``tl``."""
+    pos, quat, omega, omega_dot, d, d1, d2 = _swing_kinematics(sw, tl, radius)
+    q1_raw, q2, q_dot, q_ddot, _ = _gimbal(sw.branch, sw.q2_offset, d, d1, d2)
+    # unwrap q1 against the plan-time grid (fine enough: |dq1| < pi/2 per cell)
+    idx = np.clip(np.rint(tl / sw.plan.duration * (sw.grid_t.size - 1)).astype(int), 0,
+                  sw.grid_t.size - 1)
+    ref = sw.grid_q1[idx]
+    q = np.column_stack([ref + _wrap(q1_raw - ref), q2])
+    return pos, quat, omega, omega_dot, q, q_dot, q_ddot
+
+
+def _swing_q(sw: _Swing, tl: FloatArray, radius: float) -> FloatArray:
+    return _swing_state(sw, tl, radius)[4]
+
+
+# ----------------------------------------------------------------------------- trajectory
+class Trajectory:
+    """
+    Analytic 3-D reference along a polyline with rest at the vertices.
+
+    Build it with :func:`plan_polyline` or :func:`plan_to_pose`.
+
+    Attributes
+    ----------
+    duration : float
+        Total duration [s] (time starts at 0).
+    segment_boundaries : ndarray, shape (K + 1,)
+        Start time of each segment, then the end time [s].
+    vertices : ndarray, shape (K + 1, 2)
+        Polyline vertices, the start first [m].
+    vertex_quaternions : ndarray, shape (K + 1, 4)
+        Shell orientation at each vertex (x, y, z, w).
+    params : SphereParams
+        Model the torques were computed with.
+
+    """
+
+    def __init__(self, params: SphereParams, vertices: FloatArray, vertex_quaternions: FloatArray,
+                 swings: Sequence[_Swing], segment_boundaries: FloatArray, start_q: FloatArray,
+                 end_q: FloatArray) -> None:
+        self.params = params
+        self.vertices = vertices
+        self.vertex_quaternions = vertex_quaternions
+        self._swings = list(swings)
+        self.segment_boundaries = segment_boundaries
+        self.duration = float(segment_boundaries[-1])
+        self._starts = np.array([sw.t0 for sw in self._swings])
+        self._start_q = start_q
+        self._end_q = end_q
+        self._model = CompiledDynamics(params)
+        self._rest_tau = [self._static_torque(vertices[0], vertex_quaternions[0], start_q),
+                          self._static_torque(vertices[-1], vertex_quaternions[-1], end_q)]
+
+    @property
+    def n_segments(self) -> int:
+        """Return the number of straight segments."""
+        return int(self.vertices.shape[0] - 1)
+
+    @property
+    def n_swings(self) -> int:
+        """Return the number of rest-to-rest swings (a segment may be split into several)."""
+        return len(self._swings)
+
+    def _static_torque(self, xy: FloatArray, quat: FloatArray,
+                       q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        x = np.concatenate([xy, quat, np.zeros(3), q, np.zeros(2)])
+        H, h = self._model.blocks(x)
+        return h[3:].copy(), h[:3].copy()
+
+    def _rest(self, ts: FloatArray, end: bool) -> ReferenceArrays:
+        n = ts.shape[0]
+        k = -1 if end else 0
+        q = self._end_q if end else self._start_q
+        tau, res = self._rest_tau[1 if end else 0]
+        z2, z3 = np.zeros((n, 2)), np.zeros((n, 3))
+        seg = max(self.n_segments - 1, 0) if end else 0
+        return ReferenceArrays(
+            t=ts.copy(), position=np.tile(self.vertices[k], (n, 1)),
+            quaternion=np.tile(self.vertex_quaternions[k], (n, 1)), omega=z3, omega_dot=z3.copy(),
+            q=np.tile(q, (n, 1)), q_dot=z2, q_ddot=z2.copy(), tau_ff=np.tile(tau, (n, 1)),
+            residual=np.tile(res, (n, 1)), segment=np.full(n, seg, dtype=np.int64))
+
+    def _swing_arrays(self, sw: _Swing, ts: FloatArray) -> ReferenceArrays:
+        pos, quat, omega, omega_dot, q, q_dot, q_ddot = _swing_state(sw, ts - sw.t0,
+                                                                     self.params.shell_radius)
+        n = ts.shape[0]
+        x = np.empty(STATE_SIZE)
+        H = np.empty((5, 5))
+        h = np.empty(5)
+        tau = np.empty((n, 2))
+        res = np.empty((n, 3))
+        acc = np.empty(5)
+        for i in range(n):
+            x[0:2] = pos[i]
+            x[2:6] = quat[i]
+            x[6:9] = omega[i]
+            x[9:11] = q[i]
+            x[11:13] = q_dot[i]
+            self._model.blocks_into(x, H, h)
+            acc[:3] = omega_dot[i]
+            acc[3:] = q_ddot[i]
+            out = H @ acc + h
+            res[i] = out[:3]
+            tau[i] = out[3:]
+        return ReferenceArrays(t=ts.copy(), position=pos, quaternion=quat, omega=omega,
+                               omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot, tau_ff=tau,
+                               residual=res, segment=np.full(n, sw.segment, dtype=np.int64))
+
+    def sample_many(self, ts: ArrayLike) -> ReferenceArrays:
+        """
+        Return the references at times ``ts`` (vectorised).
+
+        Parameters
+        ----------
+        ts : array_like, shape (n,)
+            Times from the start [s] (any order; rest is held outside ``[0, duration]``).
+
+        Returns
+        -------
+        ReferenceArrays
+            Arrays of length n, in the order of ``ts``.
+
+        Raises
+        ------
+        InvalidInputError
+            Non-finite times.
+
+        """
+        tt = np.atleast_1d(np.asarray(ts, dtype=float)).reshape(-1)
+        if not np.all(np.isfinite(tt)):
+            raise InvalidInputError('sample times must be finite')
+        n = tt.size
+        parts: list[tuple[NDArray[np.int64], ReferenceArrays]] = []
+        if not self._swings:
+            return self._rest(tt, end=False)
+        # t at a swing start belongs to that swing; t in a dwell gap after a swing is rest at
+        # its end vertex, which the swing's plan reproduces exactly (it holds rest after T).
+        which = np.searchsorted(self._starts, tt, side='right') - 1
+        before = tt < 0.0
+        after = tt > self.duration
+        if np.any(before):
+            sel = np.flatnonzero(before)
+            parts.append((sel, self._rest(tt[sel], end=False)))
+        if np.any(after):
+            sel = np.flatnonzero(after)
+            parts.append((sel, self._rest(tt[sel], end=True)))
+        inside = ~(before | after)
+        for k in np.unique(which[inside]):
+            sel = np.flatnonzero(inside & (which == k))
+            sw = self._swings[int(k)]
+            arr = self._swing_arrays(sw, tt[sel])
+            parts.append((sel, arr))
+        return _merge(n, parts)
+
+    def sample(self, t: float) -> ReferenceSample:
+        """Return the reference at time ``t`` [s] (rest before 0 and after ``duration``)."""
+        return self.sample_many(np.array([float(t)])).at(0)
+
+    def sample_rate(self, rate_hz: float) -> ReferenceArrays:
+        """Return samples at ``rate_hz`` from 0 to ``duration`` (both ends included)."""
+        if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+            raise InvalidInputError(f'rate_hz must be positive, got {rate_hz!r}')
+        n = int(math.floor(self.duration * rate_hz + 1e-9))
+        ts = np.arange(n + 1) / rate_hz
+        if ts[-1] < self.duration - 1e-12:
+            ts = np.append(ts, self.duration)
+        return self.sample_many(ts)
+
+
+def _merge(n: int, parts: list[tuple[NDArray[np.int64], ReferenceArrays]]) -> ReferenceArrays:
+    names = ('t', 'position', 'quaternion', 'omega', 'omega_dot', 'q', 'q_dot', 'q_ddot',
+             'tau_ff', 'residual', 'segment')
+    if len(parts) == 1 and parts[0][0].size == n and np.all(parts[0][0] == np.arange(n)):
+        return parts[0][1]
+    out = {}
+    first = parts[0][1]
+    for name in names:
+        ref = getattr(first, name)
+        out[name] = np.empty((n,) + ref.shape[1:], dtype=ref.dtype)
+    for sel, arr in parts:
+        for name in names:
+            out[name][sel] = getattr(arr, name)
+    return ReferenceArrays(**out)
+
+
+# ----------------------------------------------------------------------------- planning
+def _start_gimbal(state: SphereState) -> tuple[FloatArray, float, float]:
+    """Hanging gimbal angles for the start orientation nearest the start state's q."""
+    d0 = _hanging_direction(state.quaternion)
+    q1a = math.atan2(-d0[0], -d0[2])
+    q2a = math.asin(max(-1.0, min(1.0, float(d0[1]))))
+    best: tuple[float, FloatArray, float, float] | None = None
+    for branch, q1b, q2b in ((1.0, q1a, q2a), (-1.0, q1a + math.pi, math.pi - q2a)):
+        cand = np.array([q1b + _TWO_PI * round((state.q[0] - q1b) / _TWO_PI),
+                         q2b + _TWO_PI * round((state.q[1] - q2b) / _TWO_PI)])
+        dist = float(np.linalg.norm(cand - state.q))
+        if best is None or dist < best[0]:
+            best = (dist, cand, branch, float(cand[1] - q2b))
+    assert best is not None
+    return best[1], best[2], best[3]
+
+
+def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy: FloatArray,
+                 quat0: FloatArray, heading: float, branch: float, q2_offset: float,
+                 q1_start: float, radius: float, options: ReferenceOptions,
+                 length: float) -> _Swing:
+    t_vec = np.array([math.cos(heading), math.sin(heading), 0.0])
+    n_vec = np.cross(_Z, t_vec)
+    rot_t = _quat_to_matrix(quat0).T
+
+    def make(grid_t: FloatArray, grid_q1: FloatArray) -> _Swing:
+        return _Swing(t0=t0, plan=plan, segment=segment, phi0=phi0, start_xy=xy, quat0=quat0,
+                      t_vec=t_vec, n_vec=n_vec, u_sh=rot_t @ t_vec, w_sh=rot_t @ _Z,
+                      branch=branch, q2_offset=q2_offset, grid_t=grid_t, grid_q1=grid_q1)
+
+    m = options.grid_points
+    while True:
+        gt = np.linspace(0.0, plan.duration, m)
+        probe = make(gt, np.zeros(m))
+        _, _, _, _, d, d1, d2 = _swing_kinematics(probe, gt, radius)
+        q1_raw, _, _, _, c2 = _gimbal(branch, q2_offset, d, d1, d2)
+        worst = int(np.argmin(np.abs(c2)))
+        if abs(c2[worst]) < options.min_gimbal_cos:
+            raise UnreachableError(
+                f'segment {segment} (heading {math.degrees(heading):.1f} deg, length '
+                f'{length:.3g} m) would bring the pendulum gimbal to |cos q2| = '
+                f'{abs(c2[worst]):.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} '
+                f'(near its singularity q2 = +-90 deg) {gt[worst]:.3g} s into a swing; '
+                f'split it or approach the point along another direction')
+        steps = np.abs(_wrap(np.diff(q1_raw)))
+        if steps.size == 0 or float(steps.max()) < 0.5 * math.pi or m > 100000:
+            break
+        m = 2 * m - 1
+    q1 = np.unwrap(q1_raw)
+    q1 += _TWO_PI * round((q1_start - q1[0]) / _TWO_PI)
+    return make(gt, q1)
+
+
+def _quantised(planner: GeometricPhasePlanner, plans: list[RestToRestPlan],
+               quantum: float) -> list[RestToRestPlan]:
+    """Re-plan swings with durations rounded up to a multiple of ``quantum`` (0: as is)."""
+    if quantum <= 0.0:
+        return plans
+    out = []
+    cache: dict[tuple[float, float], RestToRestPlan] = {}
+    for plan in plans:
+        T = quantum * math.ceil(plan.duration / quantum - 1e-9)
+        key = (plan.phi_des, T)
+        if key not in cache:
+            cache[key] = plan if T == plan.duration else planner.plan(plan.phi_des, T)
+        out.append(cache[key])
+    return out
+
+
+def plan_polyline(start_state: SphereState, vertices: ArrayLike,
+                  params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
+                  options: ReferenceOptions = ReferenceOptions(),
+                  planner: GeometricPhasePlanner | None = None) -> Trajectory:
+    """
+    Plan the 3-D reference that rolls a polyline with rest at every vertex.
+
+    Parameters
+    ----------
+    start_state : SphereState
+        Start of the motion: its position and orientation are used, the robot is taken at rest
+        with the pendulum hanging (its velocities are ignored; ``q`` picks the gimbal branch
+        and the multiples of 2 pi).
+    vertices : array_like, shape (M, 2)
+        Waypoints [m], visited in order after the start position; leading vertices at the
+        start (closer than 1e-9 m) are skipped, so the output of
+        :func:`~ros_sphere_robot.core.paths.contact_path` can be passed directly.
+    params : SphereParams
+        Robot model (torques and the hoop-pendulum of the planner).
+    limits : PlanLimits
+        Limits from which the swing durations are chosen.
+    options : ReferenceOptions
+        Gimbal margin, dwell at the vertices.
+    planner : GeometricPhasePlanner, optional
+        Reuse a planner built for ``HoopPendulum.from_sphere(params)`` (its caches).
+
+    Returns
+    -------
+    Trajectory
+        Duration 0 (rest at the start) when there is no segment.
+
+    Raises
+    ------
+    PathError
+        Mis-shaped or non-finite vertices.
+    UnreachableError
+        A segment cannot be planned under ``limits`` or passes near the gimbal singularity.
+
+    """
+    if not isinstance(start_state, SphereState):
+        raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
+    pts = np.asarray(vertices, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
+        raise PathError(f'vertices must be finite with shape (M, 2), got {pts.shape}')
+    start_xy = start_state.position.copy()
+    first = 0
+    while first < len(pts) and np.hypot(*(pts[first] - start_xy)) <= 1e-9:
+        first += 1
+    poly = np.vstack([start_xy[None, :], pts[first:]])
+    headings, lengths = polyline_segments(poly)
+    if np.any(lengths <= 1e-12):
+        k = int(np.argmax(lengths <= 1e-12))
+        raise PathError(f'polyline segment {k} has zero length (duplicate vertex {k + 1}); '
+                        f'validate the path first')
+    R = params.shell_radius
+    quats = roll_polyline(start_state.quaternion, poly, R)
+    if planner is None:
+        planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
+    q_start, branch, q2_offset = _start_gimbal(start_state)
+    swings: list[_Swing] = []
+    boundaries = [0.0]
+    t = 0.0
+    q1 = float(q_start[0])
+    for k, (a, L) in enumerate(zip(headings, lengths)):
+        if k > 0:
+            t += options.dwell_s
+            boundaries[-1] = t
+        plans = _quantised(planner, planner.plan_with_limits(float(L) / R, limits),
+                           options.time_quantum_s)
+        phi0 = 0.0
+        for plan in plans:
+            sw = _build_swing(t, plan, k, phi0, poly[k], quats[k], float(a), branch, q2_offset,
+                              q1, R, options, float(L))
+            swings.append(sw)
+            q1 = float(sw.grid_q1[-1])
+            phi0 += plan.phi_end
+            t += plan.duration
+        boundaries.append(t)
+    end_q = q_start.copy()
+    if swings:
+        end_q = _swing_q(swings[-1], np.array([swings[-1].plan.duration]), R)[0]
+    return Trajectory(params, poly, quats, swings, np.array(boundaries), q_start, end_q)
+
+
+def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: ArrayLike,
+                 params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
+                 pose_options: PoseGoalOptions = PoseGoalOptions(),
+                 options: ReferenceOptions = ReferenceOptions(),
+                 planner: GeometricPhasePlanner | None = None) -> Trajectory:
+    """
+    Plan the 3-D reference to a goal position and shell orientation.
+
+    The polyline comes from
+    :func:`~ros_sphere_robot.core.orientation.pose_goal_candidates` (shortest first); a
+    candidate whose reference would pass near the gimbal singularity is skipped.
+
+    Parameters
+    ----------
+    start_state : SphereState
+        Start (at rest, pendulum hanging; see :func:`plan_polyline`).
+    goal_xy : array_like, shape (2,)
+        Goal position [m].
+    goal_quaternion : array_like, shape (4,)
+        Goal shell orientation (x, y, z, w).
+    params : SphereParams
+        Robot model.
+    limits : PlanLimits
+        Swing duration limits.
+    pose_options : PoseGoalOptions
+        Options of the polyline solver.
+    options : ReferenceOptions
+        Reference options.
+    planner : GeometricPhasePlanner, optional
+        Planner to reuse.
+
+    Returns
+    -------
+    Trajectory
+        Ends at rest at the goal position and orientation.
+
+    Raises
+    ------
+    InvalidInputError
+        Malformed goal.
+    ConvergenceError
+        The polyline solver found no solution.
+    UnreachableError
+        Every solution found is too long or passes near the gimbal singularity.
+
+    """
+    if not isinstance(start_state, SphereState):
+        raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
+    if planner is None:
+        planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
+    candidates = pose_goal_candidates(start_state.position, start_state.quaternion, goal_xy,
+                                      goal_quaternion, params.shell_radius, pose_options)
+    reasons = []
+    for cand in candidates:
+        try:
+            return plan_polyline(start_state, cand.vertices[1:], params, limits, options,
+                                 planner)
+        except UnreachableError as exc:
+            reasons.append(str(exc))
+    raise UnreachableError(f'pose goal: all {len(candidates)} polyline(s) found are infeasible; '
+                           f'first reason: {reasons[0]}')
+
+
+# ----------------------------------------------------------------------------- sampled
+class SampledTrajectory:
+    """
+    A reference rebuilt from samples at a fixed rate (what trajectory messages carry).
+
+    Interpolation between samples ``i`` and ``i + 1`` (``h = t[i+1] - t[i]``):
+
+    * position: quintic Hermite from position, velocity ``R (omega_y, -omega_x)`` and
+      acceleration ``R (omega_dot_y, -omega_dot_x)`` (the rolling constraint);
+    * ``q``: quintic Hermite from ``q``, ``q_dot``, ``q_ddot``; ``q_dot`` its derivative;
+    * ``omega``: cubic Hermite from ``omega`` and ``omega_dot``; ``omega_dot`` its derivative;
+    * orientation: ``exp(r(s)) R_i`` with ``r`` the cubic Hermite in rotation-vector space from
+      ``r(0) = 0``, ``r(h) = log(R_{i+1} R_i^T)`` and end rates ``omega_i``,
+      ``omega_{i+1} - r(h) x omega_{i+1} / 2`` (first-order inverse left Jacobian);
+    * ``q_ddot``, ``tau_ff``, ``residual``: linear; ``segment``: that of sample ``i``.
+
+    Parameters
+    ----------
+    arrays : ReferenceArrays
+        Samples with strictly increasing times (e.g. ``Trajectory.sample_rate(200.0)``).
+    radius : float
+        Shell radius R [m] (rolling constraint for the position derivatives).
+    segment_boundaries : array_like, optional
+        As :attr:`Trajectory.segment_boundaries`; default: the first time of each segment
+        index, then the last time.
+
+    Raises
+    ------
+    InvalidInputError
+        Fewer than 1 sample, non-increasing or non-finite times, inconsistent shapes.
+
+    """
+
+    def __init__(self, arrays: ReferenceArrays, radius: float,
+                 segment_boundaries: ArrayLike | None = None) -> None:
+        t = np.asarray(arrays.t, dtype=float)
+        n = t.size
+        if n < 1 or t.ndim != 1:
+            raise InvalidInputError('a sampled trajectory needs at least one sample')
+        shapes = {'position': 2, 'quaternion': 4, 'omega': 3, 'omega_dot': 3, 'q': 2,
+                  'q_dot': 2, 'q_ddot': 2, 'tau_ff': 2, 'residual': 3}
+        for name, k in shapes.items():
+            arr = np.asarray(getattr(arrays, name), dtype=float)
+            if arr.shape != (n, k) or not np.all(np.isfinite(arr)):
+                raise InvalidInputError(f'sampled trajectory: {name} must be finite with shape '
+                                        f'({n}, {k}), got {arr.shape}')
+        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
+            raise InvalidInputError('sampled trajectory: times must be finite and strictly '
+                                    'increasing')
+        if not (math.isfinite(radius) and radius > 0.0):
+            raise InvalidInputError(f'radius must be positive, got {radius!r}')
+        self.arrays = arrays
+        self.radius = float(radius)
+        self._t0 = float(t[0])
+        self.duration = float(t[-1])
+        seg = np.asarray(arrays.segment, dtype=np.int64)
+        if segment_boundaries is None:
+            change = np.flatnonzero(np.diff(seg) != 0) + 1
+            bounds = np.concatenate([[t[0]], t[change], [t[-1]]])
+        else:
+            bounds = np.asarray(segment_boundaries, dtype=float)
+        self.segment_boundaries = bounds
+        quat = np.asarray(arrays.quaternion, dtype=float)
+        quat = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        # keep consecutive quaternions in one hemisphere
+        flip = np.concatenate([[1.0], np.sign(np.einsum('ij,ij->i', quat[1:], quat[:-1]))])
+        flip[flip == 0.0] = 1.0
+        self._quat = quat * np.cumprod(flip)[:, None]
+        if n > 1:
+            rel = _quat_mul(self._quat[1:], _quat_conj(self._quat[:-1]))
+            self._delta = _quat_log(rel)
+        else:
+            self._delta = np.zeros((0, 3))
+
+    def _velocity(self, omega: FloatArray) -> FloatArray:
+        return self.radius * np.column_stack([omega[:, 1], -omega[:, 0]])
+
+    def sample_many(self, ts: ArrayLike) -> ReferenceArrays:
+        """
+        Return the interpolated references at times ``ts`` (rest outside the samples).
+
+        Parameters
+        ----------
+        ts : array_like, shape (n,)
+            Times [s].
+
+        Returns
+        -------
+        ReferenceArrays
+            Interpolated values; before the first / after the last sample, that sample with
+            zero velocities and accelerations.
+
+        """
+        tt = np.atleast_1d(np.asarray(ts, dtype=float)).reshape(-1)
+        if not np.all(np.isfinite(tt)):
+            raise InvalidInputError('sample times must be finite')
+        A = self.arrays
+        t = A.t
+        n = t.size
+        if n == 1:
+            i = np.zeros(tt.size, dtype=int)
+            s = np.zeros(tt.size)
+            h = np.ones(tt.size)
+        else:
+            i = np.clip(np.searchsorted(t, tt, side='right') - 1, 0, n - 2)
+            h = t[i + 1] - t[i]
+            s = np.clip((tt - t[i]) / h, 0.0, 1.0)
+        j = np.minimum(i + 1, n - 1)
+        hh = h[:, None]
+        ss = s[:, None]
+        v0, v1 = self._velocity(A.omega[i]), self._velocity(A.omega[j])
+        a0, a1 = self._velocity(A.omega_dot[i]), self._velocity(A.omega_dot[j])
+        pos, _ = _quintic(A.position[i], v0, a0, A.position[j], v1, a1, ss, hh)
+        q, q_dot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j], A.q_ddot[j],
+                            ss, hh)
+        omega, omega_dot = _cubic(A.omega[i], A.omega_dot[i], A.omega[j], A.omega_dot[j], ss, hh)
+        if n > 1:
+            delta = self._delta[i]
+            w1 = A.omega[j] - 0.5 * np.cross(delta, A.omega[j])
+            r, _ = _cubic(np.zeros_like(delta), A.omega[i], delta, w1, ss, hh)
+            quat = _quat_mul(_quat_exp(r), self._quat[i])
+        else:
+            quat = self._quat[i].copy()
+
+        def lin(x: FloatArray) -> FloatArray:
+            return x[i] + ss * (x[j] - x[i])
+
+        q_ddot = lin(A.q_ddot)
+        tau = lin(A.tau_ff)
+        res = lin(A.residual)
+        seg = np.asarray(A.segment, dtype=np.int64)[i].copy()
+        # hold rest outside the samples
+        out_lo = tt < t[0]
+        out_hi = tt > t[-1]
+        for mask, k in ((out_lo, 0), (out_hi, n - 1)):
+            if np.any(mask):
+                pos[mask] = A.position[k]
+                quat[mask] = self._quat[k]
+                q[mask] = A.q[k]
+                omega[mask] = 0.0
+                omega_dot[mask] = 0.0
+                q_dot[mask] = 0.0
+                q_ddot[mask] = 0.0
+                tau[mask] = A.tau_ff[k]
+                res[mask] = A.residual[k]
+                seg[mask] = int(A.segment[k])
+        quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+        return ReferenceArrays(t=tt.copy(), position=pos, quaternion=quat, omega=omega,
+                               omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot, tau_ff=tau,
+                               residual=res, segment=seg)
+
+    def sample(self, t: float) -> ReferenceSample:
+        """Return the interpolated reference at time ``t`` [s]."""
+        return self.sample_many(np.array([float(t)])).at(0)
+
+    @classmethod
+    def from_trajectory(cls, trajectory: Trajectory, rate_hz: float) -> SampledTrajectory:
+        """Sample ``trajectory`` at ``rate_hz`` and rebuild it (what a message round trip does)."""
+        return cls(trajectory.sample_rate(rate_hz), trajectory.params.shell_radius,
+                   trajectory.segment_boundaries)
+
+
+def _quintic(y0: FloatArray, v0: FloatArray, a0: FloatArray, y1: FloatArray, v1: FloatArray,
+             a1: FloatArray, s: FloatArray, h: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Quintic Hermite value and time derivative at normalised times ``s`` (interval h)."""
+    v0h, v1h = v0 * h, v1 * h
+    a0h, a1h = a0 * h * h, a1 * h * h
+    s2 = s * s
+    s3 = s2 * s
+    s4 = s3 * s
+    s5 = s4 * s
+    h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
+    h10 = s - 6 * s3 + 8 * s4 - 3 * s5
+    h20 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5)
+    h01 = 10 * s3 - 15 * s4 + 6 * s5
+    h11 = -4 * s3 + 7 * s4 - 3 * s5
+    h21 = 0.5 * (s3 - 2 * s4 + s5)
+    d00 = -30 * s2 + 60 * s3 - 30 * s4
+    d10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
+    d20 = 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4)
+    d11 = -12 * s2 + 28 * s3 - 15 * s4
+    d21 = 0.5 * (3 * s2 - 8 * s3 + 5 * s4)
+    val = h00 * y0 + h10 * v0h + h20 * a0h + h01 * y1 + h11 * v1h + h21 * a1h
+    der = (d00 * y0 + d10 * v0h + d20 * a0h - d00 * y1 + d11 * v1h + d21 * a1h) / h
+    return val, der
+
+
+def _cubic(y0: FloatArray, v0: FloatArray, y1: FloatArray, v1: FloatArray, s: FloatArray,
+           h: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Cubic Hermite value and time derivative at normalised times ``s`` (interval h)."""
+    s2 = s * s
+    s3 = s2 * s
+    val = ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * y1
+           + (s3 - s2) * h * v1)
+    der = ((6 * s2 - 6 * s) * (y0 - y1) / h + (3 * s2 - 4 * s + 1) * v0
+           + (3 * s2 - 2 * s) * v1)
+    return val, der
+
+
+def _quat_conj(q: FloatArray) -> FloatArray:
+    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+def _quat_log(q: FloatArray) -> FloatArray:
+    """Return the rotation vectors of unit quaternions (n, 4) (shortest rotation)."""
+    sign = np.where(q[:, 3] < 0.0, -1.0, 1.0)[:, None]
+    qq = q * sign
+    v = qq[:, :3]
+    s = np.linalg.norm(v, axis=1)
+    angle = 2.0 * np.arctan2(s, qq[:, 3])
+    scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
+    return v * scale[:, None]
+
+
+def _quat_exp(r: FloatArray) -> FloatArray:
+    """Return the unit quaternions (n, 4) of rotation vectors (n, 3)."""
+    angle = np.linalg.norm(r, axis=1)
+    half = 0.5 * angle
+    scale = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
+    return np.column_stack([r * scale[:, None], np.cos(half)])
