@@ -96,6 +96,10 @@ class SphereParams:
     The thesis's physical values are unknown (THESIS_NOTES Sec. 8); the defaults are the
     example robot of our notes: R = 0.1 m, m = 1 kg, m_p = 1.5 kg, a uniform beam of length
     0.08 m pivoted at the centre (l_c = 0.04 m, J_t = m_p (2 l)^2 / 12, J_a = 0).
+
+    Validation: every field within its documented range (positive masses and radius,
+    non-negative inertias), l_c < R, and J_a <= 2 J_t (principal inertias of a rigid body);
+    :class:`~ros_sphere_robot.core.errors.ParameterError` otherwise.
     """
 
     shell_mass: float = param(1.0, unit='kg', low=1e-3, high=1e3,
@@ -121,6 +125,12 @@ class SphereParams:
         if self.pendulum_com >= self.shell_radius:
             raise ParameterError(f'SphereParams.pendulum_com = {self.pendulum_com} m must be '
                                  f'below shell_radius = {self.shell_radius} m')
+        # triangle inequality of the principal inertias of a rigid body: J_a <= J_t + J_t
+        if self.pendulum_inertia_axial > 2.0 * self.pendulum_inertia_transverse * (1 + 1e-12):
+            raise ParameterError(
+                f'SphereParams.pendulum_inertia_axial = {self.pendulum_inertia_axial} kg m^2 '
+                f'exceeds 2 * pendulum_inertia_transverse = '
+                f'{2.0 * self.pendulum_inertia_transverse} kg m^2 (no rigid body has it)')
 
     @classmethod
     def uniform_beam(cls, shell_mass: float = 1.0, shell_radius: float = 0.1,
@@ -136,7 +146,16 @@ class SphereParams:
         beam_length : float
             Full beam length 2 l [m]; the COM sits at l = beam_length / 2.
 
+        Raises
+        ------
+        ParameterError
+            Out-of-range values, or a beam longer than the shell radius (it must fit inside).
+
         """
+        if not beam_length <= shell_radius:
+            raise ParameterError(f'uniform_beam: beam_length = {beam_length} m must not exceed '
+                                 f'shell_radius = {shell_radius} m (the beam hangs from the '
+                                 f'centre inside the shell)')
         return cls(shell_mass=shell_mass, shell_radius=shell_radius,
                    pendulum_mass=pendulum_mass, pendulum_com=beam_length / 2.0,
                    pendulum_inertia_transverse=pendulum_mass * beam_length ** 2 / 12.0,
