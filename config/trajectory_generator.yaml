@@ -1,0 +1,32 @@
+# trajectory_generator: contact paths -> 3-D references. Keys match any namespace (/**).
+# Floats must be written with a decimal point. Every parameter, its unit and range:
+# docs/interfaces_paths_generator.md. robot.* must describe the same robot as the controller's
+# model (the plant may differ: model mismatch).
+/**/trajectory_generator:
+  ros__parameters:
+    frame_id: odom
+    sample_rate_hz: 200.0
+    path_rate_hz: 20.0
+    diagnostics_rate_hz: 2.0
+    start_delay_s: 0.3
+    replan_margin_s: 0.3
+    state_timeout_s: 0.5
+    max_points: 200000
+    rest_speed_mps: 0.01
+    limits:
+      max_swing_rad: 1.2
+      max_torque_nm: 0.0
+      max_speed_mps: 0.0
+      min_duration_s: 0.2
+      max_duration_s: 0.0
+      fixed_duration_s: 0.0
+      max_swings: 32
+      duration_resolution_s: 0.001
+    robot:
+      shell_mass: 1.0
+      shell_radius: 0.1
+      pendulum_mass: 1.5
+      pendulum_com: 0.04
+      pendulum_inertia_transverse: 0.0008
+      pendulum_inertia_axial: 0.0
+      gravity: 9.81

@@ -1,0 +1,426 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+trajectory_generator: contact paths -> full 3-D references (geometric-phase swings).
+
+Subscribed (relative names, one namespace per robot)
+    ``contact_path`` (nav_msgs/Path, latched): pose 0 is where the path starts, the robot
+    rolls through poses 1..M-1 and stops at each.
+    ``odom`` (nav_msgs/Odometry) and ``joint_states`` (sensor_msgs/JointState), ``STATE_QOS``:
+    the robot's current state.
+Published (all latched: reliable + transient_local, depth 1, stamp = the plan's t = 0)
+    ``planned_trajectory`` (trajectory_msgs/JointTrajectory): pendulum q, q_dot, q_ddot and
+    the feedforward torques at ``sample_rate_hz``.
+    ``planned_shell_trajectory`` (trajectory_msgs/MultiDOFJointTrajectory): shell centre,
+    orientation, velocities (floor axes) at the same times.
+    ``planned_path`` (nav_msgs/Path): the planned shell centre at ``path_rate_hz``.
+    ``markers`` (visualization_msgs/MarkerArray, namespace ``planned_path``): the path as a
+    LINE_STRIP. ``diagnostics``: status at ``diagnostics_rate_hz``.
+ROS parameters
+    :class:`GeneratorParams` (no prefix), :class:`~ros_sphere_robot.core.planner.PlanLimits`
+    (``limits.``), :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
+
+Replanning policy (docs/operation.md): a contact path received while the robot is idle is
+planned at once from the robot's measured pose at rest and starts ``start_delay_s`` later. A
+contact path received while a plan runs never interrupts a swing: the current plan is kept up
+to its next rest point (the end of the swing under way, at least ``replan_margin_s`` ahead),
+and the new path is planned from that rest point; the published trajectory is the old one up
+to that point followed by the new plan, so the controller can switch to it at any time. A
+path that cannot be planned (or is malformed) is refused with one log line and an ERROR
+diagnostic; the last good plan keeps running.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+import math
+import time
+from typing import Any
+
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+from numpy.typing import NDArray
+from rclpy.node import Node
+
+from ros_sphere_robot.adapters.paths import path_to_poses
+from ros_sphere_robot.adapters.state import state_from_messages
+from ros_sphere_robot.adapters.trajectory import (path_marker, sample_times,
+                                                  trajectory_to_joint_trajectory,
+                                                  trajectory_to_path,
+                                                  trajectory_to_shell_trajectory)
+from ros_sphere_robot.core.errors import PathError, SphereRobotError
+from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
+from ros_sphere_robot.core.planner import PlanLimits
+from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceSample,
+                                             Trajectory)
+from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, NodeDiagnostics,
+                                           OK, run_node, StalenessWatchdog, STATE_QOS, Status,
+                                           WARN)
+from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.path_input_node import ReportedParameters
+
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+__all__ = ['GeneratorParams', 'Schedule', 'TrajectoryGeneratorNode', 'main']
+
+_NS = 1_000_000_000
+# Rest points tried when planning outlasts the time to the chosen one.
+_MAX_CUT_TRIES = 3
+
+
+@dataclass(frozen=True)
+class GeneratorParams:
+    """
+    Parameters of the trajectory_generator node itself.
+
+    Attributes
+    ----------
+    frame_id : str
+        Floor frame of contact paths and of the published plans [-].
+    sample_rate_hz : float
+        Sampling rate of ``planned_trajectory`` / ``planned_shell_trajectory`` [Hz].
+    path_rate_hz : float
+        Sampling rate of ``planned_path`` and the path marker (display only) [Hz].
+    diagnostics_rate_hz : float
+        Rate of the periodic status [Hz].
+    start_delay_s : float
+        A plan made while idle starts this long after it is published, so that it reaches
+        the controller before it starts (the robot holds still meanwhile) [s].
+    replan_margin_s : float
+        A plan running is cut at its first rest point at least this far ahead: time to plan
+        and deliver the new path [s].
+    state_timeout_s : float
+        Odometry / joint states older than this are not the robot's current state [s].
+    max_points : int
+        Largest number of samples in one published trajectory (bounds the message size) [-].
+    rest_speed_mps : float
+        The robot counts as at rest below this centre speed (reported in diagnostics) [m/s].
+
+    """
+
+    frame_id: str = param('odom', unit='-', description='Floor frame of contact paths and of '
+                                                        'the published plans.')
+    sample_rate_hz: float = param(200.0, unit='Hz', low=1.0, high=2000.0,
+                                  description='Sampling rate of planned_trajectory and '
+                                              'planned_shell_trajectory.')
+    path_rate_hz: float = param(20.0, unit='Hz', low=0.1, high=2000.0,
+                                description='Sampling rate of planned_path and the marker.')
+    diagnostics_rate_hz: float = param(2.0, unit='Hz', low=0.1, high=100.0, read_only=True,
+                                       description='Rate of the periodic diagnostics status.')
+    start_delay_s: float = param(0.3, unit='s', low=0.0, high=10.0,
+                                 description='Delay from publishing a plan made while idle '
+                                             'to its start.')
+    replan_margin_s: float = param(0.3, unit='s', low=0.0, high=10.0,
+                                   description='A running plan is cut at its first rest point '
+                                               'at least this far ahead.')
+    state_timeout_s: float = param(0.5, unit='s', low=0.01, high=3600.0,
+                                   description='Older odometry / joint states are not the '
+                                               'current state.')
+    max_points: int = param(200000, unit='-', low=10, high=10000000,
+                            description='Largest number of samples in one published '
+                                        'trajectory.')
+    rest_speed_mps: float = param(0.01, unit='m/s', low=0.0, high=10.0,
+                                  description='Centre speed below which the robot is at rest.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class Schedule:
+    """
+    The plans the robot follows, as pieces on the node clock (time bookkeeping, no physics).
+
+    Piece ``i`` is a core :class:`~ros_sphere_robot.core.reference.Trajectory` started at
+    ``starts_ns[i]``; it runs until the next piece starts (each cut falls on a rest point of
+    the previous piece). Before the first start the first piece holds its initial rest.
+    """
+
+    def __init__(self) -> None:
+        self.pieces: list[tuple[int, Trajectory]] = []
+
+    def __bool__(self) -> bool:
+        """Return whether there is any plan."""
+        return bool(self.pieces)
+
+    @property
+    def end_ns(self) -> int:
+        """Time the last piece ends (at rest) [ns]."""
+        start, traj = self.pieces[-1]
+        return start + int(round(traj.duration * _NS))
+
+    def rest_points_ns(self) -> NDArray[np.int64]:
+        """Return the absolute times of every rest point: piece starts and segment ends [ns]."""
+        out: list[int] = []
+        for i, (start, traj) in enumerate(self.pieces):
+            stop = self.pieces[i + 1][0] if i + 1 < len(self.pieces) else None
+            for tb in np.asarray(traj.segment_boundaries, dtype=float):
+                t_ns = start + int(round(float(tb) * _NS))
+                if stop is None or t_ns <= stop:
+                    out.append(t_ns)
+        return np.unique(np.asarray(out, dtype=np.int64))
+
+    def cut_time_ns(self, earliest_ns: int) -> int:
+        """Return the first rest point at or after ``earliest_ns`` (the end if none) [ns]."""
+        rest = self.rest_points_ns()
+        later = rest[rest >= earliest_ns]
+        return int(later[0]) if later.size else self.end_ns
+
+    def sample_at(self, t_ns: int) -> ReferenceSample:
+        """Return the reference at absolute time ``t_ns``."""
+        i = self._piece_index(np.array([t_ns]))[0]
+        start, traj = self.pieces[i]
+        return traj.sample(max(0.0, (t_ns - start) / _NS))
+
+    def _piece_index(self, t_ns: NDArray[np.int64]) -> NDArray[np.int64]:
+        starts = np.array([s for s, _ in self.pieces], dtype=np.int64)
+        return np.clip(np.searchsorted(starts, t_ns, side='right') - 1, 0, len(starts) - 1)
+
+    def replace_after(self, cut_ns: int, start_ns: int, traj: Trajectory) -> None:
+        """Drop every piece from ``cut_ns`` on and append ``traj`` starting at ``start_ns``."""
+        self.pieces = [(s, t) for s, t in self.pieces if s < cut_ns] + [(start_ns, traj)]
+
+    def sample(self, from_ns: int, rate_hz: float) -> ReferenceArrays:
+        """
+        Sample the schedule from ``from_ns`` to its end at ``rate_hz``.
+
+        Returns
+        -------
+        ReferenceArrays
+            ``t`` is relative to ``from_ns`` [s]; ``segment`` counts segments
+            across pieces.
+
+        """
+        ts = sample_times((self.end_ns - from_ns) / _NS, rate_hz)
+        abs_ns = from_ns + np.round(ts * _NS).astype(np.int64)
+        idx = self._piece_index(abs_ns)
+        parts: list[ReferenceArrays] = []
+        seg_offset = 0
+        for i, (start, traj) in enumerate(self.pieces):
+            mask = idx == i
+            if np.any(mask):
+                local = np.maximum(0.0, (abs_ns[mask] - start) / _NS)
+                s = traj.sample_many(local)
+                parts.append(_with(s, segment=np.asarray(s.segment) + seg_offset))
+            seg_offset += traj.n_segments
+        merged = {f.name: np.concatenate([np.asarray(getattr(p, f.name)) for p in parts])
+                  for f in fields(ReferenceArrays)}
+        merged['t'] = ts
+        return ReferenceArrays(**merged)
+
+
+def _with(sample: ReferenceArrays, **changes: Any) -> ReferenceArrays:
+    return replace(sample, **changes)
+
+
+class TrajectoryGeneratorNode(ReportedParameters, Node):
+    """Plan geometric-phase references along contact paths from the robot's current state."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('trajectory_generator', **kwargs)
+        self._init_reported_parameters()
+        self._cfg = DataclassParameters(self, GeneratorParams)
+        self._limits = DataclassParameters(self, PlanLimits, prefix='limits.')
+        self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
+        self._done_declaring()
+        self._n_param_errors_seen = len(self.parameter_errors)
+        cfg = self._cfg.value
+        self._odom: Odometry | None = None
+        self._joints: JointState | None = None
+        self._odom_watch = StalenessWatchdog(cfg.state_timeout_s)
+        self._joints_watch = StalenessWatchdog(cfg.state_timeout_s)
+        self._pending: Path | None = None
+        self._schedule = Schedule()
+        self._status = Status(OK, 'waiting for a contact path', {})
+        self._counts = {'contact_paths': 0, 'plans': 0, 'rejected': 0, 'replans': 0}
+        self._last_error = ''
+        self._last_plan_ms = math.nan
+        self._marker: MarkerArray | None = None
+        self._pub_joints = self.create_publisher(JointTrajectory, 'planned_trajectory',
+                                                 LATCHED_QOS)
+        self._pub_shell = self.create_publisher(MultiDOFJointTrajectory,
+                                                'planned_shell_trajectory', LATCHED_QOS)
+        self._pub_path = self.create_publisher(Path, 'planned_path', LATCHED_QOS)
+        self._pub_markers = self.create_publisher(MarkerArray, 'markers', MARKERS_QOS)
+        self.create_subscription(Path, 'contact_path', self._on_contact_path, LATCHED_QOS)
+        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_joints, STATE_QOS)
+        self._diag = NodeDiagnostics(self, 'trajectory generator', self._collect,
+                                     cfg.diagnostics_rate_hz)
+        if self.parameter_errors:
+            self._status = Status(ERROR, self.parameter_errors[-1], {})
+
+    # --- callbacks -------------------------------------------------------------------------
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self._odom = msg
+        self._odom_watch.feed(self._now_ns())
+        self._serve_pending()
+
+    def _on_joints(self, msg: JointState) -> None:
+        self._joints = msg
+        self._joints_watch.feed(self._now_ns())
+        self._serve_pending()
+
+    def _on_contact_path(self, msg: Path) -> None:
+        self._counts['contact_paths'] += 1
+        self._pending = msg
+        self._serve_pending()
+
+    # --- planning --------------------------------------------------------------------------
+
+    def _state_is_fresh(self, now_ns: int) -> bool:
+        timeout = self._cfg.value.state_timeout_s
+        self._odom_watch.timeout_s = timeout
+        self._joints_watch.timeout_s = timeout
+        return not (self._odom_watch.is_stale(now_ns) or self._joints_watch.is_stale(now_ns))
+
+    def _serve_pending(self) -> None:
+        if self._pending is None:
+            return
+        now = self._now_ns()
+        if not self._state_is_fresh(now):
+            if self._status.message != 'contact path waiting for odom and joint_states':
+                self.get_logger().info('contact path received: waiting for odom and '
+                                       'joint_states to plan from the current state')
+                self._status = Status(WARN, 'contact path waiting for odom and joint_states',
+                                      {})
+            return
+        msg, self._pending = self._pending, None
+        try:
+            self._plan(msg, now)
+        except (SphereRobotError, ValueError) as exc:
+            self._counts['rejected'] += 1
+            self._last_error = f'contact path rejected: {exc}'
+            self.get_logger().error(f'{self._last_error}; keeping the last good plan')
+            self._status = Status(ERROR, self._last_error, {})
+            self._diag.publish()
+
+    def _path_points(self, msg: Path) -> NDArray[np.float64]:
+        poses = path_to_poses(msg)
+        want = self._cfg.value.frame_id
+        if poses.frame_id != want:
+            raise PathError(f"contact_path frame_id '{poses.frame_id}' is not the floor frame "
+                            f"'{want}'")
+        points, _ = validate_path(poses.positions, PathLimits())
+        return points
+
+    def _plan(self, msg: Path, now_ns: int) -> None:
+        cfg = self._cfg.value
+        points = self._path_points(msg)
+        moving = bool(self._schedule) and self._schedule.end_ns > now_ns
+        earliest = now_ns + int(round(cfg.replan_margin_s * _NS))
+        for _ in range(_MAX_CUT_TRIES):
+            if moving:
+                # Keep the current plan up to its next rest point; plan on from there.
+                cut_ns = self._schedule.cut_time_ns(earliest)
+                ref = self._schedule.sample_at(cut_ns)
+                start = SphereState.at_rest(float(ref.position[0]), float(ref.position[1]),
+                                            ref.quaternion)
+            else:
+                state = state_from_messages(self._odom, self._joints)
+                start = SphereState.at_rest(float(state.position[0]),
+                                            float(state.position[1]), state.quaternion)
+            # Pose 0 of a contact path is where it was made; the robot rolls from `start`.
+            vertices, _ = contact_path(start.position, points[1:], PathLimits())
+            if len(vertices) < 2:
+                self.get_logger().info('the contact path ends where the robot will be at '
+                                       'rest: nothing to plan')
+                self._status = Status(OK, 'already at the goal of the contact path', {})
+                return
+            wall0 = time.perf_counter()
+            traj = plan_polyline(start, vertices, self._robot.value, self._limits.value)
+            self._last_plan_ms = (time.perf_counter() - wall0) * 1e3
+            from_ns = self._now_ns()
+            if not moving:
+                cut_ns = start_ns = from_ns + int(round(cfg.start_delay_s * _NS))
+                break
+            start_ns = cut_ns
+            if cut_ns >= from_ns or cut_ns >= self._schedule.end_ns:
+                break
+            # Planning outlasted the margin and the rest point has passed: use the next one.
+            earliest = from_ns + int(round(cfg.replan_margin_s * _NS))
+        candidate = Schedule()
+        candidate.pieces = list(self._schedule.pieces) if moving else []
+        candidate.replace_after(cut_ns, max(start_ns, from_ns), traj)
+        samples = candidate.sample(from_ns, cfg.sample_rate_hz)
+        if len(samples.t) > cfg.max_points:
+            raise PathError(f'the plan would have {len(samples.t)} samples, more than '
+                            f'max_points = {cfg.max_points}: lower sample_rate_hz or send a '
+                            'shorter path')
+        self._schedule = candidate
+        self._publish(samples, from_ns)
+        self._counts['plans'] += 1
+        if moving:
+            self._counts['replans'] += 1
+        when = 'at the end of the current segment' if moving else 'from rest'
+        text = (f'planned {len(vertices) - 1} segment(s), {traj.duration:.2f} s, starting '
+                f'{when} (planning {self._last_plan_ms:.0f} ms)')
+        self.get_logger().info(text)
+        self._status = Status(OK, text, {})
+        self._diag.publish()
+
+    def _publish(self, samples: ReferenceArrays, start_ns: int) -> None:
+        cfg = self._cfg.value
+        radius = self._robot.value.shell_radius
+        self._pub_joints.publish(trajectory_to_joint_trajectory(samples, start_ns,
+                                                                cfg.frame_id))
+        self._pub_shell.publish(trajectory_to_shell_trajectory(samples, start_ns, radius,
+                                                               cfg.frame_id))
+        coarse = self._schedule.sample(start_ns, cfg.path_rate_hz)
+        self._pub_path.publish(trajectory_to_path(coarse, start_ns, radius, cfg.frame_id))
+        self._marker = path_marker(coarse.position, start_ns, cfg.frame_id, z=0.0)
+        self._pub_markers.publish(self._marker)
+
+    # --- diagnostics -----------------------------------------------------------------------
+
+    def _collect(self) -> Status:
+        status = self._status
+        if len(self.parameter_errors) > self._n_param_errors_seen:
+            self._n_param_errors_seen = len(self.parameter_errors)
+            status = self._status = Status(ERROR, self.parameter_errors[-1], {})
+        now = self._now_ns()
+        values: dict[str, Any] = dict(self._counts)
+        moving = bool(self._schedule) and self._schedule.end_ns > now
+        values['state'] = 'following a plan' if moving else 'idle'
+        values['plan_remaining_s'] = (max(0.0, (self._schedule.end_ns - now) / _NS)
+                                      if self._schedule else 0.0)
+        values['last_planning_ms'] = self._last_plan_ms
+        values['last_error'] = self._last_error
+        values['parameter_errors'] = len(self.parameter_errors)
+        if self._odom is not None:
+            v = self._odom.twist.twist.linear
+            values['robot_at_rest'] = math.hypot(v.x, v.y, v.z) < self._cfg.value.rest_speed_mps
+        for name, watch in (('odom', self._odom_watch), ('joint_states', self._joints_watch)):
+            age = watch.age_s(now)
+            values[f'{name}_age_s'] = math.nan if age is None else age
+        if self._marker is not None:
+            self._pub_markers.publish(self._marker)
+        return Status(status.level, status.message, values)
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the trajectory_generator node (``ros2 run ros_sphere_robot trajectory_generator``)."""
+    return run_node(TrajectoryGeneratorNode, argv)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,241 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+trajectory_generator in-process: plans from the current state, the replanning policy, refusals.
+
+A peer node plays a robot at rest (odom + joint_states) and sends contact paths; the plans are
+read back from the published messages with the controller's adapter.
+"""
+
+from pathlib import Path as FsPath
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ros_sphere_robot.adapters.diagnostics import ERROR, OK
+from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
+from ros_sphere_robot.adapters.state import joint_state_from_state, odometry_from_state
+from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
+from ros_sphere_robot.core.model import SphereState
+from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
+from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
+from ros_sphere_robot.nodes.trajectory_generator_node import TrajectoryGeneratorNode
+
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+pytestmark = pytest.mark.ros
+CONFIG = FsPath(__file__).resolve().parents[2] / 'config' / 'trajectory_generator.yaml'
+R = 0.1
+
+
+class Rig:
+    """A generator node plus a peer that plays a robot at rest and listens to the plans."""
+
+    def __init__(self, ctx, overrides=(), cli_args=None, namespace='/tg_test'):
+        self.node = TrajectoryGeneratorNode(context=ctx, namespace=namespace,
+                                            parameter_overrides=list(overrides),
+                                            cli_args=cli_args)
+        self.peer = Node('peer', context=ctx, namespace=namespace)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+        self.executor.add_node(self.peer)
+        self.joints, self.shells, self.paths, self.markers, self.diags = [], [], [], [], []
+        sub = self.peer.create_subscription
+        sub(JointTrajectory, 'planned_trajectory', self.joints.append, LATCHED_QOS)
+        sub(MultiDOFJointTrajectory, 'planned_shell_trajectory', self.shells.append,
+            LATCHED_QOS)
+        sub(Path, 'planned_path', self.paths.append, LATCHED_QOS)
+        sub(MarkerArray, 'markers', self.markers.append, 10)
+        sub(DiagnosticArray, 'diagnostics', lambda m: self.diags.extend(m.status), 10)
+        self.odom_pub = self.peer.create_publisher(
+            Odometry, 'odom', STATE_QOS)
+        self.joint_pub = self.peer.create_publisher(JointState, 'joint_states', STATE_QOS)
+        self.path_pub = self.peer.create_publisher(Path, 'contact_path', LATCHED_QOS)
+        self.state = SphereState()
+        self.state_timer = self.peer.create_timer(0.02, self._publish_state)
+
+    def _publish_state(self):
+        stamp = self.peer.get_clock().now().to_msg()
+        self.odom_pub.publish(odometry_from_state(self.state, stamp, R))
+        self.joint_pub.publish(joint_state_from_state(self.state, [0.0, 0.0], stamp))
+
+    def spin_until(self, cond, timeout=10.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+            if cond():
+                return True
+        return False
+
+    def send(self, points, frame='odom', expect_plan=True):
+        n_plans, n_diag = len(self.joints), len(self.diags)
+        self.spin_until(lambda: self.path_pub.get_subscription_count() > 0, 3.0)
+        self.path_pub.publish(xy_to_path(np.asarray(points, dtype=float), frame, 0))
+        if expect_plan:
+            n_paths = len(self.paths)
+            assert self.spin_until(lambda: len(self.joints) > n_plans
+                                   and len(self.shells) > n_plans
+                                   and len(self.paths) > n_paths, 20.0), 'no plan published'
+            return messages_to_trajectory(self.joints[-1], self.shells[-1])
+        assert self.spin_until(lambda: any(d.values for d in self.diags[n_diag:]), 20.0)
+        self.spin_until(lambda: False, 0.2)
+        assert len(self.joints) == n_plans, 'a refused path must not publish a plan'
+        return [d for d in self.diags[n_diag:] if d.values][-1]
+
+    def close(self):
+        self.executor.shutdown()
+        self.peer.destroy_node()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def rig(ros_context):
+    r = Rig(ros_context)
+    assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
+    yield r
+    r.close()
+
+
+def _level(status):
+    return int.from_bytes(status.level, 'little')
+
+
+def test_plan_from_rest_reaches_the_goal_and_rests(rig):
+    before = rig.node.get_clock().now().nanoseconds
+    traj, start_ns = rig.send([[0.0, 0.0], [0.5, 0.0], [0.8, 0.3]])
+    delay = rig.node._cfg.value.start_delay_s
+    assert start_ns >= before, 'the message stamp is the node clock at publication'
+    first, last = traj.sample(0.0), traj.sample(traj.duration)
+    np.testing.assert_allclose(first.position, [0, 0], atol=1e-9,
+                               err_msg='the plan starts at the measured position')
+    np.testing.assert_allclose(last.position, [0.8, 0.3], atol=1e-6)
+    assert np.linalg.norm(last.omega) < 1e-9 and np.linalg.norm(last.q_dot) < 1e-9, \
+        'the plan ends at rest'
+    # The robot holds still for start_delay_s, then rolls along +x.
+    hold = traj.sample(0.9 * delay)
+    np.testing.assert_allclose(hold.position, [0, 0], atol=1e-9)
+    quat = roll_polyline([0, 0, 0, 1.0], [[0, 0], [0.5, 0], [0.8, 0.3]], R)[-1]
+    assert orientation_error(last.quaternion, quat) < 1e-6, \
+        'the shell ends in the orientation that rolling the polyline without slip implies'
+    path = path_to_poses(rig.paths[-1])
+    np.testing.assert_allclose(path.xy[-1], [0.8, 0.3], atol=1e-6)
+    assert rig.spin_until(lambda: rig.markers, 3.0), 'the path marker is published'
+    assert rig.markers[-1].markers[0].ns == 'planned_path'
+
+
+def test_new_path_while_moving_keeps_the_current_segment(ros_context):
+    r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0),
+                                    Parameter('replan_margin_s', value=0.0)])
+    try:
+        assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
+        old, old_start = r.send([[0.0, 0.0], [0.5, 0.0], [0.8, 0.3]])
+        rest_ns = r.node._schedule.rest_points_ns()  # start, end of segment 0, end
+        assert len(rest_ns) == 3
+        new, new_start = r.send([[0.2, 0.0], [0.8, -0.3]])
+        assert r.node._counts['replans'] == 1
+        # The cut is the end of segment 0 (robot at rest at (0.5, 0)); before it the new
+        # message repeats the old plan, after it the new path is rolled from (0.5, 0).
+        boundary_ns = int(rest_ns[1])
+        assert new_start < boundary_ns, 'the replan arrives during segment 0'
+        ts_abs = np.linspace(new_start, boundary_ns, 50)
+        a = old.sample_many((ts_abs - old_start) / 1e9)
+        b = new.sample_many((ts_abs - new_start) / 1e9)
+        assert np.abs(a.position - b.position).max() < 1e-6, \
+            'the swing under way must not change'
+        at_cut = new.sample((boundary_ns - new_start) / 1e9)
+        np.testing.assert_allclose(at_cut.position, [0.5, 0.0], atol=1e-6)
+        np.testing.assert_allclose(new.sample(new.duration).position, [0.8, -0.3], atol=1e-6,
+                                   err_msg='then it goes to the new goal (pose 0 is skipped)')
+    finally:
+        r.close()
+
+
+def test_unreachable_path_is_refused_and_the_last_plan_kept(rig):
+    rig.send([[0.0, 0.0], [0.2, 0.0]])
+    good = rig.joints[-1]
+    node = rig.node
+    assert rig.spin_until(lambda: node._schedule.end_ns < node._now_ns(), 10.0)
+    # The peer's robot never moved: the next plan starts from rest at the identity pose.
+    # From the identity pose, rolling 0.6 m along +y drives the gimbal into its singularity.
+    status = rig.send([[0.0, 0.0], [0.0, 0.6]], expect_plan=False)
+    assert _level(status) == ERROR and 'gimbal' in status.message, status.message
+    assert rig.joints[-1] is good
+    values = {kv.key: kv.value for kv in status.values}
+    assert values['rejected'] == '1' and 'gimbal' in values['last_error']
+
+
+@pytest.mark.parametrize('points, frame, words', [
+    ([[0.0, 0.0], [0.4, 0.0]], 'map', ("'map'",)),
+    ([[0.0, 0.0]], 'odom', ('single pose',)),
+    ([[0.0, 0.0], [float('nan'), 0.0]], 'odom', ('not finite',)),
+])
+def test_malformed_contact_paths_are_refused(rig, points, frame, words):
+    status = rig.send(points, frame=frame, expect_plan=False)
+    assert _level(status) == ERROR
+    for w in words:
+        assert w in status.message, status.message
+
+
+def test_waits_for_the_robot_state(ros_context):
+    r = Rig(ros_context)
+    try:
+        r.peer.destroy_timer(r.state_timer)  # no state at all
+        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        r.path_pub.publish(xy_to_path([[0.0, 0.0], [0.3, 0.0]], 'odom', 0))
+        r.spin_until(lambda: r.node._pending is not None, 3.0)
+        assert not r.joints, 'no plan without a current state'
+        r.peer.create_timer(0.02, r._publish_state)
+        assert r.spin_until(lambda: r.joints, 20.0), 'the path is planned once the state comes'
+    finally:
+        r.close()
+
+
+def test_out_of_range_parameters_at_start_and_runtime(ros_context):
+    r = Rig(ros_context, overrides=[Parameter('sample_rate_hz', value=0.0)])
+    try:
+        assert r.node._cfg.value.sample_rate_hz == 200.0
+        diag = r.node._diag.publish().status[0]
+        assert _level(diag) == ERROR and 'sample_rate_hz' in diag.message
+        res = r.node.set_parameters([Parameter('limits.max_swing_rad', value=10.0)])[0]
+        assert not res.successful and r.node._limits.value.max_swing_rad == 1.2
+        diag = r.node._diag.publish().status[0]
+        assert _level(diag) == ERROR and 'limits.max_swing_rad' in diag.message
+    finally:
+        r.close()
+
+
+def test_config_file_applies_to_a_namespaced_node(ros_context):
+    r = Rig(ros_context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
+            namespace='/robot9')
+    try:
+        assert not r.node.parameter_errors, r.node.parameter_errors
+        assert r.node._cfg.value.diagnostics_rate_hz == 2.0
+        assert _level(r.node._diag.publish().status[0]) == OK
+    finally:
+        r.close()
+
+
+def test_stamp_is_node_time(rig):
+    traj, start_ns = rig.send([[0.0, 0.0], [0.3, 0.0]])
+    assert abs(start_ns - rig.node.get_clock().now().nanoseconds) < 5e9
+    assert stamp_to_ns(rig.paths[-1].header.stamp) == start_ns
