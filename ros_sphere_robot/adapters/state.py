@@ -56,26 +56,14 @@ from ros_sphere_robot.core.perturbations import MeasurementNoise
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-__all__ = ['JOINT_NAMES', 'EFFORT_LABEL', 'stamp_from_ns', 'ns_from_stamp',
-           'odometry_from_state', 'joint_state_from_state', 'state_from_messages',
-           'effort_to_msg', 'effort_from_msg', 'pose_covariance', 'twist_covariance']
+__all__ = ['JOINT_NAMES', 'EFFORT_LABEL', 'odometry_from_state', 'joint_state_from_state',
+           'state_from_messages', 'effort_to_msg', 'effort_from_msg', 'pose_covariance',
+           'twist_covariance']
 
 JOINT_NAMES = ('pendulum_q1', 'pendulum_q2')
 EFFORT_LABEL = ','.join(JOINT_NAMES)
-_NS = 1_000_000_000
 # v_centre = radius * _ROLL @ omega: (vx, vy, vz) = R (omega_y, -omega_x, 0)
 _ROLL = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-
-
-def stamp_from_ns(ns: int) -> Time:
-    """Convert integer nanoseconds to a ``builtin_interfaces/Time``."""
-    ns = int(ns)
-    return Time(sec=ns // _NS, nanosec=ns % _NS)
-
-
-def ns_from_stamp(stamp: Time) -> int:
-    """Convert a ``builtin_interfaces/Time`` to integer nanoseconds."""
-    return int(stamp.sec) * _NS + int(stamp.nanosec)
 
 
 def pose_covariance(noise: MeasurementNoise | None) -> NDArray[np.float64]:

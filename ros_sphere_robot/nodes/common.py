@@ -59,12 +59,10 @@ from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STALE,
                                                    status_to_msg, WARN)
-from ros_sphere_robot.adapters.state import ns_from_stamp, stamp_from_ns
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
-           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'stamp_from_ns',
-           'ns_from_stamp', 'StalenessWatchdog', 'RateStats', 'RateMonitor', 'NodeDiagnostics',
-           'Status']
+           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'StalenessWatchdog',
+           'RateStats', 'RateMonitor', 'NodeDiagnostics', 'Status']
 
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,

@@ -57,8 +57,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from ros_sphere_robot.adapters.markers import markers_from_state
+from ros_sphere_robot.adapters.paths import ns_to_stamp
 from ros_sphere_robot.adapters.state import (effort_from_msg, joint_state_from_state,
-                                             odometry_from_state, stamp_from_ns)
+                                             odometry_from_state)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -222,7 +223,8 @@ class PlantSimNode(Node):
         cfg = self._cfg.value
         plant = SpherePlant(self._robot.value, self._perturb.value, dt=cfg.integration_step_s,
                             method=cfg.method, seed=cfg.seed)
-        plant.reset(state, t=t)
+        plant.step(0.0, cfg.integration_step_s, np.zeros(2))  # load the compiled kernel now,
+        plant.reset(state, t=t)                                # not in the first tick
         return plant
 
     def _on_config(self, cfg: PlantSimParams) -> None:
@@ -262,7 +264,7 @@ class PlantSimNode(Node):
     def _on_clock_tick(self) -> None:
         self._rate.tick(Clock(clock_type=ClockType.STEADY_TIME).now().nanoseconds)
         self._advance(self._t_ns + self._period_ns)
-        self._clock_pub.publish(ClockMsg(clock=stamp_from_ns(self._t_ns)))
+        self._clock_pub.publish(ClockMsg(clock=ns_to_stamp(self._t_ns)))
         self._publish_state()
 
     def _advance(self, target_ns: int) -> None:
@@ -290,7 +292,7 @@ class PlantSimNode(Node):
         self._t_ns += steps * self._step_ns
 
     def _publish_state(self) -> None:
-        stamp = stamp_from_ns(self._t_ns)
+        stamp = ns_to_stamp(self._t_ns)
         measured = SphereState.from_array(self._plant.measure())
         self._odom_pub.publish(odometry_from_state(
             measured, stamp, self._robot.value.shell_radius, self._cfg.value.frame_id,
@@ -302,7 +304,7 @@ class PlantSimNode(Node):
             return
         state = SphereState.from_array(self._plant.state)
         self._markers_pub.publish(markers_from_state(
-            state, self._robot.value, stamp_from_ns(self._t_ns), self._cfg.value.frame_id))
+            state, self._robot.value, ns_to_stamp(self._t_ns), self._cfg.value.frame_id))
 
     def _on_reset(self, _request: Trigger.Request,
                   response: Trigger.Response) -> Trigger.Response:

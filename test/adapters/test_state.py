@@ -23,9 +23,9 @@ import pytest
 from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, status_to_msg,
                                                    values_from_status)
 from ros_sphere_robot.adapters.markers import markers_from_state
+from ros_sphere_robot.adapters.paths import ns_to_stamp
 from ros_sphere_robot.adapters.state import (effort_from_msg, effort_to_msg, JOINT_NAMES,
-                                             joint_state_from_state, ns_from_stamp,
-                                             odometry_from_state, stamp_from_ns,
+                                             joint_state_from_state, odometry_from_state,
                                              state_from_messages)
 from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.kinematics import quat_from_rotvec, quat_to_matrix
@@ -53,7 +53,7 @@ def _twist(odom):
 
 def test_round_trip_recovers_the_state():
     rng = np.random.default_rng(1)
-    stamp = stamp_from_ns(1_234_567_890_123)
+    stamp = ns_to_stamp(1_234_567_890_123)
     for _ in range(50):
         s = _random_state(rng)
         odom = odometry_from_state(s, stamp, R)
@@ -70,14 +70,14 @@ def test_twist_is_in_the_child_frame_and_obeys_rolling_without_slip():
     # Rolling about the floor y axis at w rad/s moves the centre along +x at R w (REP 103).
     w = 2.0
     upright = SphereState(omega=[0.0, w, 0.0])
-    lin, ang = _twist(odometry_from_state(upright, stamp_from_ns(0), R))
+    lin, ang = _twist(odometry_from_state(upright, ns_to_stamp(0), R))
     np.testing.assert_allclose(lin, [R * w, 0.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(ang, [0.0, w, 0.0], atol=1e-15)
     # The same motion with the shell rotated: the twist components are in the shell frame,
     # so rotating them by the pose orientation gives back the floor-frame velocities.
     quat = quat_from_rotvec([0.3, -1.1, 0.7])
     tilted = SphereState(quaternion=quat, omega=[0.5, w, -0.4])
-    lin, ang = _twist(odometry_from_state(tilted, stamp_from_ns(0), R))
+    lin, ang = _twist(odometry_from_state(tilted, ns_to_stamp(0), R))
     rot = quat_to_matrix(quat)
     np.testing.assert_allclose(rot @ lin, [R * w, -R * 0.5, 0.0], atol=1e-14,
                                err_msg='v_centre = omega x (R e_z) in floor axes')
@@ -87,7 +87,7 @@ def test_twist_is_in_the_child_frame_and_obeys_rolling_without_slip():
 
 def test_joint_order_does_not_matter_and_missing_joints_are_refused():
     s = SphereState(q=[0.2, -0.3], q_dot=[1.0, 2.0])
-    odom = odometry_from_state(s, stamp_from_ns(0), R)
+    odom = odometry_from_state(s, ns_to_stamp(0), R)
     swapped = JointState(name=['pendulum_q2', 'pendulum_q1'], position=[-0.3, 0.2],
                          velocity=[2.0, 1.0])
     np.testing.assert_allclose(state_from_messages(odom, swapped).q, [0.2, -0.3])
@@ -96,7 +96,7 @@ def test_joint_order_does_not_matter_and_missing_joints_are_refused():
                                              velocity=[0.0]))
     with pytest.raises(InvalidInputError, match='velocity'):
         state_from_messages(odom, JointState(name=list(JOINT_NAMES), position=[0.0, 0.0]))
-    bad = odometry_from_state(s, stamp_from_ns(0), R)
+    bad = odometry_from_state(s, ns_to_stamp(0), R)
     bad.twist.twist.angular.x = math.nan
     with pytest.raises(InvalidInputError):
         state_from_messages(bad, swapped)
@@ -110,18 +110,18 @@ def test_covariance_matches_the_noise_it_describes():
     rng = np.random.default_rng(7)
     s = SphereState(quaternion=quat_from_rotvec([0.4, 0.9, -0.2]), omega=[1.0, -2.0, 0.5])
     noise = MeasurementNoise(position=0.01, orientation=0.02, omega=0.3)
-    odom = odometry_from_state(s, stamp_from_ns(0), R, noise=noise)
+    odom = odometry_from_state(s, ns_to_stamp(0), R, noise=noise)
     pose_cov = np.array(odom.pose.covariance).reshape(6, 6)
     np.testing.assert_allclose(np.diag(pose_cov), [1e-4, 1e-4, 0.0, 4e-4, 4e-4, 4e-4])
     cov = np.array(odom.twist.covariance).reshape(6, 6)
     # Monte Carlo: twists computed from omega + N(0, 0.3^2 I) (orientation exact).
     samples = np.array([np.concatenate(_twist(odometry_from_state(
         SphereState(quaternion=s.quaternion, omega=s.omega + rng.normal(0.0, 0.3, 3)),
-        stamp_from_ns(0), R))) for _ in range(4000)])
+        ns_to_stamp(0), R))) for _ in range(4000)])
     empirical = np.cov(samples.T)
     assert np.max(np.abs(empirical - cov)) < 0.1 * np.max(np.abs(cov)), (
         f'twist covariance must be s_w^2 M M^T:\nformula\n{cov}\nempirical\n{empirical}')
-    exact = odometry_from_state(s, stamp_from_ns(0), R)
+    exact = odometry_from_state(s, ns_to_stamp(0), R)
     assert not any(exact.pose.covariance) and not any(exact.twist.covariance), (
         'an exact simulation publishes zero covariance')
 
@@ -138,16 +138,10 @@ def test_effort_round_trip_and_refusals():
         effort_to_msg([math.nan, 0.0])
 
 
-def test_stamps_round_trip_exactly():
-    for ns in (0, 1, 999_999_999, 1_000_000_000, 1_797_144_706_971_471_626):
-        st = stamp_from_ns(ns)
-        assert 0 <= st.nanosec < 1_000_000_000 and ns_from_stamp(st) == ns
-
-
 def test_markers_put_the_pendulum_below_the_centre_at_rest():
     params = SphereParams()
     rest = SphereState.at_rest(1.0, -2.0, quat_from_rotvec([0.0, 0.0, 0.8]))
-    shell, stripe, rod, bob = markers_from_state(rest, params, stamp_from_ns(0)).markers
+    shell, stripe, rod, bob = markers_from_state(rest, params, ns_to_stamp(0)).markers
     centre = np.array([1.0, -2.0, params.shell_radius])
     assert shell.scale.x == pytest.approx(2 * params.shell_radius)
     np.testing.assert_allclose([shell.pose.position.x, shell.pose.position.y,
@@ -165,7 +159,7 @@ def test_diagnostic_status_shape():
                                                                       'ok': True, 'n': 3})
     assert st.level == DiagnosticStatus.ERROR
     assert values_from_status(st) == {'rate_hz': '199.877', 'ok': 'true', 'n': '3'}
-    arr = array_to_msg(stamp_from_ns(5), [st, status_to_msg('x', OK, '', {})])
+    arr = array_to_msg(ns_to_stamp(5), [st, status_to_msg('x', OK, '', {})])
     assert arr.header.stamp.nanosec == 5 and len(arr.status) == 2
     with pytest.raises(ValueError):
         status_to_msg('x', 7, '', {})

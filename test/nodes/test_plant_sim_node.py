@@ -36,7 +36,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ros_sphere_robot.adapters.diagnostics import values_from_status
-from ros_sphere_robot.adapters.state import effort_to_msg, ns_from_stamp
+from ros_sphere_robot.adapters.paths import stamp_to_ns
+from ros_sphere_robot.adapters.state import effort_to_msg
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, RateMonitor,
                                            StalenessWatchdog, STATE_QOS)
 from ros_sphere_robot.nodes.plant_sim_node import PlantSimNode
@@ -195,7 +196,7 @@ def test_rates_and_exact_integration_time(ros_context, plant_process):
         executor.shutdown()
         node.destroy_node()
     recv = np.array([t for t, _ in odom])
-    stamps = np.array([ns_from_stamp(m.header.stamp) for _, m in odom])
+    stamps = np.array([stamp_to_ns(m.header.stamp) for _, m in odom])
     rate = (len(recv) - 1) / (recv[-1] - recv[0])
     assert rate == pytest.approx(200.0, rel=0.05), f'odom at {rate:.1f} Hz, configured 200'
     assert len(joints) >= len(recv), 'joint_states are published with every odom'
@@ -279,12 +280,12 @@ def test_publish_clock_mode_drives_simulated_time(probe):
     t0 = time.monotonic()
     p.spin(1.5)
     wall = time.monotonic() - t0
-    clocks = np.array([ns_from_stamp(c.clock) for c in p.clock])
+    clocks = np.array([stamp_to_ns(c.clock) for c in p.clock])
     assert np.all(np.diff(clocks) == 5 * MS), '/clock advances by exactly one period per tick'
     sim = (clocks[-1] - clocks[0]) / 1e9
     assert sim == pytest.approx(0.5 * wall, rel=0.1), (
         f'real_time_factor 0.5: {sim:.2f} s simulated in {wall:.2f} s')
-    stamps = np.array([ns_from_stamp(m.header.stamp) for _, m in p.odom])
+    stamps = np.array([stamp_to_ns(m.header.stamp) for _, m in p.odom])
     assert np.all(stamps % (5 * MS) == 0) and np.all(np.diff(stamps) == 5 * MS), (
         'odom is stamped with the simulated time of each tick')
     assert abs(int(stamps[-1]) - int(clocks[-1])) <= 5 * MS

@@ -1,0 +1,22 @@
+# Overrides for the fat_controller node (defaults, units and ranges live in the parameter
+# dataclasses: FatControllerParams, and ControllerParams under 'controller.*' with the
+# controller's own model 'controller.model.*'; `ros2 param describe` shows them). Every
+# parameter is listed in docs/interfaces_plant_controller.md. Floats are written as floats.
+# '/**/fat_controller' matches any robot namespace.
+/**/fat_controller:
+  ros__parameters:
+    rate_hz: 200.0                    # control rate: effort_cmd from a timer [Hz]
+    state_timeout_s: 0.05             # no odom/joint_states this long -> zero torque [s]
+    trigger_on_state: false           # true: compute on every joint_states instead
+    diagnostics_rate_hz: 1.0          # [Hz]
+    controller.adaptive: true         # FAT compensation on
+    controller.position_gain: 2.0     # c1 [1/s]
+    controller.velocity_gain: 3.0     # c2 [1/s]
+    controller.lean_gain: 4.0         # c3 [1/s]
+    controller.lean_rate_gain: 5.0    # c4 [1/s]
+    controller.torque_limit: 1.5      # per motor [N m]
+    controller.fat_gain: 100.0        # Gamma
+    controller.model.shell_radius: 0.1    # the controller's model [m]
+    controller.model.shell_mass: 1.0      # [kg]
+    controller.model.pendulum_mass: 1.5   # [kg]
+    controller.model.pendulum_com: 0.04   # [m]

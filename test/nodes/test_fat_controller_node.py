@@ -1,0 +1,301 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+fat_controller node: watchdog, hold at rest, plans, bad input, parameters, simulated time.
+
+The last test starts plant_sim and fat_controller as separate processes and checks their
+achieved rates and that the closed loop holds the robot at rest.
+"""
+
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import time
+
+from ament_index_python.packages import get_package_prefix
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ros_sphere_robot.adapters.diagnostics import values_from_status
+from ros_sphere_robot.adapters.paths import ns_to_stamp
+from ros_sphere_robot.adapters.state import (effort_from_msg, joint_state_from_state,
+                                             odometry_from_state)
+from ros_sphere_robot.adapters.trajectory import (trajectory_to_joint_trajectory,
+                                                  trajectory_to_shell_trajectory)
+from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.reference import ReferenceArrays
+from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS,
+                                           STATE_QOS)
+from ros_sphere_robot.nodes.fat_controller_node import FatControllerNode
+
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+
+pytestmark = pytest.mark.ros
+PKG = 'ros_sphere_robot'
+R = SphereParams().shell_radius
+
+
+class Rig:
+    """The controller in-process, plus a probe that plays the plant and the planner."""
+
+    def __init__(self, ctx, overrides=(), ns='/ctrl_test'):
+        self.ctrl = FatControllerNode(context=ctx, namespace=ns,
+                                      parameter_overrides=list(overrides))
+        self.node = Node('probe', context=ctx, namespace=ns)
+        self.cmds, self.diag = [], []
+        self.node.create_subscription(Float64MultiArray, 'effort_cmd',
+                                      lambda m: self.cmds.append(effort_from_msg(m)),
+                                      COMMAND_QOS)
+        self.node.create_subscription(DiagnosticArray, 'diagnostics', self.diag.append,
+                                      DIAGNOSTICS_QOS)
+        self.odom = self.node.create_publisher(Odometry, 'odom', STATE_QOS)
+        self.joints = self.node.create_publisher(JointState, 'joint_states', STATE_QOS)
+        self.jtraj = self.node.create_publisher(JointTrajectory, 'planned_trajectory',
+                                                LATCHED_QOS)
+        self.straj = self.node.create_publisher(MultiDOFJointTrajectory,
+                                                'planned_shell_trajectory', LATCHED_QOS)
+        self.clock = self.node.create_publisher(Clock, '/clock', 10)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.ctrl)
+        self.executor.add_node(self.node)
+        self.state = None
+
+    def publish_state(self):
+        stamp = self.node.get_clock().now().to_msg()
+        self.odom.publish(odometry_from_state(self.state, stamp, R))
+        self.joints.publish(joint_state_from_state(self.state, [0.0, 0.0], stamp))
+
+    def spin(self, seconds, state_period=0.01):
+        end = time.monotonic() + seconds
+        next_state = 0.0
+        while time.monotonic() < end:
+            if self.state is not None and time.monotonic() >= next_state:
+                self.publish_state()
+                next_state = time.monotonic() + state_period
+            self.executor.spin_once(timeout_sec=0.002)
+
+    def status(self):
+        self.ctrl._diagnostics.publish()
+        self.spin(0.05)
+        return self.diag[-1].status[0]
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.ctrl.destroy_node()
+
+
+@pytest.fixture
+def rig(ros_context):
+    made = []
+
+    def make(*args, **kwargs):
+        made.append(Rig(ros_context, *args, **kwargs))
+        return made[-1]
+
+    yield make
+    for r in made:
+        r.close()
+
+
+def _rest_plan(x, y, start_ns, duration=1.0):
+    """Messages of a plan that rests at (x, y) for ``duration`` (pendulum hanging)."""
+    rest = SphereState.at_rest(x, y)
+    t = np.array([0.0, duration])
+    two = np.ones((2, 1))
+    arrays = ReferenceArrays(t=t, position=two * rest.position, quaternion=two * rest.quaternion,
+                             omega=np.zeros((2, 3)), omega_dot=np.zeros((2, 3)),
+                             q=two * rest.q, q_dot=np.zeros((2, 2)), q_ddot=np.zeros((2, 2)),
+                             tau_ff=np.zeros((2, 2)), residual=np.zeros((2, 3)),
+                             segment=np.zeros(2, dtype=np.int64))
+    return (trajectory_to_joint_trajectory(arrays, start_ns),
+            trajectory_to_shell_trajectory(arrays, start_ns, R))
+
+
+def test_without_state_it_commands_zero_torque_and_reports_an_error(rig):
+    r = rig()
+    r.spin(0.5)
+    assert len(r.cmds) > 20, 'effort_cmd is published from the timer even without state'
+    assert all(np.all(c == 0.0) for c in r.cmds), 'no state: zero torque'
+    st = r.status()
+    assert st.level == DiagnosticStatus.ERROR and 'stale' in st.message
+
+
+def test_holds_at_rest_then_drops_to_zero_when_the_state_goes_stale(rig):
+    r = rig([Parameter('state_timeout_s', value=0.1)])
+    r.state = SphereState.at_rest(0.3, -0.2)
+    r.spin(0.5)
+    assert np.all(np.abs(r.cmds[-1]) < 1e-9), (
+        'at rest at the hold position with the pendulum hanging, no torque is needed')
+    st = r.status()
+    assert st.level == DiagnosticStatus.OK and 'holding' in st.message, st.message
+    # The pendulum knocked by 0.2 rad: the controller must act (within its torque limit).
+    r.state = SphereState(position=[0.3, -0.2], q=[0.2, 0.0])
+    r.spin(0.3)
+    tau = r.cmds[-1]
+    limit = r.ctrl.get_parameter('controller.torque_limit').value
+    assert 1e-3 < abs(tau[0]) <= limit + 1e-12 and abs(tau[1]) < 1e-6, (
+        f'a pitch disturbance needs a tau1 response only, got {tau}')
+    r.state = None                   # the plant goes silent
+    r.spin(0.4)
+    assert np.all(r.cmds[-1] == 0.0), 'stale state: zero torque'
+    st = r.status()
+    assert st.level == DiagnosticStatus.ERROR and 'stale' in st.message
+    vals = values_from_status(st)
+    assert vals['reference'] == 'none', 'the hold is dropped with the state: re-captured later'
+
+
+def test_follows_a_planned_trajectory_and_refuses_a_broken_one(rig):
+    r = rig()
+    r.state = SphereState.at_rest(0.0, 0.0)
+    r.spin(0.3)
+    start = r.node.get_clock().now().nanoseconds
+    j, s = _rest_plan(0.0, 0.0, start)
+    r.jtraj.publish(j)
+    r.straj.publish(s)
+    r.spin(0.3)
+    st = r.status()
+    assert 'tracking' in st.message, st.message
+    assert np.all(np.abs(r.cmds[-1]) < 1e-9), 'on the plan at rest: no torque'
+    # A plan that rests 0.2 m away along +x: the controller must start moving the robot.
+    j, s = _rest_plan(0.2, 0.0, start + 1)
+    r.jtraj.publish(j)
+    r.straj.publish(s)
+    r.spin(0.3)
+    assert np.linalg.norm(r.cmds[-1]) > 1e-3, 'a position error must produce a torque'
+    assert float(values_from_status(r.status())['position_error_m']) == pytest.approx(0.2)
+    # A broken plan (NaN) is refused; the previous one is kept.
+    j, s = _rest_plan(0.0, 0.0, start + 2)
+    j.points[1].positions = [math.nan, 0.0]
+    r.jtraj.publish(j)
+    r.straj.publish(s)
+    r.spin(0.3)
+    st = r.status()
+    assert st.level == DiagnosticStatus.WARN and 'rejected' in st.message
+    assert float(values_from_status(st)['position_error_m']) == pytest.approx(0.2), (
+        'the last good plan stays in force')
+
+
+def test_bad_state_gives_zero_torque_and_an_error_and_the_node_recovers(rig):
+    r = rig()
+    r.state = SphereState.at_rest(0.0, 0.0)
+    r.spin(0.2)
+    bad = JointState(name=['pendulum_q1'], position=[0.0], velocity=[0.0])
+    for _ in range(5):
+        r.joints.publish(bad)
+        r.odom.publish(odometry_from_state(r.state, r.node.get_clock().now().to_msg(), R))
+        r.executor.spin_once(timeout_sec=0.01)
+    r.state = None
+    r.spin(0.03)
+    st = r.status()
+    assert st.level == DiagnosticStatus.ERROR and 'pendulum_q2' in st.message, st.message
+    assert np.all(r.cmds[-1] == 0.0)
+    r.state = SphereState.at_rest(0.0, 0.0)
+    r.spin(0.2)
+    assert r.status().level == DiagnosticStatus.OK, 'good state again: control resumes'
+
+
+def test_parameters_validated_at_start_and_at_runtime(rig):
+    r = rig([Parameter('rate_hz', value=1e6), Parameter('controller.torque_limit', value=0.01)])
+    assert r.ctrl.get_parameter('rate_hz').value == 200.0, 'out of range: the default rate'
+    r.state = SphereState(q=[0.5, 0.3])
+    r.spin(0.3)
+    assert np.max(np.abs(r.cmds[-1])) == pytest.approx(0.01), 'torques saturate at the limit'
+    bad = r.ctrl.set_parameters([Parameter('controller.torque_limit', value=-1.0)])[0]
+    assert not bad.successful and 'torque_limit' in bad.reason
+    ok = r.ctrl.set_parameters([Parameter('controller.torque_limit', value=0.02)])[0]
+    assert ok.successful
+    r.spin(0.2)
+    assert np.max(np.abs(r.cmds[-1])) == pytest.approx(0.02), 'the new limit is in force'
+    bad = r.ctrl.set_parameters([Parameter('controller.model.pendulum_com', value=0.5)])[0]
+    assert not bad.successful, 'a model with the pendulum outside the shell is refused'
+
+
+def test_timer_follows_simulated_time(rig):
+    r = rig([Parameter('use_sim_time', value=True)])
+    r.spin(0.3)
+    assert not r.cmds, 'with use_sim_time and no /clock, time stands still: no ticks'
+    for k in range(1, 41):           # 0.2 s of simulated time in 5 ms steps
+        r.clock.publish(Clock(clock=ns_to_stamp(k * 5_000_000)))
+        r.spin(0.01)
+    assert len(r.cmds) == pytest.approx(40, abs=3), (
+        f'{len(r.cmds)} commands for 0.2 s of simulated time at 200 Hz')
+
+
+@pytest.fixture
+def processes():
+    procs = []
+
+    def start(exe, ns, *ros_args):
+        path = Path(get_package_prefix(PKG)) / 'lib' / PKG / exe
+        procs.append(subprocess.Popen([str(path), '--ros-args', '-r', f'__ns:={ns}', *ros_args],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        return procs[-1]
+
+    yield start
+    for proc in procs:
+        proc.send_signal(signal.SIGINT)
+    for proc in procs:
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def test_plant_and_controller_processes_hold_the_robot_at_their_rates(ros_context, processes):
+    ns = f'/loop_{os.getpid()}'
+    processes('plant_sim', ns, '-p', 'initial.position:=[0.1, 0.0]')
+    processes('fat_controller', ns, '-p', 'diagnostics_rate_hz:=2.0')
+    node = Node('loop_probe', context=ros_context, namespace=ns)
+    cmds, odom, diag = [], [], []
+    node.create_subscription(Float64MultiArray, 'effort_cmd',
+                             lambda m: cmds.append(time.monotonic()), COMMAND_QOS)
+    node.create_subscription(Odometry, 'odom', lambda m: odom.append(m), STATE_QOS)
+    node.create_subscription(DiagnosticArray, 'diagnostics', diag.append, DIAGNOSTICS_QOS)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        end = time.monotonic() + 40.0
+        while (len(cmds) < 200 or len(odom) < 200) and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert len(cmds) >= 200 and len(odom) >= 200, 'the processes did not start'
+        cmds.clear()
+        end = time.monotonic() + 4.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+    recv = np.array(cmds)
+    rate = (len(recv) - 1) / (recv[-1] - recv[0])
+    assert rate == pytest.approx(200.0, rel=0.05), f'effort_cmd at {rate:.1f} Hz'
+    ctrl = [d.status[0] for d in diag if 'fat_controller' in d.status[0].name]
+    vals = values_from_status(ctrl[-1])
+    assert ctrl[-1].level == DiagnosticStatus.OK, ctrl[-1].message
+    assert float(vals['control_rate_hz']) == pytest.approx(200.0, rel=0.05), vals
+    pos = odom[-1].pose.pose.position
+    assert math.hypot(pos.x - 0.1, pos.y) < 0.01, (
+        f'holding at rest: the robot must stay at (0.1, 0), it is at ({pos.x:.4f}, {pos.y:.4f})')
