@@ -9,13 +9,11 @@
     state_timeout_s: 0.05             # no odom/joint_states this long -> zero torque [s]
     trigger_on_state: false           # true: compute on every joint_states instead
     diagnostics_rate_hz: 1.0          # [Hz]
-    controller.adaptive: true         # FAT compensation on
-    controller.position_gain: 2.0     # c1 [1/s]
-    controller.velocity_gain: 3.0     # c2 [1/s]
-    controller.lean_gain: 4.0         # c3 [1/s]
-    controller.lean_rate_gain: 5.0    # c4 [1/s]
-    controller.torque_limit: 1.5      # per motor [N m]
-    controller.fat_gain: 100.0        # Gamma
+    # Gains, FAT settings and the torque limit (controller.position_gain, ...,
+    # controller.torque_limit, controller.fat_gain) keep the defaults of
+    # core/controller.py ControllerParams unless overridden here.
+    # The controller's own model: the same robot as plant_sim's robot.* (change one without
+    # the other to study model mismatch).
     controller.model.shell_radius: 0.1    # the controller's model [m]
     controller.model.shell_mass: 1.0      # [kg]
     controller.model.pendulum_mass: 1.5   # [kg]
