@@ -24,8 +24,8 @@ Starts, in namespace ``namespace``: ``path_input``, ``trajectory_generator``,
 installed ``config/<node>.yaml``, then ``params_file`` (keys ``/**/<node>`` or
 ``/<namespace>/<node>``) on top, then the robot-parameter arguments on top of both.
 
-Arguments
----------
+Launch arguments
+----------------
 namespace        robot namespace (default ``robot1``); all topics are relative to it.
 params_file      extra parameter YAML applied after the defaults (default: none).
 use_sim_time     ``true``: the plant publishes ``/clock`` (``publish_clock``) and the other
