@@ -301,3 +301,74 @@ def test_pendulum_com_hangs_below_centre_at_rest():
     r = dyn.pendulum_com(p, SphereState.at_rest(0.5, -0.2).to_array())
     assert np.allclose(r, [0.5, -0.2, p.shell_radius - p.pendulum_com], atol=1e-15)
     assert dyn.gravity_of(p).tolist() == [0.0, 0.0, -p.gravity]
+
+
+def _hat(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def thesis_blocks(p, x, with_omega_x_omega_rel=True):
+    """
+    Thesis (2.12)-(2.14) literally (inertia J_p about the pivot, rho_c = -R e_z, level floor).
+
+    With the corrections of THESIS_NOTES Sec. 1 (bias beta including omega_o x omega_rel, and
+    E^T (h_p + J_p beta)). h_o is read as w_p x J_p w_p - m_p [rho_p x g + rho_c x (w_p x (w_p x
+    rho_p))]: our text copy prints '-mp rho_p x g + rho_c x (...)', which lost a bracket.
+    """
+    R, m, mp, lc = p.shell_radius, p.shell_mass, p.pendulum_mass, p.pendulum_com
+    rot_o = quat_to_matrix(x[2:6])
+    rot_p = rot_o @ rot_y(x[9]) @ rot_x(x[10])
+    E = np.column_stack([rot_o[:, 1], rot_o @ rot_y(x[9])[:, 0]])
+    w, qd = x[6:9], x[11:13]
+    w_rel = E @ qd
+    wp = w + w_rel
+    rc = np.array([0.0, 0.0, -R])
+    rp = lc * rot_p @ np.array([0.0, 0.0, -1.0])
+    jt, ja = p.pendulum_inertia_transverse, p.pendulum_inertia_axial
+    jp = rot_p @ np.diag([jt, jt, ja]) @ rot_p.T + mp * (rp @ rp * np.eye(3) - np.outer(rp, rp))
+    jc = 2.0 / 3.0 * m * R ** 2 * np.eye(3) - (m + mp) * _hat(rc) @ _hat(rc)
+    g = np.array([0.0, 0.0, -p.gravity])
+    hoo = jc + jp + mp * (_hat(rp) @ _hat(rc) + _hat(rc) @ _hat(rp))
+    hop = jp + mp * _hat(rc) @ _hat(rp)
+    centripetal = np.cross(wp, np.cross(wp, rp))
+    ho = np.cross(wp, jp @ wp) - mp * (np.cross(rp, g) + np.cross(rc, centripetal))
+    hp = np.cross(wp, jp @ wp) - np.cross(rp, mp * g)
+    beta = np.cross(E[:, 0], E[:, 1]) * qd[0] * qd[1]
+    if with_omega_x_omega_rel:
+        beta = beta + np.cross(w, w_rel)
+    H = np.zeros((5, 5))
+    H[:3, :3] = hoo
+    H[:3, 3:] = hop @ E
+    H[3:, :3] = (hop @ E).T
+    H[3:, 3:] = E.T @ jp @ E
+    return H, np.concatenate([ho + hop @ beta, E.T @ (hp + jp @ beta)])
+
+
+def test_agrees_with_the_corrected_thesis_formulation():
+    rng = np.random.default_rng(9)
+    for p in PARAMS:
+        for _ in range(10):
+            x = random_state(rng)
+            H, h = dyn.dynamics_blocks(p, x)
+            Ht, ht = thesis_blocks(p, x)
+            assert np.allclose(H, Ht, rtol=0, atol=1e-14)
+            assert np.allclose(h, ht, rtol=0, atol=1e-13), (
+                'our Newton-Euler model must equal the corrected (2.12)-(2.14)')
+
+
+def test_printed_model_without_omega_x_omega_rel_does_not_conserve_energy():
+    from scipy.integrate import solve_ivp
+    p = PARAMS[0]
+    rng = np.random.default_rng(11)
+    x0 = random_state(rng, scale=1.0, q_max=0.5)
+
+    def rhs(t, x):
+        H, h = thesis_blocks(p, x, with_omega_x_omega_rel=False)
+        a = np.linalg.solve(H, -h)
+        return np.concatenate([[p.shell_radius * x[7], -p.shell_radius * x[6]], _quat_rate(x),
+                               a[:3], x[11:13], a[3:]])
+
+    sol = solve_ivp(rhs, (0.0, 1.0), x0, method='DOP853', rtol=1e-10, atol=1e-10)
+    e_rest = dyn.energy(p, SphereState.at_rest().to_array())
+    drift = abs(dyn.energy(p, sol.y[:, -1]) - dyn.energy(p, x0)) / (dyn.energy(p, x0) - e_rest)
+    assert drift > 1e-3, 'without omega_o x omega_rel the printed (2.14) must visibly drift'
