@@ -50,13 +50,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
-from ros_sphere_robot.core.model import SphereParams, SphereState, STATE_SIZE
+from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import (pose_goal_candidates, PoseGoalOptions,
                                                roll_polyline)
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import polyline_segments
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, RestToRestPlan
 from ros_sphere_robot.core.reduced import HoopPendulum
+from scipy.optimize import brentq
 
 __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceSource',
            'Trajectory', 'SampledTrajectory', 'plan_polyline', 'plan_to_pose']
@@ -64,6 +65,7 @@ __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceS
 FloatArray = NDArray[np.float64]
 _Z = np.array([0.0, 0.0, 1.0])
 _TWO_PI = 2.0 * math.pi
+_TIME_EPS = 1e-9  # s: times this close to a swing start or end are taken to be on it
 
 
 @dataclass(frozen=True)
@@ -399,33 +401,25 @@ class Trajectory:
             q=np.tile(q, (n, 1)), q_dot=z2, q_ddot=z2.copy(), tau_ff=np.tile(tau, (n, 1)),
             residual=np.tile(res, (n, 1)), segment=np.full(n, seg, dtype=np.int64))
 
-    def _swing_arrays(self, sw: _Swing, ts: FloatArray) -> ReferenceArrays:
-        pos, quat, omega, omega_dot, q, q_dot, q_ddot = _swing_state(sw, ts - sw.t0,
+    def _swing_arrays(self, sw: _Swing, ts: FloatArray, tl: FloatArray) -> ReferenceArrays:
+        """Evaluate swing ``sw`` at local times ``tl`` (stamped ``ts``; rest beyond [0, T])."""
+        pos, quat, omega, omega_dot, q, q_dot, q_ddot = _swing_state(sw, tl,
                                                                      self.params.shell_radius)
         n = ts.shape[0]
-        x = np.empty(STATE_SIZE)
-        H = np.empty((5, 5))
-        h = np.empty(5)
-        tau = np.empty((n, 2))
-        res = np.empty((n, 3))
-        acc = np.empty(5)
+        states = np.ascontiguousarray(np.concatenate([pos, quat, omega, q, q_dot], axis=1))
+        Hs = np.empty((n, 5, 5))
+        hs = np.empty((n, 5))
+        blocks_into = self._model.blocks_into
         for i in range(n):
-            x[0:2] = pos[i]
-            x[2:6] = quat[i]
-            x[6:9] = omega[i]
-            x[9:11] = q[i]
-            x[11:13] = q_dot[i]
-            self._model.blocks_into(x, H, h)
-            acc[:3] = omega_dot[i]
-            acc[3:] = q_ddot[i]
-            out = H @ acc + h
-            res[i] = out[:3]
-            tau[i] = out[3:]
+            blocks_into(states[i], Hs[i], hs[i])
+        out = np.einsum('nij,nj->ni', Hs, np.concatenate([omega_dot, q_ddot], axis=1)) + hs
+        res = out[:, :3]
+        tau = out[:, 3:]
         return ReferenceArrays(t=ts.copy(), position=pos, quaternion=quat, omega=omega,
                                omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot, tau_ff=tau,
                                residual=res, segment=np.full(n, sw.segment, dtype=np.int64))
 
-    def sample_many(self, ts: ArrayLike) -> ReferenceArrays:
+    def sample_many(self, ts: ArrayLike, side: str = 'right') -> ReferenceArrays:
         """
         Return the references at times ``ts`` (vectorised).
 
@@ -433,6 +427,10 @@ class Trajectory:
         ----------
         ts : array_like, shape (n,)
             Times from the start [s] (any order; rest is held outside ``[0, duration]``).
+        side : {'right', 'left'}
+            Which limit to return where ``omega_dot``, ``q_ddot`` and ``tau_ff`` jump (the
+            start and end of every swing): ``'right'`` (default, the values just after: the
+            reference is right-continuous) or ``'left'`` (just before). Elsewhere both agree.
 
         Returns
         -------
@@ -442,48 +440,95 @@ class Trajectory:
         Raises
         ------
         InvalidInputError
-            Non-finite times.
+            Non-finite times or an unknown ``side``.
 
         """
+        if side not in ('right', 'left'):
+            raise InvalidInputError(f"side must be 'right' or 'left', got {side!r}")
         tt = np.atleast_1d(np.asarray(ts, dtype=float)).reshape(-1)
         if not np.all(np.isfinite(tt)):
             raise InvalidInputError('sample times must be finite')
         n = tt.size
-        parts: list[tuple[NDArray[np.int64], ReferenceArrays]] = []
         if not self._swings:
             return self._rest(tt, end=False)
-        # t at a swing start belongs to that swing; t in a dwell gap after a swing is rest at
-        # its end vertex, which the swing's plan reproduces exactly (it holds rest after T).
-        which = np.searchsorted(self._starts, tt, side='right') - 1
-        before = tt < 0.0
-        after = tt > self.duration
+        parts: list[tuple[NDArray[np.int64], ReferenceArrays]] = []
+        # the swing in progress (right: started at or before t; left: strictly before t);
+        # past its end, a swing holds rest at its end vertex (its plan holds phi_end)
+        which = np.searchsorted(self._starts, tt + (_TIME_EPS if side == 'right' else -_TIME_EPS),
+                                side=side) - 1
+        before = which < 0
         if np.any(before):
             sel = np.flatnonzero(before)
             parts.append((sel, self._rest(tt[sel], end=False)))
-        if np.any(after):
-            sel = np.flatnonzero(after)
-            parts.append((sel, self._rest(tt[sel], end=True)))
-        inside = ~(before | after)
-        for k in np.unique(which[inside]):
-            sel = np.flatnonzero(inside & (which == k))
+        for k in np.unique(which[~before]):
+            sel = np.flatnonzero(which == k)
             sw = self._swings[int(k)]
-            arr = self._swing_arrays(sw, tt[sel])
-            parts.append((sel, arr))
+            T = sw.plan.duration
+            # times within 1 ns of the swing end count as the end (sums of durations round)
+            tl = np.clip(tt[sel] - sw.t0, 0.0, None)
+            tl = np.where(np.abs(tl - T) <= _TIME_EPS, T, tl)
+            rest = tl >= T if side == 'right' else tl > T
+            parts.append((sel, self._swing_arrays(sw, tt[sel], np.where(rest, T + 1.0, tl))))
         return _merge(n, parts)
 
-    def sample(self, t: float) -> ReferenceSample:
+    def sample(self, t: float, side: str = 'right') -> ReferenceSample:
         """Return the reference at time ``t`` [s] (rest before 0 and after ``duration``)."""
-        return self.sample_many(np.array([float(t)])).at(0)
+        return self.sample_many(np.array([float(t)]), side).at(0)
 
-    def sample_rate(self, rate_hz: float) -> ReferenceArrays:
-        """Return samples at ``rate_hz`` from 0 to ``duration`` (both ends included)."""
+    def jump_times(self) -> FloatArray:
+        """Return the times where accelerations and torques jump (swing starts and ends) [s]."""
+        if not self._swings:
+            return np.zeros(0)
+        ends = np.array([sw.t1 for sw in self._swings])
+        return np.unique(np.concatenate([self._starts, ends]))
+
+    def sample_rate(self, rate_hz: float, split_jumps: bool = True) -> ReferenceArrays:
+        """
+        Return samples at ``rate_hz`` from 0 to ``duration`` (both ends included).
+
+        Parameters
+        ----------
+        rate_hz : float
+            Sample rate [Hz].
+        split_jumps : bool
+            At every swing start and end (where the accelerations and torques jump) emit two
+            samples with the same time, the left limit first, then the right limit, so that
+            :class:`SampledTrajectory` interpolates each side correctly. Jump times are on the
+            grid when ``ReferenceOptions.time_quantum_s`` is a multiple of ``1 / rate_hz``.
+
+        Returns
+        -------
+        ReferenceArrays
+            Non-decreasing times (strictly increasing without ``split_jumps``).
+
+        """
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
             raise InvalidInputError(f'rate_hz must be positive, got {rate_hz!r}')
         n = int(math.floor(self.duration * rate_hz + 1e-9))
         ts = np.arange(n + 1) / rate_hz
         if ts[-1] < self.duration - 1e-12:
             ts = np.append(ts, self.duration)
-        return self.sample_many(ts)
+        if not split_jumps:
+            return self.sample_many(ts)
+        jumps = self.jump_times()
+        tol = 1e-9 / rate_hz
+        # snap grid points onto jump times (rounding), then add the jumps not on the grid
+        near = np.clip(np.searchsorted(jumps, ts), 1, len(jumps) - 1)
+        for j in (near - 1, near):
+            hit = np.abs(ts - jumps[j]) <= tol
+            ts[hit] = jumps[j][hit]
+        ts = np.unique(np.concatenate([ts, jumps]))
+        is_jump = np.isin(ts, jumps)
+        right = self.sample_many(ts, 'right')
+        left = self.sample_many(ts[is_jump], 'left')
+        order = np.concatenate([np.arange(len(ts)), np.flatnonzero(is_jump)]).astype(float)
+        order[len(ts):] -= 0.5  # left limits just before their right limits
+        perm = np.argsort(order, kind='stable')
+        names = ('t', 'position', 'quaternion', 'omega', 'omega_dot', 'q', 'q_dot', 'q_ddot',
+                 'tau_ff', 'residual', 'segment')
+        return ReferenceArrays(**{name: np.concatenate([getattr(right, name),
+                                                        getattr(left, name)])[perm]
+                                  for name in names})
 
 
 def _merge(n: int, parts: list[tuple[NDArray[np.int64], ReferenceArrays]]) -> ReferenceArrays:
@@ -524,7 +569,7 @@ def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy:
                  q1_start: float, radius: float, options: ReferenceOptions,
                  length: float) -> _Swing:
     t_vec = np.array([math.cos(heading), math.sin(heading), 0.0])
-    n_vec = np.cross(_Z, t_vec)
+    n_vec = np.array([-t_vec[1], t_vec[0], 0.0])  # z x t
     rot_t = _quat_to_matrix(quat0).T
 
     def make(grid_t: FloatArray, grid_q1: FloatArray) -> _Swing:
@@ -553,6 +598,66 @@ def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy:
     q1 = np.unwrap(q1_raw)
     q1 += _TWO_PI * round((q1_start - q1[0]) / _TWO_PI)
     return make(gt, q1)
+
+
+def _fastest_swing(planner: GeometricPhasePlanner, phi: float, limits: PlanLimits,
+                   quantum: float) -> RestToRestPlan | None:
+    """
+    Shortest single swing when only the swing amplitude limits it (else None).
+
+    With the default limits (no torque, speed or duration limit) the shortest feasible swing
+    is the one whose amplitude equals ``max_swing_rad`` (the amplitude falls as ``T`` grows),
+    so ``T`` solves the scalar equation ``phi(T; theta_m = max_swing) = phi_des``: one
+    bracketed root-find on the planner's quadrature instead of a bisection over full plans.
+    ``None`` (use ``plan_with_limits``) when the amplitude is past the first maximum of the
+    phase or the plan disagrees.
+    """
+    if (limits.max_torque_nm > 0.0 or limits.max_speed_mps > 0.0 or limits.fixed_duration_s > 0.0
+            or limits.max_duration_s > 0.0 or phi == 0.0):
+        return None
+    sign = math.copysign(1.0, phi / planner.system.a)
+    m = sign * limits.max_swing_rad
+    target = abs(phi)
+
+    def gap(T: float) -> float:
+        return abs(float(planner.phase(m, T))) - target
+
+    lo = limits.min_duration_s
+    g_lo = gap(lo)
+    if g_lo >= 0.0:
+        T = lo
+    else:
+        hi = lo
+        for _ in range(60):
+            hi *= 2.0
+            if gap(hi) >= 0.0:
+                break
+            lo = hi
+        else:
+            return None
+        # a hair longer than the root, so that the amplitude stays at or below the limit
+        T = float(brentq(gap, lo, hi, xtol=1e-7, rtol=1e-12)) + 1e-6
+    rising = abs(float(planner.phase(0.99 * m, T))) < abs(float(planner.phase(m, T)))
+    if not rising:
+        return None
+    if quantum > 0.0:
+        T = quantum * math.ceil(T / quantum - 1e-9)
+    try:
+        plan = planner.plan(phi, T)
+    except UnreachableError:
+        return None
+    if plan.peak_swing > limits.max_swing_rad * (1.0 + 1e-9):
+        return None
+    return plan
+
+
+def _segment_plans(planner: GeometricPhasePlanner, phi: float, limits: PlanLimits,
+                   quantum: float) -> list[RestToRestPlan]:
+    """Swings of one segment: the fast single-swing path, else ``plan_with_limits``."""
+    plan = _fastest_swing(planner, phi, limits, quantum)
+    if plan is not None:
+        return [plan]
+    return _quantised(planner, planner.plan_with_limits(phi, limits), quantum)
 
 
 def _quantised(planner: GeometricPhasePlanner, plans: list[RestToRestPlan],
@@ -638,8 +743,7 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
         if k > 0:
             t += options.dwell_s
             boundaries[-1] = t
-        plans = _quantised(planner, planner.plan_with_limits(float(L) / R, limits),
-                           options.time_quantum_s)
+        plans = _segment_plans(planner, float(L) / R, limits, options.time_quantum_s)
         phi0 = 0.0
         for plan in plans:
             sw = _build_swing(t, plan, k, phi0, poly[k], quats[k], float(a), branch, q2_offset,
@@ -651,7 +755,7 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
         boundaries.append(t)
     end_q = q_start.copy()
     if swings:
-        end_q = _swing_q(swings[-1], np.array([swings[-1].plan.duration]), R)[0]
+        end_q = _swing_q(swings[-1], np.array([swings[-1].plan.duration + 1.0]), R)[0]
     return Trajectory(params, poly, quats, swings, np.array(boundaries), q_start, end_q)
 
 
@@ -734,10 +838,14 @@ class SampledTrajectory:
       ``omega_{i+1} - r(h) x omega_{i+1} / 2`` (first-order inverse left Jacobian);
     * ``q_ddot``, ``tau_ff``, ``residual``: linear; ``segment``: that of sample ``i``.
 
+    At a time given twice (the left then the right limit of a jump of the accelerations and
+    torques, as :meth:`Trajectory.sample_rate` emits them) the interval before uses the left
+    sample and the interval after the right one, so jumps are reproduced exactly.
+
     Parameters
     ----------
     arrays : ReferenceArrays
-        Samples with strictly increasing times (e.g. ``Trajectory.sample_rate(200.0)``).
+        Samples with increasing times (e.g. ``Trajectory.sample_rate(200.0)``).
     radius : float
         Shell radius R [m] (rolling constraint for the position derivatives).
     segment_boundaries : array_like, optional
@@ -747,7 +855,7 @@ class SampledTrajectory:
     Raises
     ------
     InvalidInputError
-        Fewer than 1 sample, non-increasing or non-finite times, inconsistent shapes.
+        No sample, decreasing or non-finite times, inconsistent shapes.
 
     """
 
@@ -764,9 +872,11 @@ class SampledTrajectory:
             if arr.shape != (n, k) or not np.all(np.isfinite(arr)):
                 raise InvalidInputError(f'sampled trajectory: {name} must be finite with shape '
                                         f'({n}, {k}), got {arr.shape}')
-        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
-            raise InvalidInputError('sampled trajectory: times must be finite and strictly '
-                                    'increasing')
+        dt = np.diff(t)
+        triple = np.any((dt[1:] == 0.0) & (dt[:-1] == 0.0))
+        if not np.all(np.isfinite(t)) or np.any(dt < 0.0) or triple:
+            raise InvalidInputError('sampled trajectory: times must be finite and increasing '
+                                    '(at most two equal: the left and right limits of a jump)')
         if not (math.isfinite(radius) and radius > 0.0):
             raise InvalidInputError(f'radius must be positive, got {radius!r}')
         self.arrays = arrays
@@ -824,7 +934,9 @@ class SampledTrajectory:
         else:
             i = np.clip(np.searchsorted(t, tt, side='right') - 1, 0, n - 2)
             h = t[i + 1] - t[i]
-            s = np.clip((tt - t[i]) / h, 0.0, 1.0)
+            zero = h <= 0.0  # only at a duplicated last time: take the right limit
+            h = np.where(zero, 1.0, h)
+            s = np.where(zero, 1.0, np.clip((tt - t[i]) / h, 0.0, 1.0))
         j = np.minimum(i + 1, n - 1)
         hh = h[:, None]
         ss = s[:, None]
