@@ -75,8 +75,12 @@ def main(argv=None):
           f'{_per_call(lambda: dyn.state_derivative(x, tau, params), 20000):8.3f} us')
     out = np.empty(13)
     limits = np.array([1e3, 1e3, 1e-4])
-    print(f'RK4 step, kernel call (4 RHS)            : '
-          f'{_per_call(lambda: dyn._rk4_kernel(model.p, model.g, model.pert, x, tau, 0.0, 1e-3, 1, limits, out), 20000):8.3f} us')  # noqa: E501
+    work = np.empty(dyn.WORK_SIZE)
+
+    def kernel_step():
+        dyn._rk4_kernel(model.p, model.g, model.pert, x, tau, 0.0, 1e-3, 1, limits, work, out)
+
+    print(f'RK4 step, kernel call (4 RHS)            : {_per_call(kernel_step, 20000):8.3f} us')
     best = np.inf
     for _ in range(5):
         plant.reset(x)
@@ -104,6 +108,11 @@ def main(argv=None):
     wall = time.perf_counter() - t1
     print(f'real-time factor, simulate(callable ZOH) : {args.duration / wall:8.0f} x '
           f'({wall:.3f} s)')
+    t1 = time.perf_counter()
+    simulate(params, x, tau, args.duration, dt)
+    wall = time.perf_counter() - t1
+    print(f'real-time factor, simulate(constant tau) : {args.duration / wall:8.0f} x '
+          f'({wall:.3f} s, one compiled loop)')
     t1 = time.perf_counter()
     simulate(params, x, None, args.duration, 0.01, method='DOP853')
     wall = time.perf_counter() - t1

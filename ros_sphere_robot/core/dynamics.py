@@ -72,7 +72,7 @@ from ros_sphere_robot.core.perturbations import Perturbations
 
 __all__ = ['dynamics_blocks', 'accelerations', 'state_derivative', 'energy', 'power',
            'CompiledDynamics', 'params_array', 'gravity_of', 'contact_point_velocity',
-           'pendulum_com', 'N_PERTURBATION']
+           'pendulum_com', 'N_PERTURBATION', 'WORK_SIZE']
 
 N_PERTURBATION = 10  # length of Perturbations.as_array()
 _NO_PERTURBATION = np.zeros(N_PERTURBATION)
@@ -303,43 +303,45 @@ def _check_state(x: NDArray[np.float64], omega_max: float, q_dot_max: float,
     return 0
 
 
-@njit(cache=True)
-def _rk4_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
-                x: NDArray[np.float64], tau: NDArray[np.float64], t0: float, hstep: float,
-                n: int, limits: NDArray[np.float64],
-                out: NDArray[np.float64]) -> int:  # pragma: no cover
-    """
-    Take ``n`` RK4 steps of size ``hstep`` from ``x`` at ``t0`` with constant ``tau``.
+WORK_SIZE = 25 + 5 + 5 + 5 * STATE_SIZE  # scratch floats of the RK4 kernels
 
-    The quaternion is renormalised after every step. ``out`` receives the last good state;
-    the return value is the status of :func:`_check_state` (0 when all steps succeeded).
+
+@njit(cache=True)
+def _rk4_inplace(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
+                 xc: NDArray[np.float64], tau: NDArray[np.float64], t0: float, hstep: float,
+                 n: int, limits: NDArray[np.float64],
+                 work: NDArray[np.float64]) -> int:  # pragma: no cover
     """
-    N = x.shape[0]
-    H = np.empty((5, 5))
-    h = np.empty(5)
-    acc = np.empty(5)
-    k1 = np.empty(N)
-    k2 = np.empty(N)
-    k3 = np.empty(N)
-    k4 = np.empty(N)
-    xt = np.empty(N)
-    xc = x.copy()
-    for i in range(N):
-        out[i] = xc[i]
+    Take ``n`` RK4 steps of ``hstep`` on ``xc`` in place; stop at the first bad state.
+
+    The quaternion is renormalised after every step. On failure ``xc`` holds the bad state and
+    the status of :func:`_check_state` is returned; 0 when all steps succeeded.
+    """
+    N = xc.shape[0]
+    H = work[0:25].reshape((5, 5))
+    h = work[25:30]
+    acc = work[30:35]
+    k1 = work[35:35 + N]
+    k2 = work[35 + N:35 + 2 * N]
+    k3 = work[35 + 2 * N:35 + 3 * N]
+    k4 = work[35 + 3 * N:35 + 4 * N]
+    xt = work[35 + 4 * N:35 + 5 * N]
+    half = 0.5 * hstep
+    sixth = hstep / 6.0
     for step in range(n):
         t = t0 + step * hstep
         _rhs_kernel(p, g, pert, xc, tau, t, H, h, acc, k1)
         for i in range(N):
-            xt[i] = xc[i] + 0.5 * hstep * k1[i]
-        _rhs_kernel(p, g, pert, xt, tau, t + 0.5 * hstep, H, h, acc, k2)
+            xt[i] = xc[i] + half * k1[i]
+        _rhs_kernel(p, g, pert, xt, tau, t + half, H, h, acc, k2)
         for i in range(N):
-            xt[i] = xc[i] + 0.5 * hstep * k2[i]
-        _rhs_kernel(p, g, pert, xt, tau, t + 0.5 * hstep, H, h, acc, k3)
+            xt[i] = xc[i] + half * k2[i]
+        _rhs_kernel(p, g, pert, xt, tau, t + half, H, h, acc, k3)
         for i in range(N):
             xt[i] = xc[i] + hstep * k3[i]
         _rhs_kernel(p, g, pert, xt, tau, t + hstep, H, h, acc, k4)
         for i in range(N):
-            xc[i] += hstep / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            xc[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         nq = math.sqrt(xc[2] * xc[2] + xc[3] * xc[3] + xc[4] * xc[4] + xc[5] * xc[5])
         if nq > 0.0:
             for i in range(2, 6):
@@ -347,9 +349,46 @@ def _rk4_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np
         status = _check_state(xc, limits[0], limits[1], limits[2])
         if status != 0:
             return status
-        for i in range(N):
-            out[i] = xc[i]
     return 0
+
+
+@njit(cache=True)
+def _rk4_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
+                x: NDArray[np.float64], tau: NDArray[np.float64], t0: float, hstep: float,
+                n: int, limits: NDArray[np.float64], work: NDArray[np.float64],
+                out: NDArray[np.float64]) -> int:  # pragma: no cover
+    """
+    Take ``n`` RK4 steps of size ``hstep`` from ``x`` at ``t0`` with constant ``tau``.
+
+    ``out`` receives the final state (``x`` is not modified); on failure (non-zero status of
+    :func:`_check_state`) ``out`` holds the bad state and the caller keeps ``x``.
+    ``work`` is scratch of at least ``WORK_SIZE`` floats.
+    """
+    for i in range(x.shape[0]):
+        out[i] = x[i]
+    return _rk4_inplace(p, g, pert, out, tau, t0, hstep, n, limits, work)
+
+
+@njit(cache=True)
+def _rk4_samples(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
+                 tau: NDArray[np.float64], times: NDArray[np.float64], substeps: int,
+                 limits: NDArray[np.float64], work: NDArray[np.float64],
+                 out: NDArray[np.float64]) -> int:  # pragma: no cover
+    """
+    Fill ``out[k]`` (k >= 1) from ``out[0]`` with ``substeps`` RK4 steps per sample interval.
+
+    Constant torque. Returns -1 on success, else the index k of the first failed sample
+    (``status`` is then found by :func:`_check_state` on ``out[k]``).
+    """
+    xc = out[0].copy()
+    for k in range(times.shape[0] - 1):
+        hstep = (times[k + 1] - times[k]) / substeps
+        status = _rk4_inplace(p, g, pert, xc, tau, times[k], hstep, substeps, limits, work)
+        for i in range(xc.shape[0]):
+            out[k + 1, i] = xc[i]
+        if status != 0:
+            return k + 1
+    return -1
 
 
 @njit(cache=True)

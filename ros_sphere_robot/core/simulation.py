@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.dynamics import (_check_state, _rhs_kernel, _rk4_kernel,
-                                            CompiledDynamics)
+                                            _rk4_samples, CompiledDynamics, WORK_SIZE)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.model import QUAT, SphereParams, SphereState, STATE_SIZE
 from ros_sphere_robot.core.perturbations import Perturbations
@@ -120,6 +120,7 @@ class SpherePlant:
         self._rng = np.random.default_rng(seed)
         self._x = SphereState.at_rest().to_array()
         self._out = np.empty(STATE_SIZE)
+        self._work = np.empty(WORK_SIZE)
         self._time = 0.0
 
     @property
@@ -202,7 +203,7 @@ class SpherePlant:
             n = max(1, math.ceil(dt / self.dt - 1e-9))
             m = self._model
             status = _rk4_kernel(m.p, m.g, m.pert, self._x, tau_arr, t, dt / n, n,
-                                 self._limits, self._out)
+                                 self._limits, self._work, self._out)
             if status != 0:
                 raise SimulationError(_status_message(status, t, self._limits))
             self._x, self._out = self._out, self._x
@@ -398,6 +399,14 @@ def simulate(params: SphereParams, x0: Union[SphereState, ArrayLike],
             if status != 0:
                 raise SimulationError(_status_message(status, float(times[k]), limits))
         return times, out
+    work = np.empty(WORK_SIZE)
+    if method == 'rk4' and constant:
+        bad = _rk4_samples(model.p, model.g, model.pert, law(t0, x), times, substeps, limits,
+                           work, out)
+        if bad >= 0:
+            status = _check_state(out[bad], limits[0], limits[1], limits[2])
+            raise SimulationError(_status_message(status, float(times[bad - 1]), limits))
+        return times, out
     buf = np.empty(STATE_SIZE)
     for k in range(n):
         tk = float(times[k])
@@ -405,7 +414,7 @@ def simulate(params: SphereParams, x0: Union[SphereState, ArrayLike],
         tau = law(tk, x)
         if method == 'rk4':
             status = _rk4_kernel(model.p, model.g, model.pert, x, tau, tk, h / substeps,
-                                 substeps, limits, buf)
+                                 substeps, limits, work, buf)
             if status != 0:
                 raise SimulationError(_status_message(status, tk, limits))
             x = buf.copy()
