@@ -66,6 +66,15 @@ def test_zero_order_hold_and_plant_substeps():
     assert np.abs(xa - xr).max() < 1e-9
 
 
+def test_compiled_trajectory_loop_equals_the_per_sample_loop():
+    # constant torque runs in one compiled loop; a callable is sampled per interval in Python
+    x0 = moving_state(8)
+    tau = np.array([0.01, -0.005])
+    _, fast = simulate(P, x0, tau, 0.3, 2e-3, substeps=2)
+    _, slow = simulate(P, x0, lambda t, x: tau, 0.3, 2e-3, substeps=2)
+    assert np.array_equal(fast, slow)
+
+
 def test_quaternion_stays_unit_and_sample_times():
     t, xs = simulate(P, moving_state(4), [0.01, -0.02], 2.0005, 1e-3)
     assert t[-1] == 2.0005 and len(t) == 2002 and t[0] == 0.0
