@@ -80,7 +80,7 @@ def bench_writer(n):
 
 
 def _publisher(duration, ns):
-    """Publisher process: the stack's topics at full rate; prints START and DONE <json>."""
+    """Publish the stack's topics at full rate (own process); print START and DONE <json>."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from ros_sphere_robot.adapters.paths import xy_to_path
@@ -101,7 +101,7 @@ def _publisher(duration, ns):
         rclpy.spin_once(node, timeout_sec=0.05)
     time.sleep(1.0)
     print('START', flush=True)
-    sent = {k: 0 for k in msgs}
+    sent = dict.fromkeys(msgs, 0)
     tick = [0]
 
     def on_tick():
@@ -167,7 +167,7 @@ def bench_live(duration, keep):
                 p.kill()
                 p.wait()
     info = rec.read_bag_info(bag)
-    print(f'Live run: {duration:.0f} s at the stack\'s full rates (recorder: default '
+    print(f'Live run: {duration:.0f} s at the full stack rates (recorder: default '
           f'settings, chunk 256 KiB, flush 0.5 s, zstd)')
     got = {}
     for t in info.topics:
