@@ -119,6 +119,11 @@ def test_blow_up_raises_and_plant_keeps_last_good_state():
     assert plant.time == t_good
     with pytest.raises(SimulationError, match='simulation failed'):
         simulate(P, SphereState.at_rest(), [5.0, 0.0], 1.0, 1e-3, q_dot_max=50.0)
+    # an absurd (finite) torque overflows the state to Inf within the first step
+    plant.reset(SphereState.at_rest())
+    with pytest.raises(SimulationError, match='non-finite'):
+        plant.step(0.0, 1e-3, [1e300, 0.0])
+    assert np.array_equal(plant.state, SphereState.at_rest().to_array())
     # at the gimbal singularity (|cos q2| < 1e-4) the model is not defined
     x = SphereState(q=np.array([0.0, 0.5 * math.pi - 5e-5])).to_array()
     with pytest.raises(InvalidInputError, match='gimbal singularity'):
