@@ -14,7 +14,7 @@
     max_points: 200000
     rest_speed_mps: 0.01
     limits:
-      max_swing_rad: 1.2
+      max_swing_rad: 0.6     # ours: robust to control-rate drops (default 1.2)
       max_torque_nm: 0.0
       max_speed_mps: 0.0
       min_duration_s: 0.2

@@ -1,0 +1,545 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+run_stack: the main job - start the whole stack, roll it to a goal, summarise, stop cleanly.
+
+Starts the four nodes (``plant_sim``, ``fat_controller``, ``trajectory_generator``,
+``path_input``) and ``mcap_recorder``, each a separate process from its executable in
+``<prefix>/lib/ros_sphere_robot/`` (where ``ros2 run`` looks), in one namespace, with the
+installed ``config/<node>.yaml``. Once the stack is up it publishes the embedded default path
+(or ``--path`` / ``--pose``) on ``<namespace>/goal_path`` (``goal_pose``), watches ``odom``,
+``effort_cmd`` and ``diagnostics`` until the robot is at the goal and at rest (or the timeout),
+prints a short summary (distance rolled, final error, peak torque, achieved rates, bag path),
+stops every process with SIGINT (the recorder last, so the bag holds the whole run) and exits
+0 on success, 1 on failure (goal not reached, a process died or did not stop cleanly).
+
+This is our own small runner for one robot, not a clone of ``ros2 launch``; on a full ROS 2
+install ``launch/stack.launch.py`` starts the same processes.
+
+The classes :class:`Stack` (processes) and :class:`Monitor` (an rclpy node that sends goals and
+measures) are reused by the integration tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass, field
+import math
+import os
+from pathlib import Path as FsPath
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any, Callable, Sequence
+
+__all__ = ['DEFAULT_PATH', 'STACK_EXECUTABLES', 'Stack', 'Monitor', 'RunSummary', 'main']
+
+PACKAGE = 'ros_sphere_robot'
+#: Started in this order (the plant first: everything else waits for its state).
+STACK_EXECUTABLES = ('plant_sim', 'fat_controller', 'trajectory_generator', 'path_input')
+RECORDER = 'mcap_recorder'
+#: The embedded default goal path [m] in the floor frame 'odom' (the plant starts at (0, 0)):
+#: 1 m along +x, 1 m at 37 deg, 0.8 m along +x - 2.8 m with two stops. Headings stay near the
+#: shell's initial x axis, away from the gimbal singularity (docs/operation.md).
+DEFAULT_PATH = ((0.0, 0.0), (1.0, 0.0), (1.8, 0.6), (2.6, 0.6))
+_NS = 1_000_000_000
+
+
+def executable_path(name: str) -> FsPath:
+    """Return ``<prefix>/lib/ros_sphere_robot/<name>`` (``ros2 run``'s location)."""
+    from ament_index_python.packages import get_package_prefix
+    return FsPath(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / name
+
+
+def config_path(name: str) -> FsPath:
+    """Return the installed ``share/ros_sphere_robot/config/<name>.yaml``."""
+    from ament_index_python.packages import get_package_share_directory
+    return FsPath(get_package_share_directory(PACKAGE)) / 'config' / f'{name}.yaml'
+
+
+class Stack:
+    """
+    The stack's processes: start them namespaced, stop them with SIGINT (by PID).
+
+    Parameters
+    ----------
+    namespace : str
+        Robot namespace, e.g. ``'robot1'`` (leading slash optional).
+    log_dir : path
+        Each process writes ``<log_dir>/<exe>.log`` (stdout and stderr).
+    record : bool
+        Also start ``mcap_recorder``.
+    bag_path : path, optional
+        Bag directory the recorder creates (must not exist); default
+        ``<log_dir>/bag``.
+    params_files : sequence of path
+        Extra parameter YAMLs for every node, after the installed defaults.
+    node_args : dict, optional
+        Extra ROS arguments per executable (e.g. ``{'plant_sim': ['-p', 'x:=1.0']}``).
+    executables : sequence of str
+        The nodes to start (default: the four of the stack).
+
+    """
+
+    def __init__(self, namespace: str, log_dir: os.PathLike | str, record: bool = True,
+                 bag_path: os.PathLike | str | None = None,
+                 params_files: Sequence[os.PathLike | str] = (),
+                 node_args: dict[str, list[str]] | None = None,
+                 executables: Sequence[str] = STACK_EXECUTABLES) -> None:
+        self.namespace = '/' + namespace.strip('/')
+        self.log_dir = FsPath(log_dir)
+        self.record = record
+        self.bag_path = FsPath(bag_path) if bag_path else self.log_dir / 'bag'
+        self.params_files = [FsPath(p) for p in params_files]
+        self.node_args = dict(node_args or {})
+        self.executables = list(executables) + ([RECORDER] if record else [])
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.return_codes: dict[str, int | None] = {}
+
+    def command(self, exe: str) -> list[str]:
+        """Return the command line of one executable."""
+        cmd = [str(executable_path(exe)), '--ros-args', '-r', f'__ns:={self.namespace}']
+        cfg = config_path(exe)
+        if cfg.is_file():
+            cmd += ['--params-file', str(cfg)]
+        for extra in self.params_files:
+            cmd += ['--params-file', str(extra)]
+        if exe == RECORDER:
+            cmd += ['-p', f'bag_name:={self.bag_path}']
+        return cmd + list(self.node_args.get(exe, []))
+
+    def start(self) -> None:
+        """Start every process (each in its own session, so a terminal Ctrl-C reaches us)."""
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        for exe in self.executables:
+            log = open(self.log_dir / f'{exe}.log', 'wb')
+            try:
+                self.procs[exe] = subprocess.Popen(self.command(exe), stdout=log,
+                                                   stderr=subprocess.STDOUT,
+                                                   stdin=subprocess.DEVNULL,
+                                                   start_new_session=True)
+            finally:
+                log.close()
+
+    def dead(self) -> dict[str, int]:
+        """Return ``{exe: return code}`` of the processes that have exited."""
+        return {exe: p.returncode for exe, p in self.procs.items() if p.poll() is not None}
+
+    def stop_one(self, exe: str, timeout_s: float = 15.0,
+                 sig: int = signal.SIGINT) -> int | None:
+        """Send ``sig`` to one process (by PID), wait, escalate to SIGTERM then SIGKILL."""
+        proc = self.procs.get(exe)
+        if proc is None:
+            return None
+        if proc.poll() is None:
+            proc.send_signal(sig)
+            try:
+                proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                proc.terminate()
+                try:
+                    proc.wait(5.0)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait(5.0)
+                self.return_codes[exe] = None  # did not stop cleanly
+                return None
+        self.return_codes[exe] = proc.returncode
+        return proc.returncode
+
+    def stop(self, timeout_s: float = 15.0) -> bool:
+        """Stop everything with SIGINT, the recorder last; return whether all exited 0."""
+        order = [e for e in reversed(STACK_EXECUTABLES) if e in self.procs]
+        order += [e for e in self.procs if e not in order and e != RECORDER]
+        if RECORDER in self.procs:
+            order.append(RECORDER)
+        for exe in order:
+            if exe not in self.return_codes:
+                self.stop_one(exe, timeout_s)
+        return all(self.return_codes.get(e) == 0 for e in self.procs)
+
+    def log_tail(self, exe: str, lines: int = 15) -> str:
+        """Return the last lines of one process's log."""
+        path = self.log_dir / f'{exe}.log'
+        if not path.is_file():
+            return ''
+        return '\n'.join(path.read_text(errors='replace').splitlines()[-lines:])
+
+    def __enter__(self) -> Stack:
+        """Start the stack."""
+        self.start()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        """Stop the stack (always)."""
+        self.stop()
+
+
+@dataclass
+class RunSummary:
+    """
+    What one run measured (printed by ``run_stack``).
+
+    Attributes
+    ----------
+    reached : bool
+        At the goal (within tolerance) and at rest before the timeout.
+    duration_s : float
+        From publishing the goal to the end of the run [s].
+    distance_m : float
+        Distance rolled by the shell centre (sum of odometry steps) [m].
+    final_error_m : float
+        Distance of the final position from the goal [m].
+    final_orientation_error_rad : float
+        Angle from the goal orientation (goal poses only; nan otherwise) [rad].
+    peak_torque_nm : float
+        Largest |tau1| or |tau2| commanded [N m].
+    odom_rate_hz, effort_rate_hz : float
+        Achieved message rates of odom and effort_cmd while running [Hz].
+    plans : int
+        Planned trajectories received.
+    diagnostics : dict
+        Latest ``{status name: (level, message)}``.
+    bag : str
+        Bag directory ('' without recording).
+    stopped_cleanly : bool
+        Every process exited 0 after SIGINT.
+
+    """
+
+    reached: bool = False
+    duration_s: float = math.nan
+    distance_m: float = 0.0
+    final_error_m: float = math.nan
+    final_orientation_error_rad: float = math.nan
+    peak_torque_nm: float = 0.0
+    odom_rate_hz: float = math.nan
+    effort_rate_hz: float = math.nan
+    plans: int = 0
+    diagnostics: dict[str, tuple[int, str]] = field(default_factory=dict)
+    bag: str = ''
+    stopped_cleanly: bool = False
+
+    def lines(self) -> list[str]:
+        """Return the summary as printable lines."""
+        out = [f'goal reached and at rest: {"yes" if self.reached else "NO"} '
+               f'({self.duration_s:.1f} s after the goal was sent, {self.plans} plan(s))',
+               f'distance rolled: {self.distance_m:.3f} m',
+               f'final position error: {self.final_error_m * 1e3:.1f} mm']
+        if math.isfinite(self.final_orientation_error_rad):
+            out.append(f'final orientation error: '
+                       f'{math.degrees(self.final_orientation_error_rad):.2f} deg')
+        out += [f'peak torque: {self.peak_torque_nm:.3f} N m',
+                f'achieved rates: odom {self.odom_rate_hz:.1f} Hz, effort_cmd '
+                f'{self.effort_rate_hz:.1f} Hz',
+                f'bag: {self.bag or "(not recorded)"}',
+                f'stopped cleanly: {"yes" if self.stopped_cleanly else "NO"}']
+        return out
+
+
+class Monitor:
+    """
+    An rclpy node in the robot's namespace: sends goals, measures odom, torques, diagnostics.
+
+    Parameters
+    ----------
+    namespace : str
+        Robot namespace.
+    context : rclpy.context.Context, optional
+        Context to use (default: a new one, initialised here, shut down by :meth:`close`).
+
+    """
+
+    def __init__(self, namespace: str, context: Any = None, name: str = 'run_stack') -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import Odometry, Path
+        from std_msgs.msg import Float64MultiArray
+        from trajectory_msgs.msg import JointTrajectory
+
+        from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS,
+                                                   STATE_QOS)
+        from ros_sphere_robot.nodes.path_input_node import INPUT_QOS
+
+        self._own_context = context is None
+        if context is None:
+            context = Context()
+            rclpy.init(context=context)
+        self.context = context
+        self.namespace = '/' + namespace.strip('/')
+        self.node = Node(name, namespace=self.namespace, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.odom: list[tuple[float, float, float, tuple[float, ...], float]] = []
+        self.effort: list[tuple[float, float, float]] = []
+        self.diagnostics: dict[str, Any] = {}
+        self.diag_log: list[Any] = []
+        self.plans: list[Any] = []
+        self.contact_paths: list[Any] = []
+        n = self.node
+        n.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
+        n.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort, COMMAND_QOS)
+        n.create_subscription(DiagnosticArray, 'diagnostics', self._on_diag, DIAGNOSTICS_QOS)
+        n.create_subscription(JointTrajectory, 'planned_trajectory', self.plans.append,
+                              LATCHED_QOS)
+        n.create_subscription(Path, 'contact_path', self.contact_paths.append, LATCHED_QOS)
+        self.path_pub = n.create_publisher(Path, 'goal_path', INPUT_QOS)
+        self.pose_pub = n.create_publisher(PoseStamped, 'goal_pose', INPUT_QOS)
+        self._path_type, self._pose_type = Path, PoseStamped
+
+    # --- measurement -------------------------------------------------------------------
+
+    def _on_odom(self, msg: Any) -> None:
+        p, o, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+        self.odom.append((time.monotonic(), p.x, p.y, (o.x, o.y, o.z, o.w),
+                          math.sqrt(v.x * v.x + v.y * v.y + v.z * v.z)))
+
+    def _on_effort(self, msg: Any) -> None:
+        data = list(msg.data) + [0.0, 0.0]
+        self.effort.append((time.monotonic(), float(data[0]), float(data[1])))
+
+    def _on_diag(self, msg: Any) -> None:
+        for status in msg.status:
+            self.diagnostics[status.name] = status
+            self.diag_log.append(status)
+
+    def spin_for(self, seconds: float) -> None:
+        """Process callbacks for ``seconds``."""
+        self.spin_until(lambda: False, seconds)
+
+    def spin_until(self, cond: Callable[[], bool], timeout_s: float) -> bool:
+        """Process callbacks until ``cond()`` or the timeout; return ``cond()``."""
+        end = time.monotonic() + timeout_s
+        while True:
+            if cond():
+                return True
+            if time.monotonic() >= end:
+                return False
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def position(self) -> tuple[float, float] | None:
+        """Return the latest measured position, if any."""
+        return (self.odom[-1][1], self.odom[-1][2]) if self.odom else None
+
+    def wait_ready(self, n_odom_subscribers: int, timeout_s: float = 90.0,
+                   stack: Stack | None = None) -> bool:
+        """Wait until odometry flows and the nodes are subscribed (goal_path, odom)."""
+        def ready() -> bool:
+            if stack is not None and stack.dead():
+                return True
+            return (bool(self.odom) and self.path_pub.get_subscription_count() > 0
+                    and self.pose_pub.get_subscription_count() > 0
+                    and self.node.count_subscribers(self.namespace + '/odom')
+                    >= n_odom_subscribers)
+        return self.spin_until(ready, timeout_s) and not (stack and stack.dead())
+
+    # --- goals -------------------------------------------------------------------------
+
+    def send_path(self, points: Sequence[Sequence[float]], frame_id: str = 'odom') -> None:
+        """Publish a goal path (list of (x, y)) on ``goal_path``."""
+        from ros_sphere_robot.adapters.paths import xy_to_path
+        self.path_pub.publish(xy_to_path(list(points), frame_id,
+                                         self.node.get_clock().now().nanoseconds))
+
+    def send_pose(self, xy: Sequence[float], quaternion: Sequence[float],
+                  frame_id: str = 'odom') -> None:
+        """Publish a goal pose (position (x, y), shell orientation x, y, z, w)."""
+        msg = self._pose_type()
+        msg.header.frame_id = frame_id
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y = float(xy[0]), float(xy[1])
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in quaternion)
+        self.pose_pub.publish(msg)
+
+    def at_goal(self, goal_xy: Sequence[float], tolerance_m: float, rest_speed_mps: float,
+                hold_s: float, after: float) -> bool:
+        """Return whether, since time ``after``, the robot stayed at the goal and at rest."""
+        if not self.odom or self.odom[-1][0] - after < hold_s:
+            return False
+        t_end = self.odom[-1][0]
+        for t, x, y, _, speed in reversed(self.odom):
+            if t < t_end - hold_s:
+                return True
+            if t < after or math.hypot(x - goal_xy[0], y - goal_xy[1]) > tolerance_m \
+                    or speed > rest_speed_mps:
+                return False
+        return False
+
+    def summary(self, goal_xy: Sequence[float], since: float,
+                goal_quaternion: Sequence[float] | None = None) -> RunSummary:
+        """Measure the run since ``since`` (monotonic time of sending the goal)."""
+        odom = [o for o in self.odom if o[0] >= since]
+        s = RunSummary(plans=len(self.plans))
+        if odom:
+            s.distance_m = sum(math.hypot(b[1] - a[1], b[2] - a[2])
+                               for a, b in zip(odom, odom[1:]))
+            s.final_error_m = math.hypot(odom[-1][1] - goal_xy[0], odom[-1][2] - goal_xy[1])
+            s.duration_s = odom[-1][0] - since
+            if len(odom) > 1:
+                s.odom_rate_hz = (len(odom) - 1) / (odom[-1][0] - odom[0][0])
+            if goal_quaternion is not None:
+                from ros_sphere_robot.core.orientation import orientation_error
+                s.final_orientation_error_rad = orientation_error(odom[-1][3], goal_quaternion)
+        effort = [e for e in self.effort if e[0] >= since]
+        if effort:
+            s.peak_torque_nm = max(max(abs(e[1]), abs(e[2])) for e in effort)
+        if len(effort) > 1:
+            s.effort_rate_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0])
+        s.diagnostics = {name: (int.from_bytes(st.level, 'little'), st.message)
+                         for name, st in self.diagnostics.items()}
+        return s
+
+    def close(self) -> None:
+        """Destroy the node (and the context if it was created here)."""
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        if self._own_context:
+            rclpy.try_shutdown(context=self.context)
+
+
+def _parse_points(text: str) -> list[tuple[float, float]]:
+    try:
+        points = [tuple(float(v) for v in p.split(',')) for p in text.split(';') if p.strip()]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f'--path must be "x,y;x,y;...": {exc}') from None
+    if any(len(p) != 2 for p in points):
+        raise argparse.ArgumentTypeError('--path must be "x,y;x,y;..." (two numbers a pose)')
+    return points  # type: ignore[return-value]
+
+
+def _parse_pose(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(','))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f'--pose must be "x,y,qx,qy,qz,qw": {exc}') from None
+    if len(values) != 6:
+        raise argparse.ArgumentTypeError('--pose must be "x,y,qx,qy,qz,qw"')
+    return values
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='run_stack', description=__doc__.strip().split('\n\n')[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='The default path: ' + ' -> '.join(f'({x:g}, {y:g})' for x, y in DEFAULT_PATH)
+               + ' [m].\nExample: run_stack --namespace robot1 --path "0,0;1,0;1.5,0.5"')
+    parser.add_argument('--namespace', default='robot1', help='robot namespace (robot1)')
+    goal = parser.add_mutually_exclusive_group()
+    goal.add_argument('--path', type=_parse_points, default=None,
+                      help='goal path "x,y;x,y;..." [m] in frame odom (default: embedded)')
+    goal.add_argument('--pose', type=_parse_pose, default=None,
+                      help='goal pose "x,y,qx,qy,qz,qw" instead of a path')
+    parser.add_argument('--timeout', type=float, default=90.0,
+                        help='give up this long after sending the goal [s] (90)')
+    parser.add_argument('--tolerance', type=float, default=0.05,
+                        help='position tolerance at the goal [m] (0.05)')
+    parser.add_argument('--rest-speed', type=float, default=0.01,
+                        help='speed below which the robot is at rest [m/s] (0.01)')
+    parser.add_argument('--hold', type=float, default=0.5,
+                        help='time at the goal and at rest before success [s] (0.5)')
+    parser.add_argument('--bag-dir', default='bags',
+                        help='directory for the bag and the process logs (bags)')
+    parser.add_argument('--no-record', action='store_true', help='do not start the recorder')
+    parser.add_argument('--params-file', action='append', default=[],
+                        help='extra parameter YAML for every node (repeatable)')
+    return parser
+
+
+def _print(text: str) -> None:
+    print(f'run_stack: {text}', flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the main job with parsed arguments; return the exit code."""
+    stamp = time.strftime('%Y_%m_%d-%H_%M_%S')
+    base = FsPath(args.bag_dir).resolve()
+    base.mkdir(parents=True, exist_ok=True)
+    run_dir = FsPath(tempfile.mkdtemp(prefix=f'run_stack_{stamp}_', dir=base))
+    stack = Stack(args.namespace, run_dir / 'logs', record=not args.no_record,
+                  bag_path=run_dir / 'bag', params_files=args.params_file)
+    if args.pose is not None:
+        goal_xy, goal_q = args.pose[:2], args.pose[2:]
+    else:
+        points = args.path if args.path is not None else [list(p) for p in DEFAULT_PATH]
+        goal_xy, goal_q = points[-1], None
+    monitor = None
+    interrupted = False
+    summary = RunSummary()
+    previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    try:
+        _print(f'starting {", ".join(stack.executables)} in {stack.namespace} '
+               f'(logs: {stack.log_dir})')
+        stack.start()
+        monitor = Monitor(args.namespace)
+        n_subs = 3 + 1 + (1 if stack.record else 0)  # controller, generator, path_input, us
+        if not monitor.wait_ready(n_subs, 120.0, stack):
+            _print(f'the stack did not come up; dead: {stack.dead() or "none"}')
+            for exe in stack.executables:
+                _print(f'--- {exe} ---\n{stack.log_tail(exe)}')
+            return 1
+        since = time.monotonic()
+        if args.pose is not None:
+            _print(f'stack up; sending goal pose {args.pose} on {stack.namespace}/goal_pose')
+            monitor.send_pose(goal_xy, goal_q)
+        else:
+            _print(f'stack up; sending a goal path of {len(points)} poses on '
+                   f'{stack.namespace}/goal_path')
+            monitor.send_path(points)
+        reached = monitor.spin_until(
+            lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
+                goal_xy, args.tolerance, args.rest_speed, args.hold, since)),
+            args.timeout)
+        summary = monitor.summary(goal_xy, since, goal_q)
+        summary.reached = reached and not stack.dead()
+        if stack.dead():
+            _print(f'process(es) died: {stack.dead()}')
+    except KeyboardInterrupt:
+        interrupted = True
+        _print('interrupted; stopping the stack')
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if monitor is not None:
+            monitor.close()
+        summary.stopped_cleanly = stack.stop()
+        if stack.record and (stack.bag_path / 'metadata.yaml').is_file():
+            summary.bag = str(stack.bag_path)
+    for line in summary.lines():
+        _print(line)
+    if not summary.stopped_cleanly:
+        _print(f'return codes: {stack.return_codes}')
+    for name, (level, message) in sorted(summary.diagnostics.items()):
+        if level != 0:
+            _print(f'diagnostic {name}: level {level}: {message}')
+    ok = summary.reached and summary.stopped_cleanly and not interrupted
+    return 0 if ok else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``run_stack`` (``--help`` prints the usage)."""
+    args = _parser().parse_args(sys.argv[1:] if argv is None else list(argv))
+    return run(args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
