@@ -181,3 +181,19 @@ def test_parameters_are_validated_and_exposed():
     pert = Perturbations(spin_friction=0.1, noise=MeasurementNoise(q=0.01))
     assert from_flat(Perturbations, to_flat(pert)) == pert
     assert pert.as_array().shape == (dyn.N_PERTURBATION,)
+
+
+def test_energy_with_tilted_gravity_is_conserved_on_a_slope():
+    # the slope only tilts gravity: with no dissipation the energy in the tilted field is
+    # conserved while the robot rolls downhill and gains speed
+    pert = Perturbations(slope=0.15, slope_direction=1.0)
+    x0 = moving_state(3)
+    _, xs = simulate(P, x0, None, 2.0, 0.01, method='DOP853', perturbations=pert)
+    g = pert.gravity(P.gravity)
+    e = np.array([dyn.energy(P, x, g) for x in xs])
+    assert np.abs(e - e[0]).max() < 1e-10 * (1.0 + abs(e[0]))
+    kinetic_start = dyn.energy(P, x0, np.zeros(3))  # zero gravity: kinetic energy only
+    kinetic_end = dyn.energy(P, xs[-1], np.zeros(3))
+    assert kinetic_end > kinetic_start, 'the robot must gain kinetic energy going downhill'
+    downhill = np.array([math.cos(1.0), math.sin(1.0)])
+    assert (xs[-1, 0:2] - xs[0, 0:2]) @ downhill > 0.1
