@@ -21,3 +21,14 @@
       max_length_m: 100.0
       min_segment_m: 1.0e-09
       seed: 0
+    plan:                          # keep equal to trajectory_generator's limits.*
+      max_swing_rad: 0.6
+      max_torque_nm: 0.0
+      max_speed_mps: 0.0
+      min_duration_s: 0.2
+      max_duration_s: 0.0
+      fixed_duration_s: 0.0
+      max_swings: 32
+      duration_resolution_s: 0.001
+    robot:
+      shell_radius: 0.1

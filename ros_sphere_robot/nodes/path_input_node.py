@@ -30,8 +30,10 @@ Published
 ROS parameters
     :class:`PathInputParams` (no prefix), :class:`~ros_sphere_robot.core.paths.PathLimits`
     (``limits.``), :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions`
-    (``pose_goal.``), :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``; the
-    shell radius sets how far the shell rolls per turn).
+    (``pose_goal.``), :class:`~ros_sphere_robot.core.planner.PlanLimits` (``plan.``; keep
+    them equal to the trajectory generator's ``limits.``: a goal pose's polyline is chosen
+    so that its reference stays clear of the gimbal singularity),
+    :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
 
 Bad input (empty path, one pose, NaN/Inf, absurd coordinates, too many poses, wrong frame_id,
 an orientation that cannot be reached) is refused with one log line and an ERROR diagnostic;
@@ -58,10 +60,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_sphere_robot.adapters.paths import (odometry_to_poses, path_to_poses,
                                              pose_stamped_to_poses, StampedPoses, xy_to_path)
 from ros_sphere_robot.core.errors import PathError, SphereRobotError
-from ros_sphere_robot.core.model import SphereParams
-from ros_sphere_robot.core.orientation import PoseGoalOptions, solve_pose_goal
+from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.orientation import PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, path_length, PathLimits, prepare_path
+from ros_sphere_robot.core.planner import PlanLimits
+from ros_sphere_robot.core.reference import plan_to_pose
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
                                            StalenessWatchdog, STATE_QOS, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
@@ -174,6 +178,7 @@ class PathInputNode(ReportedParameters, Node):
         self._cfg = DataclassParameters(self, PathInputParams)
         self._limits = DataclassParameters(self, PathLimits, prefix='limits.')
         self._pose_opts = DataclassParameters(self, PoseGoalOptions, prefix='pose_goal.')
+        self._plan_limits = DataclassParameters(self, PlanLimits, prefix='plan.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
         self._n_param_errors_seen = len(self.parameter_errors)
@@ -244,10 +249,14 @@ class PathInputNode(ReportedParameters, Node):
             if not np.any(poses.quaternions[0]):
                 # No orientation asked for: roll straight to the position.
                 return contact_path(odom.xy[0], goal[None, :2], limits)[0], ''
-            sol = solve_pose_goal(odom.xy[0], odom.quaternions[0], goal[:2],
-                                  poses.quaternions[0], self._robot.value.shell_radius,
-                                  self._pose_opts.value)
-            return sol.vertices, ''
+            # The shortest polyline whose reference stays clear of the gimbal singularity
+            # (plan_to_pose tries the solver's candidates in order; the trajectory generator
+            # plans the same polyline again from the same rest state).
+            start = SphereState.at_rest(float(odom.xy[0, 0]), float(odom.xy[0, 1]),
+                                        odom.quaternions[0])
+            traj = plan_to_pose(start, goal[:2], poses.quaternions[0], self._robot.value,
+                                self._plan_limits.value, self._pose_opts.value)
+            return traj.vertices, ''
         return make
 
     def _process(self, source: str, make: Callable[[StampedPoses], _Made]) -> None:
