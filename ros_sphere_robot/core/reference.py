@@ -41,6 +41,7 @@ with :class:`~ros_sphere_robot.core.errors.UnreachableError` (limit
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import math
 from typing import Protocol, Sequence
@@ -51,8 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
 from ros_sphere_robot.core.model import SphereParams, SphereState
-from ros_sphere_robot.core.orientation import (pose_goal_candidates, PoseGoalOptions,
-                                               roll_polyline)
+from ros_sphere_robot.core.orientation import pose_goal_candidates, PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import polyline_segments
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, RestToRestPlan
@@ -65,6 +65,7 @@ __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceS
 FloatArray = NDArray[np.float64]
 _Z = np.array([0.0, 0.0, 1.0])
 _TWO_PI = 2.0 * math.pi
+_POSE_ATTEMPTS = 4  # multistart rounds (new seeds) of plan_to_pose before giving up
 _TIME_EPS = 1e-9  # s: times this close to a swing start or end are taken to be on it
 
 
@@ -731,7 +732,16 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
         raise PathError(f'polyline segment {k} has zero length (duplicate vertex {k + 1}); '
                         f'validate the path first')
     R = params.shell_radius
-    quats = roll_polyline(start_state.quaternion, poly, R)
+    # orientation at each vertex, composed the way the swings compose it (so the reference
+    # quaternion is continuous, with no sign flip, across the vertices)
+    quats = np.empty((len(poly), 4))
+    quats[0] = start_state.quaternion
+    for k, (a, L) in enumerate(zip(headings, lengths)):
+        half = 0.5 * float(L) / R
+        qn = np.array([-math.sin(a) * math.sin(half), math.cos(a) * math.sin(half), 0.0,
+                       math.cos(half)])
+        quats[k + 1] = _quat_mul(qn, quats[k])
+        quats[k + 1] /= np.linalg.norm(quats[k + 1])
     if planner is None:
         planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
     q_start, branch, q2_offset = _start_gimbal(start_state)
@@ -769,7 +779,8 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
 
     The polyline comes from
     :func:`~ros_sphere_robot.core.orientation.pose_goal_candidates` (shortest first); a
-    candidate whose reference would pass near the gimbal singularity is skipped.
+    candidate whose reference would pass near the gimbal singularity is skipped, and up to
+    4 multistart rounds with derived seeds are tried (deterministic).
 
     Parameters
     ----------
@@ -809,16 +820,33 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
         raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
     if planner is None:
         planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
-    candidates = pose_goal_candidates(start_state.position, start_state.quaternion, goal_xy,
-                                      goal_quaternion, params.shell_radius, pose_options)
+    goal_q = np.asarray(goal_quaternion, dtype=float)
+    if goal_q.shape != (4,) or not np.all(np.isfinite(goal_q)) or not 0.5 < float(
+            np.linalg.norm(goal_q)) < 1.5:
+        raise InvalidInputError(f'goal_quaternion must be a (nearly) unit quaternion (x, y, z, '
+                                f'w), got {goal_q.tolist()}')
+    d_goal = _hanging_direction(goal_q / np.linalg.norm(goal_q))
+    c2_goal = math.hypot(float(d_goal[0]), float(d_goal[2]))
+    if c2_goal < options.min_gimbal_cos:
+        raise UnreachableError(
+            f'pose goal: at the goal orientation the hanging pendulum would sit at |cos q2| = '
+            f'{c2_goal:.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} (the shell\'s first '
+            f'gimbal axis nearly vertical: the gimbal singularity); choose another orientation')
     reasons = []
-    for cand in candidates:
-        try:
-            return plan_polyline(start_state, cand.vertices[1:], params, limits, options,
-                                 planner)
-        except UnreachableError as exc:
-            reasons.append(str(exc))
-    raise UnreachableError(f'pose goal: all {len(candidates)} polyline(s) found are infeasible; '
+    n_tried = 0
+    for attempt in range(_POSE_ATTEMPTS):
+        opts = dataclasses.replace(pose_options, seed=(pose_options.seed + 7919 * attempt)
+                                   % (2 ** 31 - 1))
+        candidates = pose_goal_candidates(start_state.position, start_state.quaternion,
+                                          goal_xy, goal_quaternion, params.shell_radius, opts)
+        for cand in candidates:
+            n_tried += 1
+            try:
+                return plan_polyline(start_state, cand.vertices[1:], params, limits, options,
+                                     planner)
+            except UnreachableError as exc:
+                reasons.append(str(exc))
+    raise UnreachableError(f'pose goal: all {n_tried} polyline(s) found are infeasible; '
                            f'first reason: {reasons[0]}')
 
 
