@@ -830,7 +830,7 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
     if c2_goal < options.min_gimbal_cos:
         raise UnreachableError(
             f'pose goal: at the goal orientation the hanging pendulum would sit at |cos q2| = '
-            f'{c2_goal:.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} (the shell\'s first '
+            f'{c2_goal:.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} (the first shell '
             f'gimbal axis nearly vertical: the gimbal singularity); choose another orientation')
     reasons = []
     n_tried = 0
