@@ -66,9 +66,15 @@ def _check_window(name: str, window_s: float) -> float:
 
 def _phase(t: ArrayLike, window_s: float) -> NDArray[np.float64]:
     arr = np.asarray(t, dtype=float)
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InvalidInputError(f't must be finite, got {t!r}')
     return np.mod(arr, window_s)
+
+
+def _scalar_phase(t: float, window_s: float) -> float:
+    if not math.isfinite(t):
+        raise InvalidInputError(f't must be finite, got {t!r}')
+    return t % window_s
 
 
 class FourierBasis:
@@ -131,6 +137,14 @@ class FourierBasis:
             Ordered [const, cos 1, sin 1, cos 2, sin 2, ...].
 
         """
+        if isinstance(t, (float, int)) and not isinstance(t, bool):
+            arg1 = (2.0 * math.pi / self._window) * _scalar_phase(float(t), self._window)
+            out1 = np.empty(self.size)
+            out1[0] = 1.0 / math.sqrt(self._window)
+            out1[1::2] = np.cos(arg1 * self._k)
+            out1[2::2] = np.sin(arg1 * self._k)
+            out1[1:] *= math.sqrt(2.0 / self._window)
+            return out1
         tau = _phase(t, self._window)
         arg = (2.0 * math.pi / self._window) * tau[..., None] * self._k
         out = np.empty(tau.shape + (self.size,))
@@ -200,6 +214,12 @@ class LegendreBasis:
             Ordered by degree.
 
         """
+        if isinstance(t, (float, int)) and not isinstance(t, bool):
+            s1 = 2.0 * _scalar_phase(float(t), self._window) / self._window - 1.0
+            vals = [1.0, s1]
+            for k in range(1, self._order):
+                vals.append(((2 * k + 1) * s1 * vals[k] - k * vals[k - 1]) / (k + 1))
+            return np.array(vals[:self.size]) * self._norm
         s = 2.0 * _phase(t, self._window) / self._window - 1.0
         out = np.empty(s.shape + (self.size,))
         out[..., 0] = 1.0
@@ -308,6 +328,8 @@ class FatEstimator:
         self._n_outputs = int(n_outputs)
         self._basis = make_basis(params)
         self._w = np.zeros((self._basis.size, self._n_outputs))
+        self._z_t = math.nan
+        self._z = np.zeros(self._basis.size)
 
     @property
     def params(self) -> FatParams:
@@ -378,7 +400,14 @@ class FatEstimator:
         """
         if not self._params.enabled:
             return np.zeros(self._n_outputs)
-        return self._w.T @ self._basis(float(t))
+        return self._w.T @ self._regressor(float(t))
+
+    def _regressor(self, t: float) -> NDArray[np.float64]:
+        # estimate(t) and update(t, ...) are called with the same t at each control step
+        if t != self._z_t:
+            self._z = self._basis(t)
+            self._z_t = t
+        return self._z
 
     def update(self, t: float, dt: float, error: ArrayLike) -> None:
         """
@@ -405,9 +434,9 @@ class FatEstimator:
         if e.shape != (self._n_outputs,):
             raise InvalidInputError(f'error must have shape ({self._n_outputs},), '
                                     f'got {e.shape}')
-        if not np.all(np.isfinite(e)):
+        if not np.isfinite(e).all():
             raise InvalidInputError(f'error must be finite, got {e}')
-        z = self._basis(float(t))
+        z = self._regressor(float(t))
         if not self._params.enabled or dt == 0.0:
             return
         gamma = self._params.gain
