@@ -1010,8 +1010,50 @@ class SampledTrajectory:
                                residual=res, segment=seg)
 
     def sample(self, t: float) -> ReferenceSample:
-        """Return the interpolated reference at time ``t`` [s]."""
-        return self.sample_many(np.array([float(t)])).at(0)
+        """
+        Return the interpolated reference at time ``t`` [s] (as :meth:`sample_many`).
+
+        A scalar path (the controller calls it every tick): the same interpolants evaluated
+        with Python floats for the weights, about 10x cheaper than a one-element
+        :meth:`sample_many`.
+        """
+        t = float(t)
+        if not math.isfinite(t):
+            raise InvalidInputError('sample time must be finite')
+        A = self.arrays
+        times = A.t
+        n = times.size
+        if n == 1 or t < times[0] or t > times[-1]:
+            return self.sample_many(np.array([t])).at(0)
+        i = min(max(int(np.searchsorted(times, t, side='right')) - 1, 0), n - 2)
+        j = i + 1
+        h = float(times[j] - times[i])
+        if h <= 0.0:
+            h, s = 1.0, 1.0
+        else:
+            s = min(max((t - float(times[i])) / h, 0.0), 1.0)
+        R = self.radius
+        w0, w1 = A.omega[i], A.omega[j]
+        wd0, wd1 = A.omega_dot[i], A.omega_dot[j]
+        pos, _ = _quintic(A.position[i], R * np.array([w0[1], -w0[0]]),
+                          R * np.array([wd0[1], -wd0[0]]), A.position[j],
+                          R * np.array([w1[1], -w1[0]]), R * np.array([wd1[1], -wd1[0]]), s, h)
+        q, q_dot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j], A.q_ddot[j],
+                            s, h)
+        omega, omega_dot = _cubic(w0, wd0, w1, wd1, s, h)
+        delta = self._delta[i]
+        d = delta
+        rate1 = w1 - 0.5 * np.array([d[1] * w1[2] - d[2] * w1[1], d[2] * w1[0] - d[0] * w1[2],
+                                     d[0] * w1[1] - d[1] * w1[0]])
+        r, _ = _cubic(np.zeros(3), w0, delta, rate1, s, h)
+        quat = _quat_mul(_quat_exp(r[None, :]), self._quat[i][None, :])[0]
+        quat /= math.sqrt(float(quat @ quat))
+        return ReferenceSample(
+            t=t, position=pos, quaternion=quat, omega=omega, omega_dot=omega_dot, q=q,
+            q_dot=q_dot, q_ddot=A.q_ddot[i] + s * (A.q_ddot[j] - A.q_ddot[i]),
+            tau_ff=A.tau_ff[i] + s * (A.tau_ff[j] - A.tau_ff[i]),
+            residual=A.residual[i] + s * (A.residual[j] - A.residual[i]),
+            segment=int(A.segment[i]))
 
     @classmethod
     def from_trajectory(cls, trajectory: Trajectory, rate_hz: float) -> SampledTrajectory:

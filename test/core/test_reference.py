@@ -188,6 +188,11 @@ def test_sampled_trajectory_interpolates_the_analytic_reference(polyline_traj):
     np.testing.assert_array_equal(a.segment[(tt > 0.01) & (tt < traj.duration - 0.01)],
                                   b.segment[(tt > 0.01) & (tt < traj.duration - 0.01)])
     np.testing.assert_allclose(sampled.segment_boundaries, traj.segment_boundaries)
+    for k in range(0, tt.size, 97):  # the scalar path used by controllers is the same
+        one = sampled.sample(tt[k])
+        for name in ('position', 'quaternion', 'omega', 'q', 'q_dot', 'q_ddot', 'tau_ff'):
+            np.testing.assert_allclose(getattr(one, name), getattr(b, name)[k], atol=1e-14)
+        assert one.segment == b.segment[k]
 
 
 def test_sampled_trajectory_rejects_bad_arrays(polyline_traj):
