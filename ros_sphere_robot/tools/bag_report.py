@@ -21,9 +21,11 @@ file                         content (thesis figure it mirrors)
 =========================== ====================================================
 
 Metrics: final error (centre to the goal, and to the end of the reference), RMS and maximum
-tracking error, peak torque per axis, control effort (integral of tau^2), achieved rate and
-estimated dropped messages per topic (gaps in the header stamps, or in the receive times for
-topics without a header), message counts, and whether the bag was finished cleanly.
+tracking error, peak torque per axis, control effort (integral of tau^2), achieved rate per
+topic, dropped messages of the 200 Hz streams (odom, joint_states, effort_cmd: gaps of whole
+periods in the header stamps, or in the receive times for effort_cmd, which has no header; a
+stream that stopped counts its silence as dropped), message counts, and whether the bag was
+finished cleanly.
 
 Time axis: seconds of the header stamps (sim time in a simulated run) from the start of the
 planned trajectory when there is one, else from the first odometry stamp.
@@ -360,7 +362,11 @@ def compute_metrics(s: RunSeries) -> dict[str, Any]:
     for topic, times in s.log_times.items():
         base = s.stamps.get(topic, times)
         if topic in ('odom', 'joint_states', 'effort_cmd', 'diagnostics', 'markers'):
-            rates[topic], drops[topic] = _rate_and_drops(base)
+            rates[topic], missing = _rate_and_drops(base)
+            # Gaps only mean lost messages on a single-publisher periodic stream; diagnostics
+            # and markers come from several nodes at several rates.
+            if topic in ('odom', 'joint_states', 'effort_cmd'):
+                drops[topic] = missing
     out['rates_hz'] = {k: (None if math.isnan(v) else v) for k, v in rates.items()}
     out['dropped'] = drops
     return out

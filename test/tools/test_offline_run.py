@@ -1,0 +1,129 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+offline_run: the in-process pipeline writes a live-compatible, deterministic bag of a good run.
+
+One 0.6 m straight run is made once per module (the plan and the 200 Hz closed loop take a few
+seconds); the tests check its bag against the stack's interface (topics, types, schemas, type
+hashes, QoS), its physics (the robot ends at the goal, tracks the plan, the reference in the
+bag is the plan), determinism, and that ``bag_report`` and the player's reader accept it.
+"""
+
+from pathlib import Path
+import subprocess
+
+from ament_index_python.packages import get_package_prefix
+from mcap.reader import make_reader
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message
+
+from ros_sphere_robot.adapters.recording import message_class
+from ros_sphere_robot.core import recording as rec
+from ros_sphere_robot.tools import bag_report, offline_run
+
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+GOAL = [[0.6, 0.0]]
+STACK = {'goal_path': 'nav_msgs/msg/Path', 'contact_path': 'nav_msgs/msg/Path',
+         'planned_trajectory': 'trajectory_msgs/msg/JointTrajectory',
+         'planned_shell_trajectory': 'trajectory_msgs/msg/MultiDOFJointTrajectory',
+         'planned_path': 'nav_msgs/msg/Path', 'odom': 'nav_msgs/msg/Odometry',
+         'joint_states': 'sensor_msgs/msg/JointState',
+         'effort_cmd': 'std_msgs/msg/Float64MultiArray',
+         'markers': 'visualization_msgs/msg/MarkerArray',
+         'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
+LATCHED = {'goal_path', 'contact_path', 'planned_trajectory', 'planned_shell_trajectory',
+           'planned_path'}
+
+
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    bag = tmp_path_factory.mktemp('offline') / 'run'
+    return offline_run.run_offline(GOAL, bag, '/robot3', settle_s=1.0, seed=4)
+
+
+def test_bag_has_the_live_stacks_topics_types_schemas_and_qos(run):
+    types = rec.TypeLibrary()
+    expected = {f'/robot3/{k}': v for k, v in STACK.items()} | {
+        '/clock': 'rosgraph_msgs/msg/Clock'}
+    with open(run.bag.files[0], 'rb') as f:
+        summary = make_reader(f).get_summary()
+    channels = {c.topic: c for c in summary.channels.values()}
+    assert {t: summary.schemas[c.schema_id].name for t, c in channels.items()} == expected
+    for topic, ch in channels.items():
+        schema = summary.schemas[ch.schema_id]
+        assert schema.encoding == 'ros2msg'
+        assert schema.data.decode() == types.schema_text(schema.name), (
+            'the schema must be the one a live recording stores')
+        assert ch.metadata['topic_type_hash'] == STORE.hash_rihs01(schema.name)
+        (qos,) = rec.parse_qos_yaml(ch.metadata['offered_qos_profiles'])
+        rel = topic.rsplit('/', 1)[-1]
+        assert qos.latched == (rel in LATCHED), f'{topic}: latched exactly like the live node'
+        assert qos.reliability == 'reliable'
+    with Reader(run.bag.path) as reader:
+        n = 0
+        for conn, _, data in reader.messages():
+            STORE.deserialize_cdr(bytes(data), conn.msgtype)
+            n += 1
+    assert n == run.bag.message_count, 'rosbags decodes every message'
+
+
+def test_run_reaches_the_goal_and_the_bag_holds_the_plan(run):
+    assert run.final_error_m < 0.01, f'the closed loop ends within 1 cm: {run.final_error_m}'
+    assert run.goal == pytest.approx((0.6, 0.0))
+    assert run.simulated_s == pytest.approx(run.plan_duration_s + 1.0)
+    series = bag_report.load_series(run.bag.path)
+    m = bag_report.compute_metrics(series)
+    assert m['final_error_m'] == pytest.approx(run.final_error_m, abs=2e-3), (
+        'the report, from measured odometry, agrees with the true final state within noise')
+    assert m['rms_error_m'] < 0.02, 'the robot tracks the plan'
+    assert m['dropped'] == {'odom': 0, 'joint_states': 0, 'effort_cmd': 0}
+    assert m['rates_hz']['odom'] == pytest.approx(200.0, rel=1e-6)
+    assert series.shell_p[-1, :2] == pytest.approx([0.6, 0.0], abs=1e-6), (
+        'the planned shell trajectory in the bag ends at the goal')
+    stamps = series.odom_t
+    assert stamps[0] == series.ref_t[0], 'the closed loop starts with the plan (sim time)'
+    assert np.all(np.diff(stamps) == 5_000_000), '200 Hz in simulated time, no gap'
+
+
+def test_same_seed_gives_the_same_bag(run, tmp_path):
+    again = offline_run.run_offline(GOAL, tmp_path / 'again', '/robot3', settle_s=1.0, seed=4)
+    a = list(rec.iter_messages(run.bag.path))
+    b = list(rec.iter_messages(again.bag.path))
+    assert [(m.topic, m.log_time_ns) for m in a] == [(m.topic, m.log_time_ns) for m in b]
+    # Compared as messages: rclpy's serializer leaves CDR padding bytes uninitialised.
+    for ma, mb in zip(a, b):
+        cls = message_class(ma.type)
+        assert deserialize_message(ma.data, cls) == deserialize_message(mb.data, cls), (
+            f'{ma.topic} at {ma.log_time_ns}: an offline run is deterministic')
+    other = offline_run.run_offline(GOAL, tmp_path / 'other', '/robot3', settle_s=1.0, seed=5)
+    odom_a = [deserialize_message(m.data, Odometry) for m in a if m.topic.endswith('/odom')]
+    odom_c = [deserialize_message(m.data, Odometry)
+              for m in rec.iter_messages(other.bag.path, ['/robot3/odom'])]
+    assert len(odom_a) == len(odom_c)
+    assert abs(run.final_error_m - other.final_error_m) < 0.01, (
+        'another noise seed changes the run only within the noise')
+
+
+def test_cli_help_and_a_bad_goal(tmp_path):
+    exe = Path(get_package_prefix('ros_sphere_robot')) / 'lib' / 'ros_sphere_robot' / \
+        'offline_run'
+    out = subprocess.run([str(exe), '--help'], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and out.stdout.startswith('usage:')
+    assert offline_run.main(['offline_run', 'nan,0', '-o', str(tmp_path / 'bad')]) == 1
