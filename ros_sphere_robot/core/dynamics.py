@@ -262,12 +262,24 @@ def _rhs_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np
                 x: NDArray[np.float64], tau: NDArray[np.float64], t: float,
                 H: NDArray[np.float64], h: NDArray[np.float64], acc: NDArray[np.float64],
                 xdot: NDArray[np.float64]) -> None:  # pragma: no cover
-    """State derivative (13,) into ``xdot``."""
-    _accel_kernel(p, g, pert, x, tau, t, H, h, acc)
-    R = p[1]
+    """
+    State derivative (13,) into ``xdot``.
+
+    Repeats the few lines of :func:`_accel_kernel` instead of calling it: one nesting level
+    less (fewer array arguments passed and reference-counted) makes an RK4 step ~25 % faster.
+    """
+    _blocks_kernel(p, g, x, H, h)
     wx = x[6]
     wy = x[7]
     wz = x[8]
+    sn = math.sin(pert[8] * t + pert[9])
+    h[0] = pert[2] + pert[5] * sn - pert[0] * wx - h[0]
+    h[1] = pert[3] + pert[6] * sn - pert[0] * wy - h[1]
+    h[2] = pert[4] + pert[7] * sn - pert[1] * wz - h[2]
+    h[3] = tau[0] - h[3]
+    h[4] = tau[1] - h[4]
+    _solve5(H, h, acc)
+    R = p[1]
     qx = x[2]
     qy = x[3]
     qz = x[4]
