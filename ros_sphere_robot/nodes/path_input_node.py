@@ -65,12 +65,13 @@ from ros_sphere_robot.core.orientation import PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, path_length, PathLimits, prepare_path
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import plan_to_pose
+from ros_sphere_robot.core.reference import plan_polyline, plan_to_pose
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
                                            StalenessWatchdog, STATE_QOS, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
-__all__ = ['PathInputParams', 'PathInputNode', 'ReportedParameters', 'INPUT_QOS', 'main']
+__all__ = ['PathInputParams', 'PathInputNode', 'ReportedParameters', 'INPUT_QOS',
+           'warm_up_planner', 'main']
 
 # Goals come from people and from other robots' planners: reliable, volatile (a transient_local
 # subscription would refuse volatile publishers), a few deep so a burst is not lost.
@@ -169,6 +170,14 @@ class ReportedParameters:
         return result
 
 
+def warm_up_planner(robot: SphereParams, limits: PlanLimits) -> None:
+    """Plan a 1 cm move once, so the first real plan does not pay for compilation."""
+    try:
+        plan_polyline(SphereState(), np.array([[0.01, 0.0]]), robot, limits)
+    except SphereRobotError:
+        pass  # a real goal will report whatever is wrong with these parameters
+
+
 class PathInputNode(ReportedParameters, Node):
     """Turn goal paths and goal poses into the contact path the trajectory generator plans."""
 
@@ -197,6 +206,7 @@ class PathInputNode(ReportedParameters, Node):
                                      self._cfg.value.diagnostics_rate_hz)
         if self.parameter_errors:
             self._status = Status(ERROR, self.parameter_errors[-1], {})
+        warm_up_planner(self._robot.value, self._plan_limits.value)
 
     # --- callbacks -------------------------------------------------------------------------
 

@@ -71,7 +71,7 @@ from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, Node
                                            OK, run_node, StalenessWatchdog, STATE_QOS, Status,
                                            WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
-from ros_sphere_robot.nodes.path_input_node import ReportedParameters
+from ros_sphere_robot.nodes.path_input_node import ReportedParameters, warm_up_planner
 
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -262,6 +262,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self.create_subscription(JointState, 'joint_states', self._on_joints, STATE_QOS)
         self._diag = NodeDiagnostics(self, 'trajectory generator', self._collect,
                                      cfg.diagnostics_rate_hz)
+        warm_up_planner(self._robot.value, self._limits.value)
         if self.parameter_errors:
             self._status = Status(ERROR, self.parameter_errors[-1], {})
 

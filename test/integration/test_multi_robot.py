@@ -1,0 +1,84 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Two namespaced stacks in one ROS graph: one robot's node sends the other its goal path.
+
+Robot ``a`` gets its path from the test; a node of robot ``a`` (namespace ``/<a>``) publishes
+a different path on robot ``b``'s ``/<b>/goal_path`` (the way one robot's planner would task
+another). Both must roll to their own goals with no crosstalk: each stack plans exactly once
+and each robot ends at its own goal, not the other's.
+"""
+
+import math
+import os
+
+import pytest
+
+from ros_sphere_robot.adapters.paths import xy_to_path
+from ros_sphere_robot.nodes.path_input_node import INPUT_QOS
+from ros_sphere_robot.tools.run_stack import Monitor, Stack
+
+pytestmark = pytest.mark.integration
+TOL_M = 0.03
+
+
+def test_two_robots_follow_their_own_goals(tmp_path):
+    from nav_msgs.msg import Path
+
+    a, b = f'it_a_{os.getpid()}', f'it_b_{os.getpid()}'
+    stacks = [Stack(a, tmp_path / 'a', record=False), Stack(b, tmp_path / 'b', record=False)]
+    monitors = []
+    try:
+        for s in stacks:
+            s.start()
+        ma = Monitor(a, name='monitor_a')
+        mb = Monitor(b, name='monitor_b', context=ma.context)
+        mb.executor.remove_node(mb.node)
+        ma.executor.add_node(mb.node)  # one executor spins both monitors
+        monitors = [mb, ma]
+        for m, s in zip((ma, mb), stacks):
+            assert m.wait_ready(4, 120.0, s), f'stack {s.namespace} did not come up'
+        # A node of robot a that tasks robot b (absolute topic name into b's namespace).
+        leader_pub = ma.node.create_publisher(Path, f'/{b}/goal_path', INPUT_QOS)
+        assert ma.spin_until(lambda: leader_pub.get_subscription_count() > 0, 10.0)
+        goal_a, goal_b = (0.5, 0.0), (-0.4, 0.0)
+        since = ma.odom[-1][0]
+        ma.send_path([(0.0, 0.0), goal_a])
+        leader_pub.publish(xy_to_path([(0.0, 0.0), goal_b], 'odom',
+                                      ma.node.get_clock().now().nanoseconds))
+
+        def both_there():
+            return (bool(ma.plans) and bool(mb.plans)
+                    and ma.at_goal(goal_a, TOL_M, 0.01, 0.5, since)
+                    and mb.at_goal(goal_b, TOL_M, 0.01, 0.5, since))
+
+        ok = ma.spin_until(lambda: both_there() or any(s.dead() for s in stacks), 90.0)
+        sa, sb = ma.summary(goal_a, since), mb.summary(goal_b, since)
+        print('robot a:', *sa.lines(), 'robot b:', *sb.lines(), sep='\n  ')
+        assert not any(s.dead() for s in stacks), [s.dead() for s in stacks]
+        assert ok, f'a: {sa.lines()}\nb: {sb.lines()}'
+        assert len(ma.plans) == 1 and len(mb.plans) == 1, \
+            'each stack planned once: its own goal only (no crosstalk)'
+        assert len(ma.contact_paths) == 1 and len(mb.contact_paths) == 1
+        xa, ya = ma.position()
+        xb, yb = mb.position()
+        assert math.hypot(xa - goal_b[0], ya - goal_b[1]) > 0.5, "a did not go to b's goal"
+        assert math.hypot(xb - goal_a[0], yb - goal_a[1]) > 0.5, "b did not go to a's goal"
+        assert all(s.stop() for s in stacks), [s.return_codes for s in stacks]
+    finally:
+        for m in monitors:
+            m.close()
+        for s in stacks:
+            s.stop()

@@ -1,0 +1,273 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The whole stack as separate processes, checked over DDS (issue 6).
+
+One stack (plant_sim, fat_controller, trajectory_generator, path_input, mcap_recorder, each its
+own process from ``lib/ros_sphere_robot``) serves the tests of this module in order: a goal
+path, a goal pose, the achieved rates, the bad inputs, the watchdogs, and finally a clean
+SIGINT stop with a readable bag. Each test starts from wherever the previous one left the
+robot. The namespace is unique per test process; conftest gives the process its own
+ROS_DOMAIN_ID and keeps discovery on localhost; every process is stopped by PID at the end.
+"""
+
+import math
+import os
+import signal
+import subprocess
+
+import numpy as np
+import pytest
+
+from ros_sphere_robot.adapters.diagnostics import ERROR, values_from_status, WARN
+from ros_sphere_robot.core.errors import UnreachableError
+from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.orientation import orientation_error
+from ros_sphere_robot.core.planner import PlanLimits
+from ros_sphere_robot.core.reference import plan_polyline
+from ros_sphere_robot.tools.run_stack import executable_path, Monitor, Stack
+import yaml
+
+pytestmark = pytest.mark.integration
+NS = f'it_stack_{os.getpid()}'
+TOL_M = 0.03          # position tolerance at the goal [m] (shell radius 0.1 m)
+REST_MPS = 0.01       # at rest below this centre speed [m/s]
+GOAL_TIMEOUT_S = 60.0
+
+
+@pytest.fixture(scope='module')
+def rig(tmp_path_factory):
+    base = tmp_path_factory.mktemp('stack')
+    stack = Stack(NS, base / 'logs', record=True, bag_path=base / 'bag')
+    monitor = None
+    try:
+        stack.start()
+        monitor = Monitor(NS, name='it_monitor')
+        assert monitor.wait_ready(5, 120.0, stack), \
+            'stack did not come up: ' + str(stack.dead()) + _tails(stack)
+        yield stack, monitor
+    finally:
+        if monitor is not None:
+            monitor.close()
+        stack.stop()
+
+
+def _tails(stack):
+    return ''.join(f'\n--- {exe} ---\n{stack.log_tail(exe)}' for exe in stack.executables)
+
+
+def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
+    n_plans = len(monitor.plans)
+    since = monitor.odom[-1][0]
+    send()
+    ok = monitor.spin_until(
+        lambda: bool(stack.dead()) or (len(monitor.plans) > n_plans and monitor.at_goal(
+            goal_xy, TOL_M, REST_MPS, 0.5, since)), timeout)
+    assert not stack.dead(), f'a process died: {stack.dead()}' + _tails(stack)
+    return ok, since
+
+
+def _status(monitor, node, since_index=0):
+    name = f'/{NS}/{node}'
+    found = [s for s in monitor.diag_log[since_index:] if s.name.startswith(name)]
+    return found[-1] if found else None
+
+
+def _level(status):
+    return int.from_bytes(status.level, 'little')
+
+
+def test_goal_path_rolls_the_robot_to_the_goal_and_stops(rig):
+    stack, monitor = rig
+    x0, y0 = monitor.position()
+    goal = (x0 + 0.6, y0)
+    ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_path([(x0, y0), goal]))
+    s = monitor.summary(goal, since)
+    print('goal path:', *s.lines(), sep='\n  ')
+    assert ok, f'robot not at the goal and at rest: {s.lines()}' + _tails(stack)
+    assert s.final_error_m < TOL_M
+    assert 0.55 < s.distance_m < 0.8, 'a 0.6 m straight path rolls about 0.6 m'
+
+
+def test_goal_pose_brings_position_and_orientation(rig):
+    stack, monitor = rig
+    x0, y0 = monitor.position()
+    goal = (x0 + 0.3, y0 + 0.1)
+    # Back to the upright, unrotated shell: a change of orientation only rolling can make.
+    goal_q = (0.0, 0.0, 0.0, 1.0)
+    start_err = orientation_error(monitor.odom[-1][3], goal_q)
+    ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_pose(goal, goal_q),
+                         timeout=90.0)
+    s = monitor.summary(goal, since, goal_q)
+    print('goal pose:', *s.lines(), sep='\n  ')
+    assert ok, f'robot not at the goal pose: {s.lines()}' + _tails(stack)
+    assert start_err > 0.5, 'the test must ask for a real change of orientation'
+    assert s.final_orientation_error_rad < 0.15, \
+        f'orientation error {s.final_orientation_error_rad:.3f} rad (from {start_err:.2f})'
+
+
+def test_rates_reported_by_the_nodes_match_what_arrives_over_dds(rig):
+    stack, monitor = rig
+    n0 = len(monitor.diag_log)
+    t0 = monitor.odom[-1][0]
+    monitor.spin_for(4.0)
+    odom = [o for o in monitor.odom if o[0] >= t0]
+    effort = [e for e in monitor.effort if e[0] >= t0]
+    odom_hz = (len(odom) - 1) / (odom[-1][0] - odom[0][0])
+    effort_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0])
+    plant = values_from_status(_status(monitor, 'plant_sim', n0))
+    ctrl = values_from_status(_status(monitor, 'fat_controller', n0))
+    print(f'odom {odom_hz:.1f} Hz (plant tick {plant["tick_rate_hz"]}), effort_cmd '
+          f'{effort_hz:.1f} Hz (controller {ctrl["control_rate_hz"]})')
+    assert odom_hz == pytest.approx(float(plant['tick_rate_hz']), rel=0.2), \
+        'every plant tick publishes odom and DDS delivers it'
+    assert effort_hz == pytest.approx(float(ctrl['control_rate_hz']), rel=0.2), \
+        'every control update publishes effort_cmd and DDS delivers it'
+
+
+def _unreachable_heading(monitor):
+    """Return a 0.6 m segment from the current pose that drives the gimbal singular."""
+    x, y = monitor.position()
+    state = SphereState.at_rest(x, y, monitor.odom[-1][3])
+    for deg in range(0, 360, 15):
+        a = math.radians(deg)
+        end = (x + 0.6 * math.cos(a), y + 0.6 * math.sin(a))
+        try:
+            plan_polyline(state, np.array([end]), SphereParams(), PlanLimits(max_swing_rad=0.6))
+        except UnreachableError:
+            return (x, y), end
+    pytest.fail('no unreachable heading found from this pose')
+
+
+def test_bad_inputs_are_refused_and_the_robot_stays(rig):
+    stack, monitor = rig
+    x0, y0 = monitor.position()
+    n_contact, n_plans = len(monitor.contact_paths), len(monitor.plans)
+    cases = [
+        ([], 'goal_path', 'empty'),
+        ([(x0 + 0.5, y0)], 'goal_path', 'single pose'),
+        ([(x0, y0), (math.nan, y0)], 'goal_path', 'not finite'),
+        ([(x0, y0), (x0, math.inf)], 'goal_path', 'not finite'),
+        ([(x0, y0), (5e4, y0)], 'goal_path', 'max_coordinate_m'),
+        ([(x0 + 0.1 * i / 5001, y0) for i in range(5001)], 'goal_path', 'max_poses'),
+        ([(x0, y0), (x0 + 0.5, y0)], 'goal_path', "frame_id 'map'"),
+        ([(x0, y0)] * 4, 'goal_path', 'coincide'),
+    ]
+    for points, _, words in cases:
+        n0 = len(monitor.diag_log)
+        frame = 'map' if 'map' in words else 'odom'
+        monitor.send_path(points, frame_id=frame)
+        assert monitor.spin_until(
+            lambda: (st := _status(monitor, 'path_input', n0)) is not None
+            and _level(st) == ERROR, 10.0), f'no ERROR diagnostic for {words!r}'
+        status = _status(monitor, 'path_input', n0)
+        assert words in status.message, status.message
+    # An unreachable goal: refused by the trajectory generator, from the robot's real pose.
+    start, end = _unreachable_heading(monitor)
+    n0 = len(monitor.diag_log)
+    monitor.send_path([start, end])
+    assert monitor.spin_until(
+        lambda: (st := _status(monitor, 'trajectory_generator', n0)) is not None
+        and _level(st) == ERROR, 20.0), 'no ERROR diagnostic for an unreachable goal'
+    assert 'gimbal' in _status(monitor, 'trajectory_generator', n0).message
+    assert len(monitor.contact_paths) == n_contact + 1, \
+        'only the well-formed (unreachable) path became a contact path'
+    assert len(monitor.plans) == n_plans, 'no bad input may replace the last good plan'
+    monitor.spin_for(1.0)
+    x1, y1 = monitor.position()
+    assert math.hypot(x1 - x0, y1 - y0) < TOL_M, 'the robot stays where its last plan ended'
+    assert not stack.dead()
+
+
+def test_out_of_range_parameter_at_runtime_is_refused_with_a_diagnostic(rig):
+    stack, monitor = rig
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    client = monitor.node.create_client(SetParameters, f'/{NS}/trajectory_generator/'
+                                        'set_parameters')
+    assert monitor.spin_until(client.service_is_ready, 10.0)
+    n0 = len(monitor.diag_log)
+    future = client.call_async(SetParameters.Request(parameters=[
+        Parameter('limits.max_swing_rad', value=25.0).to_parameter_msg()]))
+    assert monitor.spin_until(future.done, 10.0)
+    result = future.result().results[0]
+    assert not result.successful, 'a swing beyond pi must be refused'
+    assert monitor.spin_until(
+        lambda: (st := _status(monitor, 'trajectory_generator', n0)) is not None
+        and 'limits.max_swing_rad' in st.message, 10.0), 'the refusal must be diagnosed'
+
+
+def test_out_of_range_parameter_at_start_runs_on_defaults(tmp_path):
+    ns = f'{NS}_bad_param'
+    cmd = [str(executable_path('path_input')), '--ros-args', '-r', f'__ns:=/{ns}',
+           '-p', 'limits.max_poses:=-5']
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    monitor = Monitor(ns, name='bad_param_monitor')
+    try:
+        assert monitor.spin_until(lambda: _status_any(monitor, 'path_input') is not None, 30.0)
+        status = _status_any(monitor, 'path_input')
+        assert _level(status) == ERROR and 'limits.max_poses' in status.message
+        assert proc.poll() is None, 'the node keeps running on the default'
+    finally:
+        monitor.close()
+        proc.send_signal(signal.SIGINT)
+        out = proc.communicate(timeout=20)[0].decode(errors='replace')
+    assert proc.returncode == 0
+    assert out.count('limits.max_poses') >= 1, 'one clear log line names the parameter'
+
+
+def _status_any(monitor, node):
+    found = [s for s in monitor.diag_log if s.name.endswith(f'/{node}: path input')]
+    return found[-1] if found else None
+
+
+def test_watchdogs_zero_torque_when_a_stream_stops(rig):
+    stack, monitor = rig
+    # Controller paused: the plant's command watchdog applies zero torque and says so.
+    n0 = len(monitor.diag_log)
+    stack.procs['fat_controller'].send_signal(signal.SIGSTOP)
+    try:
+        assert monitor.spin_until(
+            lambda: (st := _status(monitor, 'plant_sim', n0)) is not None
+            and _level(st) == WARN and 'effort_cmd' in st.message, 10.0)
+        applied = values_from_status(_status(monitor, 'plant_sim', n0))['applied_torque_nm']
+        assert [float(v) for v in applied.split(',')] == [0.0, 0.0]
+    finally:
+        stack.procs['fat_controller'].send_signal(signal.SIGCONT)
+    # Plant paused: the controller's state watchdog publishes zero torque and an ERROR.
+    monitor.spin_for(1.0)
+    n0, n_eff = len(monitor.diag_log), len(monitor.effort)
+    stack.procs['plant_sim'].send_signal(signal.SIGSTOP)
+    try:
+        assert monitor.spin_until(
+            lambda: (st := _status(monitor, 'fat_controller', n0)) is not None
+            and _level(st) == ERROR, 10.0)
+        assert monitor.spin_until(lambda: len(monitor.effort) > n_eff + 5, 5.0)
+        assert monitor.effort[-1][1:] == (0.0, 0.0), 'stale state -> zero torque'
+    finally:
+        stack.procs['plant_sim'].send_signal(signal.SIGCONT)
+    monitor.spin_for(1.0)
+    assert not stack.dead()
+
+
+def test_stack_stops_cleanly_and_the_bag_holds_the_run(rig):
+    stack, monitor = rig
+    assert stack.stop(), f'every process must exit 0 on SIGINT: {stack.return_codes}'
+    meta = yaml.safe_load((stack.bag_path / 'metadata.yaml').read_text())
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['rosbag2_bagfile_information']['topics_with_message_count']}
+    for topic in ('odom', 'effort_cmd', 'goal_path', 'contact_path', 'planned_trajectory',
+                  'diagnostics'):
+        assert counts.get(f'/{NS}/{topic}', 0) > 0, f'{topic} not recorded: {counts}'
