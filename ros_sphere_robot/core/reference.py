@@ -859,12 +859,13 @@ class SampledTrajectory:
 
     * position: quintic Hermite from position, velocity ``R (omega_y, -omega_x)`` and
       acceleration ``R (omega_dot_y, -omega_dot_x)`` (the rolling constraint);
-    * ``q``: quintic Hermite from ``q``, ``q_dot``, ``q_ddot``; ``q_dot`` its derivative;
+    * ``q``: quintic Hermite from ``q``, ``q_dot``, ``q_ddot``; ``q_dot`` and ``q_ddot`` its
+      derivatives;
     * ``omega``: cubic Hermite from ``omega`` and ``omega_dot``; ``omega_dot`` its derivative;
     * orientation: ``exp(r(s)) R_i`` with ``r`` the cubic Hermite in rotation-vector space from
       ``r(0) = 0``, ``r(h) = log(R_{i+1} R_i^T)`` and end rates ``omega_i``,
       ``omega_{i+1} - r(h) x omega_{i+1} / 2`` (first-order inverse left Jacobian);
-    * ``q_ddot``, ``tau_ff``, ``residual``: linear; ``segment``: that of sample ``i``.
+    * ``tau_ff``, ``residual``: linear; ``segment``: that of sample ``i``.
 
     At a time given twice (the left then the right limit of a jump of the accelerations and
     torques, as :meth:`Trajectory.sample_rate` emits them) the interval before uses the left
@@ -971,8 +972,8 @@ class SampledTrajectory:
         v0, v1 = self._velocity(A.omega[i]), self._velocity(A.omega[j])
         a0, a1 = self._velocity(A.omega_dot[i]), self._velocity(A.omega_dot[j])
         pos, _ = _quintic(A.position[i], v0, a0, A.position[j], v1, a1, ss, hh)
-        q, q_dot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j], A.q_ddot[j],
-                            ss, hh)
+        q, q_dot, q_ddot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j],
+                                    A.q_ddot[j], ss, hh, second=True)
         omega, omega_dot = _cubic(A.omega[i], A.omega_dot[i], A.omega[j], A.omega_dot[j], ss, hh)
         if n > 1:
             delta = self._delta[i]
@@ -985,7 +986,6 @@ class SampledTrajectory:
         def lin(x: FloatArray) -> FloatArray:
             return x[i] + ss * (x[j] - x[i])
 
-        q_ddot = lin(A.q_ddot)
         tau = lin(A.tau_ff)
         res = lin(A.residual)
         seg = np.asarray(A.segment, dtype=np.int64)[i].copy()
@@ -1038,8 +1038,8 @@ class SampledTrajectory:
         pos, _ = _quintic(A.position[i], R * np.array([w0[1], -w0[0]]),
                           R * np.array([wd0[1], -wd0[0]]), A.position[j],
                           R * np.array([w1[1], -w1[0]]), R * np.array([wd1[1], -wd1[0]]), s, h)
-        q, q_dot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j], A.q_ddot[j],
-                            s, h)
+        q, q_dot, q_ddot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j],
+                                    A.q_ddot[j], s, h, second=True)
         omega, omega_dot = _cubic(w0, wd0, w1, wd1, s, h)
         delta = self._delta[i]
         d = delta
@@ -1050,7 +1050,7 @@ class SampledTrajectory:
         quat /= math.sqrt(float(quat @ quat))
         return ReferenceSample(
             t=t, position=pos, quaternion=quat, omega=omega, omega_dot=omega_dot, q=q,
-            q_dot=q_dot, q_ddot=A.q_ddot[i] + s * (A.q_ddot[j] - A.q_ddot[i]),
+            q_dot=q_dot, q_ddot=q_ddot,
             tau_ff=A.tau_ff[i] + s * (A.tau_ff[j] - A.tau_ff[i]),
             residual=A.residual[i] + s * (A.residual[j] - A.residual[i]),
             segment=int(A.segment[i]))
@@ -1063,8 +1063,9 @@ class SampledTrajectory:
 
 
 def _quintic(y0: FloatArray, v0: FloatArray, a0: FloatArray, y1: FloatArray, v1: FloatArray,
-             a1: FloatArray, s: FloatArray, h: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Quintic Hermite value and time derivative at normalised times ``s`` (interval h)."""
+             a1: FloatArray, s: FloatArray, h: FloatArray,
+             second: bool = False) -> tuple[FloatArray, ...]:
+    """Quintic Hermite value, first (and second) time derivative at normalised times ``s``."""
     v0h, v1h = v0 * h, v1 * h
     a0h, a1h = a0 * h * h, a1 * h * h
     s2 = s * s
@@ -1084,7 +1085,15 @@ def _quintic(y0: FloatArray, v0: FloatArray, a0: FloatArray, y1: FloatArray, v1:
     d21 = 0.5 * (3 * s2 - 8 * s3 + 5 * s4)
     val = h00 * y0 + h10 * v0h + h20 * a0h + h01 * y1 + h11 * v1h + h21 * a1h
     der = (d00 * y0 + d10 * v0h + d20 * a0h - d00 * y1 + d11 * v1h + d21 * a1h) / h
-    return val, der
+    if not second:
+        return val, der
+    e00 = -60 * s + 180 * s2 - 120 * s3
+    e10 = -36 * s + 96 * s2 - 60 * s3
+    e20 = 0.5 * (2 - 18 * s + 36 * s2 - 20 * s3)
+    e11 = -24 * s + 84 * s2 - 60 * s3
+    e21 = 0.5 * (6 * s - 24 * s2 + 20 * s3)
+    acc = (e00 * (y0 - y1) + e10 * v0h + e20 * a0h + e11 * v1h + e21 * a1h) / (h * h)
+    return val, der, acc
 
 
 def _cubic(y0: FloatArray, v0: FloatArray, y1: FloatArray, v1: FloatArray, s: FloatArray,
