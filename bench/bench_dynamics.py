@@ -6,6 +6,7 @@ pass/fail test. Figures are for the machine it runs on (see the README for ours)
 """
 
 import argparse
+import os
 import time
 import timeit
 
@@ -39,6 +40,8 @@ def main(argv=None):
     parser.add_argument('--rate', type=float, default=1000.0,
                         help='plant step rate [Hz] (default 1000)')
     args = parser.parse_args(argv)
+    load = os.getloadavg()[0] if hasattr(os, 'getloadavg') else float('nan')
+    print(f'{os.cpu_count()} CPUs, load average {load:.1f} (figures are wall-clock, best of 5)')
 
     t0 = time.perf_counter()
     params = SphereParams()
@@ -94,11 +97,14 @@ def main(argv=None):
     steps = int(round(args.duration / dt))
     plant.reset(x)
     t1 = time.perf_counter()
+    c1 = time.process_time()
     for k in range(steps):
         plant.step(k * dt, dt, tau)
     wall = time.perf_counter() - t1
+    cpu = time.process_time() - c1
     print(f'real-time factor, SpherePlant.step loop  : {args.duration / wall:8.0f} x '
-          f'({steps} steps of {dt * 1e3:g} ms in {wall:.3f} s)')
+          f'({steps} steps of {dt * 1e3:g} ms in {wall:.3f} s wall; '
+          f'{args.duration / cpu:.0f} x by CPU time)')
 
     def law(t, state):
         return tau
