@@ -155,7 +155,7 @@ def test_each_case_converges_and_adaptation_beats_the_nominal_law(name):
 
 
 def test_thesis_literal_auxiliary_mode_stabilises_the_double_integrator():
-    """u = M v, v = -Lambda x - W^T z, W_dot = G z x^T P_a with M = [1 2] (THESIS_NOTES)."""
+    """Thesis-literal law u = M v, v = -Lambda x - W^T z, W_dot = G z x^T P_a, M = [1 2]."""
     sc = SCENARIOS['double_integrator']
     fat = FatParams(basis_order=3, window_s=10.0, gain=5.0, weight_bound=100.0)
     params = NonSquareParams(mode='auxiliary', aux_rate=1.0, fat=fat)
@@ -163,3 +163,11 @@ def test_thesis_literal_auxiliary_mode_stabilises_the_double_integrator():
     run = simulate(sc.system, ctrl, [1.0, 0.0], 30.0, 0.01, None)
     assert np.linalg.norm(run.x[-1]) < 0.02, 'auxiliary mode converges for M = [1 2]'
     assert run.estimate.shape[1] == 2, 'the deviation estimate has the state dimension'
+
+
+def test_demo_accepts_help(capsys):
+    from ros_sphere_robot.tools.nonsquare_demo import main
+    with pytest.raises(SystemExit) as exc:
+        main(['--help'])
+    assert exc.value.code == 0
+    assert '--out' in capsys.readouterr().out
