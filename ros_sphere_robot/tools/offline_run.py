@@ -25,6 +25,9 @@ diagnostics                 status of the offline run                  1 Hz
 /clock                      simulated time                             200 Hz
 ========================== ========================================= =================
 
+The models, gains, limits and perturbations are those of the installed node configs
+(``config/*.yaml``, as the live stack starts with; ``--params-file`` for others).
+
 Times are simulated: stamps and log times start at 0 (the plan starts at ``--start-delay``),
 so a run is deterministic (``--seed`` seeds the measurement noise) and its bag is the same
 every time.
@@ -54,9 +57,11 @@ from ros_sphere_robot.adapters.trajectory import (messages_to_trajectory, path_m
                                                   trajectory_to_joint_trajectory,
                                                   trajectory_to_path,
                                                   trajectory_to_shell_trajectory)
+from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.harness import ClosedLoop
 from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.parameters import from_flat
 from ros_sphere_robot.core.paths import PathLimits, prepare_path
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.planner import PlanLimits
@@ -66,8 +71,9 @@ from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_Q
                                            LATCHED_QOS, MARKERS_QOS, STATE_QOS)
 
 from rosgraph_msgs.msg import Clock
+import yaml
 
-__all__ = ['OfflineResult', 'run_offline', 'main']
+__all__ = ['OfflineResult', 'StackSettings', 'load_settings', 'run_offline', 'main']
 
 _NS = 1_000_000_000
 _TOPICS = {
@@ -121,10 +127,106 @@ class OfflineResult:
         return self.simulated_s / self.wall_s if self.wall_s > 0 else math.inf
 
 
+@dataclass(frozen=True)
+class StackSettings:
+    """
+    The settings of the live stack that shape a run, read from the nodes' YAML files.
+
+    Attributes
+    ----------
+    robot : SphereParams
+        The planner's model (trajectory_generator ``robot.*``).
+    plant : SphereParams
+        The simulated robot (plant_sim ``robot.*``).
+    perturbations : Perturbations
+        Plant perturbations and measurement noise (plant_sim ``perturbation.*``).
+    controller : ControllerParams
+        Gains and the controller's model (fat_controller ``controller.*``).
+    limits : PlanLimits
+        Planner limits (trajectory_generator ``limits.*``).
+    start_delay_s, sample_rate_hz : float
+        trajectory_generator ``start_delay_s`` and ``sample_rate_hz``.
+
+    """
+
+    robot: SphereParams = SphereParams()
+    plant: SphereParams = SphereParams()
+    perturbations: Perturbations = Perturbations()
+    controller: ControllerParams = ControllerParams()
+    limits: PlanLimits = PlanLimits()
+    start_delay_s: float = 0.3
+    sample_rate_hz: float = 200.0
+
+
+def _flatten(data: Any, prefix: str = '') -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in (data or {}).items():
+        if isinstance(value, dict):
+            out.update(_flatten(value, f'{prefix}{key}.'))
+        else:
+            out[f'{prefix}{key}'] = value
+    return out
+
+
+def _node_params(files: Sequence[Path], node: str) -> dict[str, Any]:
+    """Merge the ``ros__parameters`` of ``node`` (``/**/node``, ``node``, ``/**``) in order."""
+    merged: dict[str, Any] = {}
+    for file in files:
+        data = yaml.safe_load(Path(file).read_text()) or {}
+        for key, section in data.items():
+            name = str(key).rsplit('/', 1)[-1]
+            if name in (node, '**') and isinstance(section, dict):
+                merged.update(_flatten(section.get('ros__parameters', {})))
+    return merged
+
+
+def _sub(cls: type, values: dict[str, Any], prefix: str) -> Any:
+    return from_flat(cls, {k[len(prefix):]: v for k, v in values.items()
+                           if k.startswith(prefix)})
+
+
+def load_settings(files: Sequence[str | Path] | None = None) -> StackSettings:
+    """
+    Read :class:`StackSettings` from parameter YAML files (default: the installed configs).
+
+    Parameters
+    ----------
+    files : sequence of path, optional
+        ``ros__parameters`` files, later ones overriding earlier ones. Default: the installed
+        ``share/ros_sphere_robot/config/{plant_sim,fat_controller,trajectory_generator}.yaml``,
+        the files the live stack starts with.
+
+    Returns
+    -------
+    StackSettings
+
+    Raises
+    ------
+    ParameterError
+        A value is out of range or of the wrong type.
+
+    """
+    if files is None:
+        from ament_index_python.packages import get_package_share_directory
+        share = Path(get_package_share_directory('ros_sphere_robot')) / 'config'
+        files = [share / f'{n}.yaml' for n in ('plant_sim', 'fat_controller',
+                                               'trajectory_generator')]
+        files = [f for f in files if f.is_file()]
+    paths = [Path(f) for f in files]
+    gen = _node_params(paths, 'trajectory_generator')
+    plant = _node_params(paths, 'plant_sim')
+    ctrl = _node_params(paths, 'fat_controller')
+    return StackSettings(robot=_sub(SphereParams, gen, 'robot.'),
+                         plant=_sub(SphereParams, plant, 'robot.'),
+                         perturbations=_sub(Perturbations, plant, 'perturbation.'),
+                         controller=_sub(ControllerParams, ctrl, 'controller.'),
+                         limits=_sub(PlanLimits, gen, 'limits.'),
+                         start_delay_s=float(gen.get('start_delay_s', 0.3)),
+                         sample_rate_hz=float(gen.get('sample_rate_hz', 200.0)))
+
+
 def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
-                robot: SphereParams | None = None, limits: PlanLimits | None = None,
-                perturbations: Perturbations | None = None, settle_s: float = 3.0,
-                start_delay_s: float = 0.3, sample_rate_hz: float = 200.0, seed: int = 0,
+                settings: StackSettings | None = None, settle_s: float = 3.0, seed: int = 0,
                 frame_id: str = 'odom') -> OfflineResult:
     """
     Run goal path -> contact path -> plan -> controller + plant and write the bag.
@@ -138,18 +240,11 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
         Bag directory to create (must not hold a bag).
     namespace : str
         Robot namespace of the topics.
-    robot : SphereParams, optional
-        Plant and planning model (default ``SphereParams()``).
-    limits : PlanLimits, optional
-        Planner limits.
-    perturbations : Perturbations, optional
-        Plant perturbations and measurement noise.
+    settings : StackSettings, optional
+        Models, limits, gains, perturbations (default: the defaults of the dataclasses; pass
+        :func:`load_settings` for those of the installed configs, as the CLI does).
     settle_s : float
         Simulated time after the end of the plan [s].
-    start_delay_s : float
-        Time from the goal to the start of the plan [s] (the generator's ``start_delay_s``).
-    sample_rate_hz : float
-        Sampling of the planned trajectory messages [Hz].
     seed : int
         Seed of the measurement noise.
     frame_id : str
@@ -166,10 +261,11 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
 
     """
     wall0 = time.perf_counter()
-    robot = robot or SphereParams()
-    limits = limits or PlanLimits()
+    cfg = settings or StackSettings()
+    robot, limits = cfg.robot, cfg.limits
+    start_delay_s, sample_rate_hz = cfg.start_delay_s, cfg.sample_rate_hz
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    radius = robot.shell_radius
+    radius = cfg.plant.shell_radius
     goal = np.asarray(goal_xy, dtype=float).reshape(-1, 2)
     start = SphereState.at_rest(0.0, 0.0)
     if np.linalg.norm(goal[0] - start.position[:2]) > 1e-9:
@@ -191,7 +287,8 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
     # The controller follows what the messages carry, as the controller node does.
     reference, _ = messages_to_trajectory(msgs['planned_trajectory'],
                                           msgs['planned_shell_trajectory'])
-    loop = ClosedLoop(reference, robot, perturbations=perturbations, seed=seed)
+    loop = ClosedLoop(reference, cfg.plant, controller_params=cfg.controller,
+                      perturbations=cfg.perturbations, seed=seed)
     writer = BagWriter(bag_dir, custom_data={'source': 'offline_run', 'seed': str(seed)})
     try:
         ch = {name: writer.add_topic(f'{ns}/{name}', typ, [qos_from_rclpy(qos)])
@@ -226,7 +323,7 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
             last_tau = np.asarray(tau, dtype=float)
             if k % 10 == 0:
                 writer.write(ch['markers'], serialize_message(markers_from_state(
-                    SphereState.from_array(state), robot, stamp, frame_id)), t_ns + 4000)
+                    SphereState.from_array(state), cfg.plant, stamp, frame_id)), t_ns + 4000)
             if t_ns >= next_diag_ns:
                 next_diag_ns += _NS
                 status = status_to_msg(f'{ns}/offline_run: closed loop', OK, 'running', {
@@ -267,11 +364,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--settle', type=float, default=3.0,
                         help='simulated seconds after the plan ends (3)')
     parser.add_argument('--seed', type=int, default=0, help='measurement-noise seed (0)')
+    parser.add_argument('--params-file', action='append', default=None,
+                        help='node parameter YAML (repeatable; default: the installed '
+                             'config/plant_sim, fat_controller, trajectory_generator.yaml)')
+    parser.add_argument('--defaults', action='store_true',
+                        help='use the dataclass defaults instead of any config file')
     args = parser.parse_args(None if argv is None else list(argv)[1:])
-    bag = Path(args.output) if args.output else new_bag_dir(args.output_dir, 'offline')
     try:
-        result = run_offline(_points(args.goal), bag, args.namespace, settle_s=args.settle,
-                             seed=args.seed)
+        settings = StackSettings() if args.defaults else load_settings(args.params_file)
+        bag = Path(args.output) if args.output else new_bag_dir(args.output_dir, 'offline')
+        result = run_offline(_points(args.goal), bag, args.namespace, settings,
+                             settle_s=args.settle, seed=args.seed)
     except (SphereRobotError, ValueError) as exc:
         print(f'offline_run: {exc}', file=sys.stderr)
         return 1

@@ -40,6 +40,7 @@ from rosbags.typesys import get_typestore, Stores
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 GOAL = [[0.6, 0.0]]
+SETTINGS = offline_run.load_settings()  # the installed configs, as the live stack
 STACK = {'goal_path': 'nav_msgs/msg/Path', 'contact_path': 'nav_msgs/msg/Path',
          'planned_trajectory': 'trajectory_msgs/msg/JointTrajectory',
          'planned_shell_trajectory': 'trajectory_msgs/msg/MultiDOFJointTrajectory',
@@ -55,7 +56,7 @@ LATCHED = {'goal_path', 'contact_path', 'planned_trajectory', 'planned_shell_tra
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
     bag = tmp_path_factory.mktemp('offline') / 'run'
-    return offline_run.run_offline(GOAL, bag, '/robot3', settle_s=1.0, seed=4)
+    return offline_run.run_offline(GOAL, bag, '/robot3', SETTINGS, settle_s=1.0, seed=4)
 
 
 def test_bag_has_the_live_stacks_topics_types_schemas_and_qos(run):
@@ -103,7 +104,8 @@ def test_run_reaches_the_goal_and_the_bag_holds_the_plan(run):
 
 
 def test_same_seed_gives_the_same_bag(run, tmp_path):
-    again = offline_run.run_offline(GOAL, tmp_path / 'again', '/robot3', settle_s=1.0, seed=4)
+    again = offline_run.run_offline(GOAL, tmp_path / 'again', '/robot3', SETTINGS, settle_s=1.0,
+                                    seed=4)
     a = list(rec.iter_messages(run.bag.path))
     b = list(rec.iter_messages(again.bag.path))
     assert [(m.topic, m.log_time_ns) for m in a] == [(m.topic, m.log_time_ns) for m in b]
@@ -112,7 +114,8 @@ def test_same_seed_gives_the_same_bag(run, tmp_path):
         cls = message_class(ma.type)
         assert deserialize_message(ma.data, cls) == deserialize_message(mb.data, cls), (
             f'{ma.topic} at {ma.log_time_ns}: an offline run is deterministic')
-    other = offline_run.run_offline(GOAL, tmp_path / 'other', '/robot3', settle_s=1.0, seed=5)
+    other = offline_run.run_offline(GOAL, tmp_path / 'other', '/robot3', SETTINGS, settle_s=1.0,
+                                    seed=5)
     odom_a = [deserialize_message(m.data, Odometry) for m in a if m.topic.endswith('/odom')]
     odom_c = [deserialize_message(m.data, Odometry)
               for m in rec.iter_messages(other.bag.path, ['/robot3/odom'])]
