@@ -271,3 +271,20 @@ def test_stack_stops_cleanly_and_the_bag_holds_the_run(rig):
     for topic in ('odom', 'effort_cmd', 'goal_path', 'contact_path', 'planned_trajectory',
                   'diagnostics'):
         assert counts.get(f'/{NS}/{topic}', 0) > 0, f'{topic} not recorded: {counts}'
+
+
+def test_main_job_runs_the_stack_to_the_goal_and_exits_0(tmp_path):
+    from ament_index_python.packages import get_package_prefix
+    exe = os.path.join(get_package_prefix('ros_sphere_robot'), 'lib', 'ros_sphere_robot',
+                       'run_stack')
+    proc = subprocess.run([exe, '--namespace', f'{NS}_main', '--path', '0,0;0.4,0',
+                           '--bag-dir', str(tmp_path), '--timeout', '60'],
+                          capture_output=True, text=True, timeout=300)
+    print(proc.stdout)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    out = proc.stdout
+    for line in ('goal reached and at rest: yes', 'distance rolled:', 'final position error:',
+                 'peak torque:', 'achieved rates:', 'stopped cleanly: yes'):
+        assert line in out, f'summary line {line!r} missing:\n{out}'
+    bag = [ln.split('bag: ', 1)[1] for ln in out.splitlines() if 'bag: ' in ln][0]
+    assert os.path.isfile(os.path.join(bag, 'metadata.yaml')), 'the bag was written'
