@@ -368,6 +368,45 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:  # pragma: no cover
 
 
 @njit(cache=True)
+def _solve(A: FloatArray, B: FloatArray) -> FloatArray:  # pragma: no cover
+    """Return X with A X = B (n x n, n x m) by Gaussian elimination with partial pivoting."""
+    n = A.shape[0]
+    m = B.shape[1]
+    a = A.copy()
+    x = B.copy()
+    for c in range(n):
+        piv = c
+        best = abs(a[c, c])
+        for r in range(c + 1, n):
+            if abs(a[r, c]) > best:
+                best = abs(a[r, c])
+                piv = r
+        if piv != c:
+            for j in range(n):
+                tmp = a[c, j]
+                a[c, j] = a[piv, j]
+                a[piv, j] = tmp
+            for j in range(m):
+                tmp = x[c, j]
+                x[c, j] = x[piv, j]
+                x[piv, j] = tmp
+        inv = 1.0 / a[c, c] if a[c, c] != 0.0 else np.nan
+        for r in range(c + 1, n):
+            f = a[r, c] * inv
+            for j in range(c, n):
+                a[r, j] -= f * a[c, j]
+            for j in range(m):
+                x[r, j] -= f * x[c, j]
+    for c in range(n - 1, -1, -1):
+        for j in range(m):
+            acc = x[c, j]
+            for k in range(c + 1, n):
+                acc -= a[c, k] * x[k, j]
+            x[c, j] = acc / a[c, c]
+    return x
+
+
+@njit(cache=True)
 def _pendulum_kinematics(quat: FloatArray, omega: FloatArray, q: FloatArray,
                          q_dot: FloatArray) -> tuple:  # pragma: no cover
     """Return (e, omega_p, e_dot, E (3, 2), beta) in floor axes."""
@@ -416,7 +455,7 @@ def _control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray
     rhs[:, 0] = H[:3, 3]
     rhs[:, 1] = H[:3, 4]
     rhs[:, 2] = h[:3]
-    sol = np.linalg.solve(Hoo, rhs)
+    sol = _solve(Hoo, rhs)
     G = sol[:, :2]
     g0 = sol[:, 2]
     # sigma_ddot = M q_ddot + n with sigma = P e, P = [[0, 1, 0], [-1, 0, 0]]
@@ -476,7 +515,10 @@ def _control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray
         if rate > 0.0:
             cmd[0] -= rate * e[1] / lean
             cmd[1] += rate * e[0] / lean
-    q_ddot = np.linalg.solve(M, cmd - n)
+    rhs2 = np.empty((2, 1))
+    rhs2[0, 0] = cmd[0] - n[0]
+    rhs2[1, 0] = cmd[1] - n[1]
+    q_ddot = _solve(M, rhs2)[:, 0]
     omega_dot = np.empty(3)
     for r in range(3):
         omega_dot[r] = -(G[r, 0] * q_ddot[0] + G[r, 1] * q_ddot[1]) - g0[r]
@@ -511,12 +553,12 @@ def _control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray
     diag[14] = sat
     diag[15] = omega[2] - ref[8]
     # the model's shell acceleration under the applied (clipped) torque, for the FAT observer
-    rhs5 = np.empty(5)
+    rhs5 = np.empty((5, 1))
     for k in range(3):
-        rhs5[k] = -h[k]
-    rhs5[3] = tau[0] - h[3]
-    rhs5[4] = tau[1] - h[4]
-    acc = np.linalg.solve(H, rhs5)
+        rhs5[k, 0] = -h[k]
+    rhs5[3, 0] = tau[0] - h[3]
+    rhs5[4, 0] = tau[1] - h[4]
+    acc = _solve(H, rhs5)[:, 0]
     omega_p_dot = acc[:3] + E[:, 0] * acc[3] + E[:, 1] * acc[4] + beta
     e_ddot = _cross(omega_p_dot, e) + centripetal
     diag[16] = acc[0]
