@@ -67,7 +67,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.errors import InvalidInputError
-from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
+from ros_sphere_robot.core.model import _vec as _vector, SphereParams, STATE_SIZE
 from ros_sphere_robot.core.perturbations import Perturbations
 
 __all__ = ['dynamics_blocks', 'accelerations', 'state_derivative', 'energy', 'power',
@@ -80,15 +80,13 @@ _NO_PERTURBATION = np.zeros(N_PERTURBATION)
 
 # --------------------------------------------------------------------------- compiled kernels
 @njit(cache=True)
-def _blocks_kernel(p: NDArray[np.float64], g: NDArray[np.float64], x: NDArray[np.float64],
-                   H: NDArray[np.float64], h: NDArray[np.float64]) -> None:  # pragma: no cover
-    """Fill H (5, 5) and h (5,) for params ``p`` (6,), gravity ``g`` (3,) and state ``x``."""
-    m = p[0]
-    R = p[1]
-    mp = p[2]
-    lc = p[3]
-    Jt = p[4]
-    k = p[5] - Jt
+def _gimbal_frame(x: NDArray[np.float64]) -> tuple[float, ...]:  # pragma: no cover
+    """
+    Return the gimbal axes a1, a2 and the pendulum axis e_p (floor axes) of state ``x``.
+
+    a1 = R_o (0, 1, 0), a2 = R_o (cos q1, 0, -sin q1), e_p = R_o (-s1 c2, s2, -c1 c2); the
+    quaternion x[2:6] need not be exactly unit. Returned as 9 floats (no array, no allocation).
+    """
     qx = x[2]
     qy = x[3]
     qz = x[4]
@@ -103,28 +101,34 @@ def _blocks_kernel(p: NDArray[np.float64], g: NDArray[np.float64], x: NDArray[np
     r20 = s * (qx * qz - qy * qw)
     r21 = s * (qy * qz + qx * qw)
     r22 = 1.0 - s * (qx * qx + qy * qy)
-    wx = x[6]
-    wy = x[7]
-    wz = x[8]
     c1 = math.cos(x[9])
     s1 = math.sin(x[9])
     c2 = math.cos(x[10])
     s2 = math.sin(x[10])
-    qd1 = x[11]
-    qd2 = x[12]
-    # gimbal axes in floor axes
-    a1x = r01
-    a1y = r11
-    a1z = r21
-    a2x = c1 * r00 - s1 * r02
-    a2y = c1 * r10 - s1 * r12
-    a2z = c1 * r20 - s1 * r22
-    # pendulum body axis e_p = R_o d, d = (-s1 c2, s2, -c1 c2)
     dx = -s1 * c2
     dz = -c1 * c2
-    ex = r00 * dx + r01 * s2 + r02 * dz
-    ey = r10 * dx + r11 * s2 + r12 * dz
-    ez = r20 * dx + r21 * s2 + r22 * dz
+    return (r01, r11, r21,
+            c1 * r00 - s1 * r02, c1 * r10 - s1 * r12, c1 * r20 - s1 * r22,
+            r00 * dx + r01 * s2 + r02 * dz, r10 * dx + r11 * s2 + r12 * dz,
+            r20 * dx + r21 * s2 + r22 * dz)
+
+
+@njit(cache=True)
+def _blocks_kernel(p: NDArray[np.float64], g: NDArray[np.float64], x: NDArray[np.float64],
+                   H: NDArray[np.float64], h: NDArray[np.float64]) -> None:  # pragma: no cover
+    """Fill H (5, 5) and h (5,) for params ``p`` (6,), gravity ``g`` (3,) and state ``x``."""
+    m = p[0]
+    R = p[1]
+    mp = p[2]
+    lc = p[3]
+    Jt = p[4]
+    k = p[5] - Jt
+    wx = x[6]
+    wy = x[7]
+    wz = x[8]
+    qd1 = x[11]
+    qd2 = x[12]
+    a1x, a1y, a1z, a2x, a2y, a2z, ex, ey, ez = _gimbal_frame(x)
     # relative and pendulum angular velocity
     vx = qd1 * a1x + qd2 * a2x
     vy = qd1 * a1y + qd2 * a2y
@@ -413,38 +417,13 @@ def _energy_kernel(p: NDArray[np.float64], g: NDArray[np.float64],
     lc = p[3]
     Jt = p[4]
     k = p[5] - Jt
-    qx = x[2]
-    qy = x[3]
-    qz = x[4]
-    qw = x[5]
-    s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw)
-    r00 = 1.0 - s * (qy * qy + qz * qz)
-    r01 = s * (qx * qy - qz * qw)
-    r02 = s * (qx * qz + qy * qw)
-    r10 = s * (qx * qy + qz * qw)
-    r11 = 1.0 - s * (qx * qx + qz * qz)
-    r12 = s * (qy * qz - qx * qw)
-    r20 = s * (qx * qz - qy * qw)
-    r21 = s * (qy * qz + qx * qw)
-    r22 = 1.0 - s * (qx * qx + qy * qy)
     wx = x[6]
     wy = x[7]
     wz = x[8]
-    c1 = math.cos(x[9])
-    s1 = math.sin(x[9])
-    c2 = math.cos(x[10])
-    s2 = math.sin(x[10])
-    dx = -s1 * c2
-    dz = -c1 * c2
-    ex = r00 * dx + r01 * s2 + r02 * dz
-    ey = r10 * dx + r11 * s2 + r12 * dz
-    ez = r20 * dx + r21 * s2 + r22 * dz
-    a2x = c1 * r00 - s1 * r02
-    a2y = c1 * r10 - s1 * r12
-    a2z = c1 * r20 - s1 * r22
-    px = wx + x[11] * r01 + x[12] * a2x
-    py = wy + x[11] * r11 + x[12] * a2y
-    pz = wz + x[11] * r21 + x[12] * a2z
+    a1x, a1y, a1z, a2x, a2y, a2z, ex, ey, ez = _gimbal_frame(x)
+    px = wx + x[11] * a1x + x[12] * a2x
+    py = wy + x[11] * a1y + x[12] * a2y
+    pz = wz + x[11] * a1z + x[12] * a2z
     vcx = R * wy
     vcy = -R * wx
     vrx = vcx + lc * (py * ez - pz * ey)
@@ -502,15 +481,6 @@ def gravity_of(params: SphereParams, gravity: Optional[ArrayLike] = None,
     if perturbations is not None:
         return perturbations.gravity(params.gravity)
     return np.array([0.0, 0.0, -params.gravity])
-
-
-def _vector(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
-    arr = np.ascontiguousarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise InvalidInputError(f'{name} must have shape ({n},), got {arr.shape}')
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f'{name} must be finite, got {arr}')
-    return arr
 
 
 def _state(x: ArrayLike) -> NDArray[np.float64]:

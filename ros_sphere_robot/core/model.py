@@ -195,7 +195,8 @@ class SphereParams:
 
 
 def _vec(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
-    arr = np.asarray(value, dtype=float)
+    """Return ``value`` as a contiguous finite float array of shape (n,) or raise."""
+    arr = np.ascontiguousarray(value, dtype=float)
     if arr.shape != (n,):
         raise InvalidInputError(f'{name} must have shape ({n},), got {arr.shape}')
     if not np.all(np.isfinite(arr)):

@@ -117,8 +117,7 @@ def test_moment_balance_about_contact_point_newton_euler(pi):
         tau = rng.normal(size=2) * 0.3
         tau_ext = rng.normal(size=3) * 0.2
         acc = dyn.accelerations(p, x, tau, gravity=g, tau_ext=tau_ext)
-        xdot = np.concatenate([[p.shell_radius * x[7], -p.shell_radius * x[6]],
-                               _quat_rate(x), acc[:3], x[11:13], acc[3:]])
+        xdot = assemble_xdot(p, x, acc)
         dl = directional(lambda y: momentum_about_contact(p, y), x, xdot)
         c, v_c, r, v_r, _, _ = frames(p, x)
         contact = np.array([x[0], x[1], 0.0])
@@ -142,8 +141,7 @@ def test_gimbal_rows_obey_lagrange_equations(pi):
         x = random_state(rng)
         tau = rng.normal(size=2) * 0.3
         acc = dyn.accelerations(p, x, tau, gravity=g)
-        xdot = np.concatenate([[p.shell_radius * x[7], -p.shell_radius * x[6]],
-                               _quat_rate(x), acc[:3], x[11:13], acc[3:]])
+        xdot = assemble_xdot(p, x, acc)
 
         def momentum_q(y):
             out = np.empty(2)
@@ -165,6 +163,12 @@ def test_gimbal_rows_obey_lagrange_equations(pi):
         residual = dpdt - dldq - tau
         assert np.abs(residual).max() < 1e-7, (
             f'gimbal equations disagree with the Lagrangian: residual {residual}')
+
+
+def assemble_xdot(p, x, acc):
+    """State derivative from the model's accelerations and the (independent) kinematics."""
+    return np.concatenate([[p.shell_radius * x[7], -p.shell_radius * x[6]], _quat_rate(x),
+                           acc[:3], x[11:13], acc[3:]])
 
 
 def _quat_rate(x):
@@ -243,8 +247,7 @@ def test_energy_rate_equals_motor_power():
         tau = rng.normal(size=2) * 0.5
         tau_ext = rng.normal(size=3) * 0.5
         acc = dyn.accelerations(p, x, tau, tau_ext=tau_ext)
-        xdot = np.concatenate([[p.shell_radius * x[7], -p.shell_radius * x[6]],
-                               _quat_rate(x), acc[:3], x[11:13], acc[3:]])
+        xdot = assemble_xdot(p, x, acc)
         de = directional(lambda y: kinetic(p, y) + potential(p, y, g), x, xdot)
         assert de == pytest.approx(dyn.power(x, tau, tau_ext), rel=1e-7, abs=1e-9)
 
@@ -364,9 +367,7 @@ def test_printed_model_without_omega_x_omega_rel_does_not_conserve_energy():
 
     def rhs(t, x):
         H, h = thesis_blocks(p, x, with_omega_x_omega_rel=False)
-        a = np.linalg.solve(H, -h)
-        return np.concatenate([[p.shell_radius * x[7], -p.shell_radius * x[6]], _quat_rate(x),
-                               a[:3], x[11:13], a[3:]])
+        return assemble_xdot(p, x, np.linalg.solve(H, -h))
 
     sol = solve_ivp(rhs, (0.0, 1.0), x0, method='DOP853', rtol=1e-10, atol=1e-10)
     e_rest = dyn.energy(p, SphereState.at_rest().to_array())
