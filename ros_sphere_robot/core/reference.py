@@ -91,7 +91,7 @@ class ReferenceOptions:
 
     """
 
-    min_gimbal_cos: float = param(0.05, unit='', low=1e-4, high=0.9,
+    min_gimbal_cos: float = param(0.1, unit='', low=1e-4, high=0.9,
                                   description='Smallest |cos q2| allowed along a reference '
                                               '(distance from the gimbal singularity).')
     dwell_s: float = param(0.0, unit='s', low=0.0, high=60.0,
