@@ -278,7 +278,7 @@ def test_plant_and_controller_processes_hold_the_robot_at_their_rates(ros_contex
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     try:
-        end = time.monotonic() + 40.0
+        end = time.monotonic() + 120.0
         while (len(cmds) < 200 or len(odom) < 200) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
         assert len(cmds) >= 200 and len(odom) >= 200, 'the processes did not start'

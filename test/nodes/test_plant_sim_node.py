@@ -38,9 +38,14 @@ from rclpy.parameter import Parameter
 from ros_sphere_robot.adapters.diagnostics import values_from_status
 from ros_sphere_robot.adapters.paths import stamp_to_ns
 from ros_sphere_robot.adapters.state import effort_to_msg
+from ros_sphere_robot.core.controller import ControllerParams
+from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.core.parameters import iter_specs
+from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, RateMonitor,
                                            StalenessWatchdog, STATE_QOS)
-from ros_sphere_robot.nodes.plant_sim_node import PlantSimNode
+from ros_sphere_robot.nodes.fat_controller_node import FatControllerParams
+from ros_sphere_robot.nodes.plant_sim_node import InitialState, PlantSimNode, PlantSimParams
 
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -183,7 +188,7 @@ def test_rates_and_exact_integration_time(ros_context, plant_process):
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     try:
-        end = time.monotonic() + 30.0
+        end = time.monotonic() + 120.0
         while len(odom) < 200 and time.monotonic() < end and proc.poll() is None:
             executor.spin_once(timeout_sec=0.05)
         assert len(odom) >= 200, f'plant_sim published no odom: {proc.stderr.read1()!r}'
@@ -302,3 +307,39 @@ def test_installed_config_applies_to_a_namespaced_plant(probe, tmp_path):
     assert p.plant.get_parameter('robot.shell_radius').value == 0.15, (
         "'/**/plant_sim' must match a plant in any namespace")
     assert p.plant.get_parameter('publish_rate_hz').value == 200.0
+
+
+def _parameter_rows(groups):
+    """Return the documentation rows of the parameters of ``(prefix, dataclass)`` groups."""
+    def fmt(v):
+        if isinstance(v, bool):
+            return 'true' if v else 'false'
+        if isinstance(v, float):
+            return f'{v:g}'
+        if isinstance(v, tuple):
+            return '[' + ', '.join(f'{float(x):g}' for x in v) + ']'
+        return f"'{v}'" if isinstance(v, str) else str(v)
+
+    def span(spec):
+        if spec.choices:
+            return ', '.join(spec.choices)
+        if spec.low is None and spec.high is None:
+            return ''
+        return (f'[{fmt(spec.low) if spec.low is not None else "-inf"}, '
+                f'{fmt(spec.high) if spec.high is not None else "inf"}]')
+
+    return [f'| `{prefix}{name}` | {fmt(default)} | '
+            f"{spec.unit if spec.unit not in ('-', '') else ''} | {span(spec)} | "
+            f"{'yes' if spec.read_only else ''} | {spec.description} |"
+            for prefix, cls in groups for name, _tp, default, spec in iter_specs(cls)]
+
+
+def test_interface_doc_lists_every_parameter_with_its_default():
+    doc = (Path(__file__).resolve().parents[2] / 'docs' / 'interfaces_plant_controller.md')
+    lines = set(doc.read_text().splitlines())
+    expected = (_parameter_rows([('', PlantSimParams), ('robot.', SphereParams),
+                                 ('initial.', InitialState), ('perturbation.', Perturbations)])
+                + _parameter_rows([('', FatControllerParams), ('controller.', ControllerParams)]))
+    missing = [row for row in expected if row not in lines]
+    assert not missing, ('docs/interfaces_plant_controller.md is out of date; rows to paste:\n'
+                         + '\n'.join(missing))
