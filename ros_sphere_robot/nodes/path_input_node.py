@@ -129,6 +129,14 @@ class ReportedParameters:
 
     def _done_declaring(self) -> None:
         self._declaring = False
+        self._n_errors_reported = len(self.parameter_errors)
+
+    def _new_parameter_error(self) -> str:
+        """Return the latest refusal not reported yet ('' if none), for the diagnostics."""
+        if len(self.parameter_errors) <= getattr(self, '_n_errors_reported', 0):
+            return ''
+        self._n_errors_reported = len(self.parameter_errors)
+        return self.parameter_errors[-1]
 
     def declare_parameter(self, name: str, value: Any = None, descriptor: Any = None,
                           ignore_override: bool = False) -> Parameter:
@@ -190,7 +198,6 @@ class PathInputNode(ReportedParameters, Node):
         self._plan_limits = DataclassParameters(self, PlanLimits, prefix='plan.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
-        self._n_param_errors_seen = len(self.parameter_errors)
         self._odom: StampedPoses | None = None
         self._odom_watch = StalenessWatchdog(self._cfg.value.odom_timeout_s)
         self._pending: tuple[str, Callable[[StampedPoses], _Made]] | None = None
@@ -312,10 +319,10 @@ class PathInputNode(ReportedParameters, Node):
     # --- diagnostics -----------------------------------------------------------------------
 
     def _collect(self) -> Status:
+        error = self._new_parameter_error()
+        if error:
+            self._status = Status(ERROR, error, {})
         status = self._status
-        if len(self.parameter_errors) > self._n_param_errors_seen:
-            self._n_param_errors_seen = len(self.parameter_errors)
-            status = self._status = Status(ERROR, self.parameter_errors[-1], {})
         now = self._now_ns()
         age = self._odom_watch.age_s(now)
         values: dict[str, Any] = dict(self._counts)

@@ -238,7 +238,6 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._limits = DataclassParameters(self, PlanLimits, prefix='limits.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
-        self._n_param_errors_seen = len(self.parameter_errors)
         cfg = self._cfg.value
         self._odom: Odometry | None = None
         self._joints: JointState | None = None
@@ -391,10 +390,10 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
     # --- diagnostics -----------------------------------------------------------------------
 
     def _collect(self) -> Status:
+        error = self._new_parameter_error()
+        if error:
+            self._status = Status(ERROR, error, {})
         status = self._status
-        if len(self.parameter_errors) > self._n_param_errors_seen:
-            self._n_param_errors_seen = len(self.parameter_errors)
-            status = self._status = Status(ERROR, self.parameter_errors[-1], {})
         now = self._now_ns()
         values: dict[str, Any] = dict(self._counts)
         moving = bool(self._schedule) and self._schedule.end_ns > now
