@@ -54,6 +54,7 @@ def main(argv=None):
     plant = SpherePlant(params)
     plant.reset(x)
     plant.step(0.0, 1e-3, tau)
+    simulate(params, x, tau, 0.01, 1e-3)
     first = time.perf_counter() - t0
     print(f'first call (numba cache load or compile) : {first * 1e3:8.1f} ms')
 
