@@ -66,6 +66,14 @@ def test_bases_repeat_beyond_the_window(basis):
                                    err_msg='periodic extension z(t + k T) = z(t)')
 
 
+@pytest.mark.parametrize('basis', [FourierBasis(4, 3.0), LegendreBasis(5, 3.0)],
+                         ids=['fourier', 'legendre'])
+def test_scalar_and_array_evaluation_agree(basis):
+    ts = np.array([-1.7, 0.0, 0.4, 2.99, 7.3])
+    np.testing.assert_allclose(np.array([basis(float(t)) for t in ts]), basis(ts), atol=1e-12,
+                               err_msg='the scalar fast path must equal the vectorised one')
+
+
 def test_bad_basis_arguments_raise():
     with pytest.raises(ParameterError):
         FourierBasis(-1, 1.0)
