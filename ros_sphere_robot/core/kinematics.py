@@ -34,7 +34,8 @@ from ros_sphere_robot.core.errors import InvalidInputError
 __all__ = ['rot_x', 'rot_y', 'rot_z', 'quat_to_matrix', 'matrix_to_quat', 'quat_multiply',
            'quat_conjugate', 'quat_from_rotvec', 'quat_to_rotvec', 'quat_derivative',
            'pendulum_direction_shell', 'pendulum_axis', 'gimbal_axes', 'gimbal_from_direction',
-           'contact_coordinates', 'contact_to_pose', 'montana_rates', 'centre_velocity']
+           'contact_coordinates', 'contact_to_pose', 'montana_rates', 'centre_velocity',
+           'thesis_state', 'state_from_thesis']
 
 
 def _array(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
@@ -314,3 +315,29 @@ def centre_velocity(omega: ArrayLike, radius: float) -> NDArray[np.float64]:
     """Return the shell centre velocity (3,) [m/s] of rolling without slip, omega x (R e_z)."""
     ox, oy, _ = _array('omega', omega, (3,))
     return np.array([radius * oy, -radius * ox, 0.0])
+
+
+def thesis_state(x: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the thesis's 12-element state (Sec. 2.2.2) of a 13-element state.
+
+    Parameters
+    ----------
+    x : array_like, shape (13,)
+        State in the layout of ``core/model.py``.
+
+    Returns
+    -------
+    ndarray, shape (12,)
+        (u_b, v_b, u_o, v_o, psi, omega_x, omega_y, omega_z, q1, q2, q1_dot, q2_dot).
+
+    """
+    arr = _array('x', x, (13,))
+    return np.concatenate([contact_coordinates(arr[0:2], arr[2:6]), arr[6:13]])
+
+
+def state_from_thesis(z: ArrayLike) -> NDArray[np.float64]:
+    """Return the 13-element state of a thesis state (inverse of :func:`thesis_state`)."""
+    arr = _array('z', z, (12,))
+    pos, quat = contact_to_pose(arr[0:5])
+    return np.concatenate([pos, quat, arr[5:12]])

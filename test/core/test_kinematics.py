@@ -91,6 +91,18 @@ def test_montana_equations_hold_for_the_quaternion_kinematics():
         kin.montana_rates([0, 0, 0, math.pi / 2, 0], [1, 0, 0], radius)
 
 
+def test_thesis_state_round_trip():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        x = rng.normal(size=13)
+        x[2:6] = random_quat(rng)
+        if x[5] < 0:
+            x[2:6] *= -1.0
+        z = kin.thesis_state(x)
+        assert z.shape == (12,) and np.array_equal(z[5:], x[6:])
+        assert np.allclose(kin.state_from_thesis(z), x, atol=1e-12)
+
+
 def test_pendulum_direction_and_gimbal_inverse():
     rng = np.random.default_rng(4)
     for _ in range(30):
