@@ -450,7 +450,7 @@ class Trajectory:
         if not np.all(np.isfinite(tt)):
             raise InvalidInputError('sample times must be finite')
         n = tt.size
-        if not self._swings:
+        if not self._swings or n == 0:
             return self._rest(tt, end=False)
         parts: list[tuple[NDArray[np.int64], ReferenceArrays]] = []
         # the swing in progress (right: started at or before t; left: strictly before t);
@@ -509,13 +509,13 @@ class Trajectory:
         ts = np.arange(n + 1) / rate_hz
         if ts[-1] < self.duration - 1e-12:
             ts = np.append(ts, self.duration)
-        if not split_jumps:
-            return self.sample_many(ts)
         jumps = self.jump_times()
+        if not split_jumps or jumps.size == 0:
+            return self.sample_many(ts)
         tol = 1e-9 / rate_hz
         # snap grid points onto jump times (rounding), then add the jumps not on the grid
-        near = np.clip(np.searchsorted(jumps, ts), 1, len(jumps) - 1)
-        for j in (near - 1, near):
+        near = np.searchsorted(jumps, ts)
+        for j in (np.maximum(near - 1, 0), np.minimum(near, len(jumps) - 1)):
             hit = np.abs(ts - jumps[j]) <= tol
             ts[hit] = jumps[j][hit]
         ts = np.unique(np.concatenate([ts, jumps]))

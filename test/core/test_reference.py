@@ -252,6 +252,9 @@ def test_no_segment_is_rest(planner):
     s = traj.sample(1.0)
     np.testing.assert_allclose(s.position, [0.0, 0.0])
     assert np.abs(s.omega).max() == 0.0
+    arrays = traj.sample_rate(200.0)
+    assert len(arrays) == 1 and len(traj.sample_many([])) == 0
+    assert SampledTrajectory(arrays, PARAMS.shell_radius).sample(0.3).segment == 0
 
 
 def test_dwell_at_vertices(planner):
