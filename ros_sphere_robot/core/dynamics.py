@@ -19,8 +19,12 @@ Conventions (see also ``core/model.py`` for the state layout and ``docs/dynamics
   ``H(x) a + h(x, g_vec) = [tau_ext (3), tau1, tau2]`` where tau_ext is an external torque on
   the shell (perturbations; zero in :func:`dynamics_blocks`).
 
-Derivation (Newton-Euler, checked by an independent Lagrangian residual in the tests)
-------------------------------------------------------------------------------------
+Derivation (Newton-Euler; the tests check it against independent references)
+---------------------------------------------------------------------------
+(angular momentum about the moving contact point and Lagrange's equations of q, both by finite
+differences of plainly computed momenta and energies; energy conservation; and the thesis's
+(2.12)-(2.14) implemented literally with the corrections of THESIS_NOTES Sec. 1.)
+
 With rho = c - P = R e_z + l_c e_p the pendulum COM seen from the contact point P,
 omega_p_dot = omega_dot + E q_ddot + beta and the relative-acceleration bias
 ``beta = omega x (E q_dot) + (a1 x a2) q1_dot q2_dot`` (the omega_o x omega_rel term that the
@@ -53,7 +57,7 @@ Energy: E = 1/2 m |v_c|^2 + 1/2 J_o |omega|^2 + 1/2 m_p |v_r|^2 + 1/2 omega_p . 
 
 Performance: the kernels are flat scalar code compiled by numba (``cache=True``, so the
 compilation of the first call is reused by later processes). :class:`CompiledDynamics` is the
-allocation-free fast path for controllers and plants.
+unchecked fast path for controllers and plants (``blocks_into`` does not allocate).
 """
 
 from __future__ import annotations
