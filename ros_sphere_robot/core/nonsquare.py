@@ -55,6 +55,11 @@ Aicardi, Casalino, Bicchi and Balestrino (1995): distance e, goal-vector angle t
 heading error alpha = theta - phi, with u = gamma cos(alpha) e,
 omega = k alpha + gamma cos(alpha) sin(alpha) / alpha (alpha + h theta) and
 V = 1/2 (lambda e^2 + alpha^2 + h theta^2), V_dot = -lambda gamma cos^2(alpha) e^2 - k alpha^2.
+Two additions of ours, needed in simulation: near e = 0 theta is ill-defined, so inside
+``dock_radius`` the law docks (longitudinal error and heading, V = 1/2 (lambda e^2 + phi^2))
+until the robot leaves ``undock_radius`` (hysteresis); and by default FAT adapts only while
+docking, because the polar gradient has 1/e terms and a discontinuous theta and adapting there
+made the weights wander. The disturbance acts on the inputs (u + d_v, omega + d_omega).
 
 Simulation
 ----------
@@ -76,11 +81,11 @@ from ros_sphere_robot.core.fat import FatEstimator, FatParams
 from ros_sphere_robot.core.parameters import check_fields, param
 import scipy.linalg
 
-__all__ = ['ControlAffineSystem', 'DoubleIntegrator', 'CartPole', 'Unicycle', 'NonSquareParams',
-           'WeightMatrices', 'design_weight_matrices', 'NominalLaw', 'LinearNominal',
-           'PolarGains', 'PolarNominal', 'polar_coordinates', 'NonSquareDiagnostics',
-           'FatNonSquareController', 'SimulationResult', 'simulate', 'convergence_time',
-           'residual_error', 'Scenario', 'scenarios']
+__all__ = ['ControlAffineSystem', 'LinearisableSystem', 'DoubleIntegrator', 'CartPole',
+           'Unicycle', 'NonSquareParams', 'WeightMatrices', 'design_weight_matrices',
+           'NominalLaw', 'LinearNominal', 'PolarGains', 'PolarNominal', 'polar_coordinates',
+           'NonSquareDiagnostics', 'FatNonSquareController', 'SimulationResult', 'simulate',
+           'convergence_time', 'residual_error', 'Scenario', 'scenarios']
 
 Array = NDArray[np.float64]
 
@@ -104,6 +109,14 @@ class ControlAffineSystem(Protocol):
 
     def input_matrix(self, x: Array) -> Array:
         """Return G(x), shape (n, m)."""
+        ...
+
+
+class LinearisableSystem(ControlAffineSystem, Protocol):
+    """A control-affine plant that also gives its linearisation at the goal (the origin)."""
+
+    def linearisation(self) -> tuple[Array, Array]:
+        """Return (A, B) = (df/dx, G) at x = 0."""
         ...
 
 
@@ -624,7 +637,7 @@ class FatNonSquareController:
         self.estimator = FatEstimator(self.params.fat, outputs)
 
     @classmethod
-    def linear(cls, system: DoubleIntegrator | CartPole, params: NonSquareParams | None = None,
+    def linear(cls, system: LinearisableSystem, params: NonSquareParams | None = None,
                *, Q: ArrayLike | None = None, R: ArrayLike | None = None,
                gain: ArrayLike | None = None) -> FatNonSquareController:
         """
@@ -632,8 +645,8 @@ class FatNonSquareController:
 
         Parameters
         ----------
-        system : DoubleIntegrator or CartPole
-            Any plant with ``linearisation() -> (A, B)``.
+        system : LinearisableSystem
+            Any plant with ``linearisation() -> (A, B)`` (e.g. DoubleIntegrator, CartPole).
         params : NonSquareParams, optional
             Parameters (defaults if omitted).
         Q, R, gain : array_like, optional
@@ -917,6 +930,8 @@ class Scenario:
         Simulated time and controller period [s].
     description : str
         Units of the disturbance and state, for plots.
+    factory : callable
+        ``factory(adaptive) -> FatNonSquareController``, a fresh controller per call.
 
     """
 
@@ -927,11 +942,11 @@ class Scenario:
     duration_s: float
     dt_s: float
     description: str
-    _factory: Callable[[bool], FatNonSquareController] = field(repr=False)
+    factory: Callable[[bool], FatNonSquareController] = field(repr=False)
 
     def controller(self, adaptive: bool = True) -> FatNonSquareController:
         """Build a fresh controller; ``adaptive=False`` disables FAT (nominal law only)."""
-        return self._factory(adaptive)
+        return self.factory(adaptive)
 
     def run(self, x0: ArrayLike, adaptive: bool = True,
             disturbed: bool = True) -> SimulationResult:
@@ -940,8 +955,7 @@ class Scenario:
                         self.disturbance if disturbed else None)
 
 
-def _linear_factory(system: DoubleIntegrator | CartPole
-                    ) -> Callable[[bool], FatNonSquareController]:
+def _linear_factory(system: LinearisableSystem) -> Callable[[bool], FatNonSquareController]:
     def make(adaptive: bool) -> FatNonSquareController:
         fat = FatParams(basis='fourier', basis_order=3, window_s=10.0, gain=10.0, leakage=0.01,
                         weight_bound=100.0, enabled=adaptive)
@@ -973,17 +987,17 @@ def scenarios() -> dict[str, Scenario]:
             name='double_integrator', system=di, disturbance=_d_double_integrator,
             initial_states=((1.0, 0.0), (-2.0, 1.0), (1.5, -1.5)), duration_s=30.0,
             dt_s=0.01, description='x = (position [m], velocity [m/s]), d in m/s^2',
-            _factory=_linear_factory(di)),
+            factory=_linear_factory(di)),
         'cart_pole': Scenario(
             name='cart_pole', system=cp, disturbance=_d_cart_pole,
             initial_states=((0.5, 0.2, 0.0, 0.0), (-0.5, -0.3, 0.0, 0.0),
                             (0.0, 0.25, 0.3, -0.3)), duration_s=30.0, dt_s=0.01,
             description='x = (p [m], theta [rad], p_dot [m/s], theta_dot [rad/s]), d in N',
-            _factory=_linear_factory(cp)),
+            factory=_linear_factory(cp)),
         'unicycle': Scenario(
             name='unicycle', system=Unicycle(), disturbance=_d_unicycle,
             initial_states=((-2.0, 1.0, 0.0), (1.0, 2.0, math.pi / 2), (2.0, -1.0, math.pi - 0.1)),
             duration_s=30.0, dt_s=0.01,
             description='x = (x [m], y [m], phi [rad]), d = (m/s, rad/s)',
-            _factory=_unicycle_factory),
+            factory=_unicycle_factory),
     }

@@ -29,7 +29,7 @@ from ros_sphere_robot.core.nonsquare import (
 SCENARIOS = scenarios()
 
 
-def _initial_states(name, seed, count=2):
+def _initial_states(name, seed, count=3):
     """Seeded initial conditions inside each example's documented domain."""
     rng = np.random.default_rng(seed)
     out = []
@@ -120,6 +120,39 @@ def test_matched_adaptation_signal_is_lg_v():
         ctrl.update(0.0, 0.01, np.zeros(3))
     with pytest.raises(ParameterError):
         FatNonSquareController(Unicycle(), PolarNominal(), NonSquareParams(mode='auxiliary'))
+
+
+def test_composite_lyapunov_function_decreases_for_a_disturbance_in_the_basis_span():
+    """
+    With d = W^T z(t) exactly (eps = 0), V_a = 1/2 x^T P x + 1/(2 gain) ||W - W_hat||^2 <= V_a(0).
+
+    The per-step increase allowed is the O(dt^2) error of the zero-order-hold discretisation.
+    """
+    rng = np.random.default_rng(5)
+    fat = FatParams(basis_order=2, window_s=10.0, gain=5.0, leakage=0.0, weight_bound=1e6)
+    ctrl = FatNonSquareController.linear(DoubleIntegrator(),
+                                         NonSquareParams(lyapunov_weight=10.0, fat=fat))
+    w_true = rng.normal(size=(5, 1))
+    basis, P, plant = ctrl.estimator.basis, ctrl.nominal.weights.P, DoubleIntegrator()
+
+    def rhs(t, x, u):
+        return plant.drift(x) + plant.input_matrix(x) @ (u + w_true.T @ basis(t))
+    x, dt = np.array([1.0, -0.5]), 0.01
+    v_a = []
+    for i in range(3000):
+        t = i * dt
+        w_tilde = w_true - ctrl.estimator.weights
+        v_a.append(0.5 * x @ P @ x + 0.5 / fat.gain * np.sum(w_tilde ** 2))
+        u, _ = ctrl.update(t, dt, x)
+        k1 = rhs(t, x, u)
+        k2 = rhs(t + dt / 2, x + dt / 2 * k1, u)
+        k3 = rhs(t + dt / 2, x + dt / 2 * k2, u)
+        k4 = rhs(t + dt, x + dt * k3, u)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    v_a = np.array(v_a)
+    assert np.diff(v_a).max() < 1e-3 * v_a[0], 'V_a must not increase (up to ZOH error)'
+    assert v_a[-1] < 0.05 * v_a[0], (
+        f'V_a should fall by 20x in 30 s: {v_a[0]:.3f} -> {v_a[-1]:.3f}')
 
 
 # Final-state thresholds (Euclidean norm of the state at t = 30 s; the unicycle's heading is
