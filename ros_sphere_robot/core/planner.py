@@ -640,10 +640,39 @@ class GeometricPhasePlanner:
     def _reachable_quick(self, phi: float, T: float) -> bool:
         return abs(phi) <= self.reach(T).phi_max
 
+    def _swing_bound(self, y: float, max_swing: float, t_lo: float) -> float | None:
+        """Shortest T >= t_lo at which |theta_m| = max_swing reaches y (None: not bounding)."""
+        m = min(max_swing, self.amplitude_cap)
+
+        def gap(T: float) -> float:
+            return self._G(m, T)[0] - y
+
+        g_lo = gap(t_lo)
+        if g_lo >= 0.0:
+            T = t_lo
+        else:
+            lo, hi = t_lo, t_lo
+            for _ in range(40):
+                hi = 2.0 * hi
+                g_hi = gap(hi)
+                if g_hi >= 0.0:
+                    break
+                lo, g_lo = hi, g_hi
+            else:
+                return None
+            T = _brent_root(gap, lo, hi, g_lo, g_hi, 1e-12) * (1.0 + 1e-9)
+        # Only a bound when max_swing lies on the rising branch at that duration.
+        return T if self._G(m, T)[1] > 0.0 else None
+
     def _shortest_feasible(self, phi: float, limits: PlanLimits,
                            t_max: float) -> RestToRestPlan | None:
         """Shortest-duration feasible swing for ``phi`` with ``T <= t_max`` (inf: none)."""
         lo = limits.min_duration_s
+        # The swing limit alone gives the shortest duration in closed form (one scalar root):
+        # the T at which the amplitude max_swing_rad produces exactly |phi|.
+        t_swing = self._swing_bound(abs(phi), limits.max_swing_rad, lo)
+        if t_swing is not None:
+            lo = max(lo, min(t_swing, t_max))
         best = self._feasible(phi, lo, limits)
         if best is not None:
             return best

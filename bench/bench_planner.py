@@ -1,0 +1,81 @@
+"""
+Benchmark of the geometric-phase planner against the minimum-effort optimal-control baseline.
+
+Run: ``python bench/bench_planner.py`` (``--help`` for options). Prints figures; it is not a
+pass/fail test. Both methods run on the same problems in the same process: for each reduced
+system (hoop-pendulum of the example robot, cart-pole, planar ballbot), durations
+0.5 / 1 / 2 s and moves of 10 / 50 / 90 % of the reach. Reported per case: the median time of
+the theta_m root-find, of the full plan (root-find plus the dense grid behind sample(t)), of
+one sample(t) call on a 200 Hz grid, and of the direct (pseudospectral) optimal solve; the
+speed-up t_opt / t_plan. Targets from the brief: theta_m solve <= 0.2 ms median; >= 50x
+faster than the optimal-control baseline on every case.
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.core.optimal import solve_minimum_effort
+from ros_sphere_robot.core.planner import GeometricPhasePlanner
+from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
+
+
+def _median(fun, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fun()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--repeat', type=int, default=51,
+                        help='repeats of each planner timing (median reported; default 51)')
+    parser.add_argument('--repeat-opt', type=int, default=3,
+                        help='repeats of each optimal-control timing (default 3)')
+    parser.add_argument('--bvp', action='store_true',
+                        help='also time the Pontryagin solve_bvp baseline (slow)')
+    args = parser.parse_args(argv)
+
+    systems = [HoopPendulum.from_sphere(SphereParams()), CartPole(), PlanarBallbot()]
+    solve_times, ratios = [], []
+    print(f'{"system":15s} {"T":>4s} {"reach":>6s} {"theta_m":>9s} {"plan":>9s} '
+          f'{"sample200":>9s} {"opt":>9s} {"speed-up":>9s}' + ('  bvp [ms]' if args.bvp else ''))
+    print(f'{"":15s} {"[s]":>4s} {"[%]":>6s} {"[ms]":>9s} {"[ms]":>9s} {"[ms]":>9s} '
+          f'{"[ms]":>9s} {"[x]":>9s}')
+    for system in systems:
+        planner = GeometricPhasePlanner(system)
+        for T in (0.5, 1.0, 2.0):
+            reach = planner.reach(T).phi_max
+            t_grid = np.arange(0.0, T, 1.0 / 200.0)
+            for frac in (0.1, 0.5, 0.9):
+                phi = frac * reach
+                planner.plan(phi, T)  # warm up
+                t_solve = _median(lambda: planner.solve_amplitude(phi, T), args.repeat)
+                t_plan = _median(lambda: planner.plan(phi, T), args.repeat)
+                plan = planner.plan(phi, T)
+                t_sample = _median(lambda: plan.sample(t_grid), args.repeat)
+                t_opt = _median(lambda: solve_minimum_effort(system, phi, T), args.repeat_opt)
+                solve_times.append(t_solve)
+                ratios.append(t_opt / t_plan)
+                line = (f'{system.name:15s} {T:4.1f} {100 * frac:6.0f} {1e3 * t_solve:9.3f} '
+                        f'{1e3 * t_plan:9.3f} {1e3 * t_sample:9.3f} {1e3 * t_opt:9.1f} '
+                        f'{t_opt / t_plan:9.0f}')
+                if args.bvp:
+                    t_bvp = _median(lambda: solve_minimum_effort(
+                        system, phi, T, method='pontryagin', tol=1e-6), 1)
+                    line += f' {1e3 * t_bvp:9.0f}'
+                print(line, flush=True)
+    med = statistics.median(solve_times)
+    print(f'\ntheta_m solve: median {1e3 * med:.3f} ms, max {1e3 * max(solve_times):.3f} ms '
+          f'over {len(solve_times)} cases (target <= 0.2 ms median)')
+    print(f'speed-up t_opt / t_plan: min {min(ratios):.0f}x, median '
+          f'{statistics.median(ratios):.0f}x (target >= 50x on every case)')
+
+
+if __name__ == '__main__':
+    main()
