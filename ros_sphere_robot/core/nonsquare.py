@@ -391,7 +391,11 @@ class NominalLaw(Protocol):
         ...
 
     def gradient(self, x: Array) -> Array:
-        """Return grad V(x), shape (n,)."""
+        """
+        Return the gradient of V the adaptation uses, shape (n,).
+
+        Normally grad V(x); a law may regularise it or return zeros where it does not adapt.
+        """
         ...
 
 
@@ -434,15 +438,15 @@ class LinearNominal:
 
 @dataclass(frozen=True)
 class PolarGains:
-    """Gains of Aicardi et al.'s (1995) unicycle law and of its Lyapunov function (ours)."""
+    """Gains of Aicardi et al.'s (1995) unicycle law, its Lyapunov function and docking (ours)."""
 
-    gamma: float = param(0.5, unit='1/s', low=1e-6, high=1e3,
+    gamma: float = param(1.0, unit='1/s', low=1e-6, high=1e3,
                          description='Distance gain gamma: u = gamma cos(alpha) e.')
-    k: float = param(1.5, unit='1/s', low=1e-6, high=1e3,
+    k: float = param(3.0, unit='1/s', low=1e-6, high=1e3,
                      description='Heading-error gain k.')
-    h: float = param(1.0, unit='', low=1e-6, high=1e3,
+    h: float = param(2.0, unit='', low=1e-6, high=1e3,
                      description='Weight h of the goal-vector angle theta.')
-    distance_weight: float = param(1.0, unit='1/m^2', low=1e-6, high=1e6,
+    distance_weight: float = param(3.0, unit='1/m^2', low=1e-6, high=1e6,
                                    description='lambda in V = 1/2 (lambda e^2 + alpha^2 + '
                                                'h theta^2); only the adaptation uses it.')
     regularisation: float = param(0.05, unit='m', low=0.0, high=10.0,
@@ -457,7 +461,6 @@ class PolarGains:
     undock_radius: float = param(0.1, unit='m', low=0.0, high=10.0,
                                  description='Leaving this distance switches back to the polar '
                                              'law (hysteresis; must be >= dock_radius).')
-
     adapt_outside_dock: bool = param(False, unit='-',
                                      description='Adapt also under the polar law (true) or '
                                                  'only while docking (false: the polar '
@@ -492,13 +495,20 @@ def polar_coordinates(x: ArrayLike) -> tuple[float, float, float]:
 
 class PolarNominal:
     """
-    Aicardi et al. (1995) unicycle point stabiliser in polar coordinates (discontinuous at e=0).
+    Aicardi et al. (1995) unicycle point stabiliser in polar coordinates, with docking.
 
     In (e, alpha, theta): e_dot = -u cos(alpha), alpha_dot = u sin(alpha) / e - omega,
     theta_dot = u sin(alpha) / e. The law u = gamma cos(alpha) e,
     omega = k alpha + gamma cos(alpha) sinc(alpha) (alpha + h theta) gives
     V_dot = -lambda gamma cos^2(alpha) e^2 - k alpha^2 <= 0 for
     V = 1/2 (lambda e^2 + alpha^2 + h theta^2), and (e, alpha, theta) -> 0 from any e > 0.
+
+    Docking (ours; inside ``dock_radius`` until the robot leaves ``undock_radius``):
+    u = -gamma p with p = x cos(phi) + y sin(phi) the longitudinal error and
+    omega = -(k + gamma) phi, which continues the polar law's heading gain at theta = 0, and
+    V = 1/2 (lambda e^2 + phi^2) gives V_dot = -lambda gamma p^2 - (k + gamma) phi^2 <= 0; the
+    lateral error (below ``dock_radius``) is left as it is. The mode is a discrete state
+    updated by :meth:`update_mode` and cleared by :meth:`reset`.
 
     Parameters
     ----------
@@ -533,13 +543,10 @@ class PolarNominal:
         """Return whether the law is in docking mode."""
         return self._docked
 
-    def _docking(self, x: Array) -> bool:
-        return self._docked
-
     def control(self, x: Array) -> Array:
         """Return (u [m/s], omega [rad/s])."""
         g = self.gains
-        if self._docking(x):
+        if self._docked:
             phi = _wrap(x[2])
             longitudinal = x[0] * math.cos(phi) + x[1] * math.sin(phi)
             return np.array([-g.gamma * longitudinal, -(g.k + g.gamma) * phi])
@@ -552,15 +559,20 @@ class PolarNominal:
     def lyapunov(self, x: Array) -> float:
         """Return V = 1/2 (lambda e^2 + alpha^2 + h theta^2); docking: 1/2 (lambda e^2 + phi^2)."""
         g = self.gains
-        if self._docking(x):
+        if self._docked:
             return 0.5 * (g.distance_weight * (x[0] ** 2 + x[1] ** 2) + _wrap(x[2]) ** 2)
         e, alpha, theta = polar_coordinates(x)
         return 0.5 * (g.distance_weight * e * e + alpha * alpha + g.h * theta * theta)
 
     def gradient(self, x: Array) -> Array:
-        """Return grad V in (x, y, phi) coordinates, 1/e regularised (see :class:`PolarGains`)."""
+        """
+        Return the gradient the adaptation uses, in (x, y, phi) coordinates.
+
+        Docking: grad of 1/2 (lambda e^2 + phi^2). Polar law: zero unless
+        ``adapt_outside_dock``, then grad V with 1/e regularised (see :class:`PolarGains`).
+        """
         g = self.gains
-        if self._docking(x):
+        if self._docked:
             return np.array([g.distance_weight * x[0], g.distance_weight * x[1], _wrap(x[2])])
         if not g.adapt_outside_dock:
             return np.zeros(3)
@@ -968,9 +980,8 @@ def _linear_factory(system: LinearisableSystem) -> Callable[[bool], FatNonSquare
 def _unicycle_factory(adaptive: bool) -> FatNonSquareController:
     fat = FatParams(basis='fourier', basis_order=3, window_s=10.0, gain=10.0, leakage=0.0,
                     weight_bound=100.0, enabled=adaptive)
-    gains = PolarGains(gamma=1.0, k=3.0, h=2.0, distance_weight=3.0, regularisation=0.05,
-                       dock_radius=0.03, undock_radius=0.1, adapt_outside_dock=False)
-    return FatNonSquareController(Unicycle(), PolarNominal(gains), NonSquareParams(fat=fat))
+    return FatNonSquareController(Unicycle(), PolarNominal(PolarGains()),
+                                  NonSquareParams(fat=fat))
 
 
 def scenarios() -> dict[str, Scenario]:

@@ -109,6 +109,23 @@ def test_polar_gradient_matches_finite_differences_and_v_decreases():
     assert v_dot == pytest.approx(expected, rel=1e-9), 'Aicardi: V_dot = -l g cos^2 e^2 - k a^2'
 
 
+def test_docking_law_decreases_its_lyapunov_function():
+    """Inside the dock: V = 1/2 (l e^2 + phi^2), V_dot = -l g p^2 - (k + g) phi^2."""
+    nom = PolarNominal()
+    g = nom.gains
+    x = np.array([0.01, -0.015, 0.2])
+    nom.update_mode(x)
+    assert nom.docked, 'e = 1.8 cm is inside the 3 cm dock radius'
+    v_dot = nom.gradient(x) @ Unicycle().input_matrix(x) @ nom.control(x)
+    p = x[0] * math.cos(x[2]) + x[1] * math.sin(x[2])
+    expected = -g.distance_weight * g.gamma * p ** 2 - (g.k + g.gamma) * x[2] ** 2
+    assert v_dot == pytest.approx(expected, rel=1e-12)
+    nom.update_mode(np.array([0.08, 0.0, 0.0]))
+    assert nom.docked, 'hysteresis: stays docked below the 10 cm undock radius'
+    nom.update_mode(np.array([0.12, 0.0, 0.0]))
+    assert not nom.docked
+
+
 def test_matched_adaptation_signal_is_lg_v():
     ctrl = FatNonSquareController.linear(DoubleIntegrator())
     x = np.array([0.3, -0.2])
