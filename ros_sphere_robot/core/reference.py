@@ -83,6 +83,14 @@ class ReferenceOptions:
         Extra rest at every interior vertex [s].
     grid_points : int
         Samples per swing used to check the gimbal and unwrap q1 at plan time [-].
+    auto_tack : bool
+        Replace a segment that would pass near the gimbal singularity by a zigzag of legs
+        through the same end points (like a sailing boat tacking: off the bad direction the
+        pendulum's path in the shell frame stays clear of the singularity) [-].
+    tack_angles_deg : tuple of float
+        Angles of the zigzag legs from the straight line, tried in order [deg].
+    max_tack_legs : int
+        Most legs of a zigzag (2, 4, ... are tried) [-].
     time_quantum_s : float
         Swing durations are rounded up to a multiple of this (re-planned; a slower swing
         stays within the limits), so that every swing starts and ends on the sample grid of
@@ -99,6 +107,15 @@ class ReferenceOptions:
     grid_points: int = param(129, unit='-', low=9, high=100000,
                              description='Samples per swing for the gimbal check and the q1 '
                                          'unwrapping at plan time.')
+    auto_tack: bool = param(True, unit='-',
+                            description='Replace a segment the gimbal cannot roll by a zigzag '
+                                        'of legs through the same end points.')
+    tack_angles_deg: tuple[float, ...] = param((25.0, 40.0, 55.0), unit='deg', low=1.0,
+                                               high=80.0,
+                                               description='Angles from the straight line '
+                                                           'tried for the zigzag legs.')
+    max_tack_legs: int = param(4, unit='-', low=2, high=64,
+                               description='Most legs a zigzag may use (even).')
     time_quantum_s: float = param(0.005, unit='s', low=0.0, high=1.0,
                                   description='Swing durations are rounded up to a multiple '
                                               'of this (aligns swing ends with fixed-rate '
@@ -586,12 +603,11 @@ def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy:
         q1_raw, _, _, _, c2 = _gimbal(branch, q2_offset, d, d1, d2)
         worst = int(np.argmin(np.abs(c2)))
         if abs(c2[worst]) < options.min_gimbal_cos:
-            raise UnreachableError(
+            raise _GimbalError(
                 f'segment {segment} (heading {math.degrees(heading):.1f} deg, length '
                 f'{length:.3g} m) would bring the pendulum gimbal to |cos q2| = '
                 f'{abs(c2[worst]):.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} '
-                f'(near its singularity q2 = +-90 deg) {gt[worst]:.3g} s into a swing; '
-                f'split it or approach the point along another direction')
+                f'(near its singularity q2 = +-90 deg) {gt[worst]:.3g} s into a swing')
         steps = np.abs(_wrap(np.diff(q1_raw)))
         if steps.size == 0 or float(steps.max()) < 0.5 * math.pi or m > 100000:
             break
@@ -726,47 +742,137 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
     while first < len(pts) and np.hypot(*(pts[first] - start_xy)) <= 1e-9:
         first += 1
     poly = np.vstack([start_xy[None, :], pts[first:]])
-    headings, lengths = polyline_segments(poly)
+    _, lengths = polyline_segments(poly)
     if np.any(lengths <= 1e-12):
         k = int(np.argmax(lengths <= 1e-12))
         raise PathError(f'polyline segment {k} has zero length (duplicate vertex {k + 1}); '
                         f'validate the path first')
     R = params.shell_radius
-    # orientation at each vertex, composed the way the swings compose it (so the reference
-    # quaternion is continuous, with no sign flip, across the vertices)
-    quats = np.empty((len(poly), 4))
-    quats[0] = start_state.quaternion
-    for k, (a, L) in enumerate(zip(headings, lengths)):
-        half = 0.5 * float(L) / R
-        qn = np.array([-math.sin(a) * math.sin(half), math.cos(a) * math.sin(half), 0.0,
-                       math.cos(half)])
-        quats[k + 1] = _quat_mul(qn, quats[k])
-        quats[k + 1] /= np.linalg.norm(quats[k + 1])
     if planner is None:
         planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
     q_start, branch, q2_offset = _start_gimbal(start_state)
     swings: list[_Swing] = []
     boundaries = [0.0]
+    verts = [poly[0]]
+    quats = [start_state.quaternion.copy()]
     t = 0.0
     q1 = float(q_start[0])
-    for k, (a, L) in enumerate(zip(headings, lengths)):
-        if k > 0:
-            t += options.dwell_s
-            boundaries[-1] = t
-        plans = _segment_plans(planner, float(L) / R, limits, options.time_quantum_s)
-        phi0 = 0.0
-        for plan in plans:
-            sw = _build_swing(t, plan, k, phi0, poly[k], quats[k], float(a), branch, q2_offset,
-                              q1, R, options, float(L))
-            swings.append(sw)
-            q1 = float(sw.grid_q1[-1])
-            phi0 += plan.phi_end
-            t += plan.duration
-        boundaries.append(t)
+    for k in range(len(poly) - 1):
+        # legs are planned from time 0 and then placed on the timeline
+        try:
+            legs = [_plan_leg(planner, poly[k], poly[k + 1], quats[-1], q1, branch, q2_offset,
+                              len(verts) - 1, params, limits, options)]
+        except _GimbalError as exc:
+            if not options.auto_tack:
+                raise
+            legs = _tack(planner, poly[k], poly[k + 1], quats[-1], q1, branch, q2_offset,
+                         len(verts) - 1, params, limits, options, exc)
+        for leg in legs:
+            if len(verts) > 1:
+                t += options.dwell_s
+                boundaries[-1] = t
+            leg = _shifted(leg, t)
+            swings.extend(leg.swings)
+            verts.append(leg.end_xy)
+            quats.append(leg.end_quat)
+            q1 = leg.end_q1
+            t = leg.t_end
+            boundaries.append(t)
     end_q = q_start.copy()
     if swings:
         end_q = _swing_q(swings[-1], np.array([swings[-1].plan.duration + 1.0]), R)[0]
-    return Trajectory(params, poly, quats, swings, np.array(boundaries), q_start, end_q)
+    return Trajectory(params, np.array(verts), np.array(quats), swings, np.array(boundaries),
+                      q_start, end_q)
+
+
+class _GimbalError(UnreachableError):
+    """A leg would pass near the gimbal singularity (internal: triggers tacking)."""
+
+
+@dataclass(frozen=True)
+class _Leg:
+    """One straight leg of the rolled polyline, planned (internal)."""
+
+    swings: list[_Swing]
+    end_xy: FloatArray
+    end_quat: FloatArray
+    end_q1: float
+    t_end: float
+
+
+def _shifted(leg: _Leg, delay: float) -> _Leg:
+    """Return ``leg`` started ``delay`` seconds later."""
+    return _Leg(swings=[dataclasses.replace(sw, t0=sw.t0 + delay) for sw in leg.swings],
+                end_xy=leg.end_xy, end_quat=leg.end_quat, end_q1=leg.end_q1,
+                t_end=leg.t_end + delay)
+
+
+def _plan_leg(planner: GeometricPhasePlanner, xy0: FloatArray, xy1: FloatArray,
+              quat0: FloatArray, q1: float, branch: float, q2_offset: float, segment: int,
+              params: SphereParams, limits: PlanLimits, options: ReferenceOptions) -> _Leg:
+    """Plan the straight leg ``xy0 -> xy1`` from rest with orientation ``quat0``, from t = 0."""
+    R = params.shell_radius
+    t = 0.0
+    dx, dy = float(xy1[0] - xy0[0]), float(xy1[1] - xy0[1])
+    L = math.hypot(dx, dy)
+    a = math.atan2(dy, dx)
+    plans = _segment_plans(planner, L / R, limits, options.time_quantum_s)
+    swings = []
+    phi0 = 0.0
+    for plan in plans:
+        sw = _build_swing(t, plan, segment, phi0, np.asarray(xy0, dtype=float), quat0, a,
+                          branch, q2_offset, q1, R, options, L)
+        swings.append(sw)
+        q1 = float(sw.grid_q1[-1])
+        phi0 += plan.phi_end
+        t += plan.duration
+    # orientation at the end vertex, composed the way the swings compose it (so the
+    # reference quaternion is continuous, with no sign flip, across the vertices)
+    half = 0.5 * L / R
+    qn = np.array([-math.sin(a) * math.sin(half), math.cos(a) * math.sin(half), 0.0,
+                   math.cos(half)])
+    quat1 = _quat_mul(qn, quat0)
+    return _Leg(swings=swings, end_xy=np.asarray(xy1, dtype=float).copy(),
+                end_quat=quat1 / np.linalg.norm(quat1), end_q1=q1, t_end=t)
+
+
+def _tack(planner: GeometricPhasePlanner, xy0: FloatArray, xy1: FloatArray, quat0: FloatArray,
+          q1: float, branch: float, q2_offset: float, segment: int, params: SphereParams,
+          limits: PlanLimits, options: ReferenceOptions,
+          cause: UnreachableError) -> list[_Leg]:
+    """
+    Replace a segment the gimbal cannot roll by a zigzag of legs (tacking), or raise.
+
+    The segment is split into ``n`` legs (n = 2, 4, ... up to ``options.max_tack_legs``) that
+    leave the straight line at +-alpha alternately and return to it every second vertex; the
+    first pattern whose legs all pass the gimbal check is used. Each leg is planned from
+    t = 0 (the caller places them and adds the dwell).
+    """
+    d = np.asarray(xy1, dtype=float) - np.asarray(xy0, dtype=float)
+    L = float(np.hypot(*d))
+    along = d / L
+    side = np.array([-along[1], along[0]])
+    for n in range(2, options.max_tack_legs + 1, 2):
+        for alpha in options.tack_angles_deg:
+            for sign in (1.0, -1.0):
+                off = sign * (L / n) * math.tan(math.radians(alpha))
+                pts = [np.asarray(xy0, dtype=float) + (j * L / n) * along
+                       + (off if j % 2 else 0.0) * side for j in range(n + 1)]
+                pts[-1] = np.asarray(xy1, dtype=float).copy()
+                legs: list[_Leg] = []
+                quat, q1_leg = quat0, q1
+                try:
+                    for j in range(n):
+                        leg = _plan_leg(planner, pts[j], pts[j + 1], quat, q1_leg, branch,
+                                        q2_offset, segment + j, params, limits, options)
+                        legs.append(leg)
+                        quat, q1_leg = leg.end_quat, leg.end_q1
+                except _GimbalError:
+                    continue
+                return legs
+    raise UnreachableError(f'{cause}; no zigzag of up to {options.max_tack_legs} legs at '
+                           f'{", ".join(f"{x:g}" for x in options.tack_angles_deg)} deg '
+                           f'avoids it either') from cause
 
 
 def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: ArrayLike,
@@ -779,8 +885,9 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
 
     The polyline comes from
     :func:`~ros_sphere_robot.core.orientation.pose_goal_candidates` (shortest first); a
-    candidate whose reference would pass near the gimbal singularity is skipped, and up to
-    4 multistart rounds with derived seeds are tried (deterministic).
+    candidate whose reference would pass near the gimbal singularity is skipped (no zigzag:
+    it would change the final orientation), and up to 4 multistart rounds with derived seeds
+    are tried (deterministic).
 
     Parameters
     ----------
@@ -832,6 +939,8 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
             f'pose goal: at the goal orientation the hanging pendulum would sit at |cos q2| = '
             f'{c2_goal:.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} (the first shell '
             f'gimbal axis nearly vertical: the gimbal singularity); choose another orientation')
+    # a zigzag would change the final orientation: candidates are taken as they are
+    no_tack = dataclasses.replace(options, auto_tack=False)
     reasons = []
     n_tried = 0
     for attempt in range(_POSE_ATTEMPTS):
@@ -842,8 +951,8 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
         for cand in candidates:
             n_tried += 1
             try:
-                return plan_polyline(start_state, cand.vertices[1:], params, limits, options,
-                                     planner)
+                return plan_polyline(start_state, cand.vertices[1:], params, limits,
+                                     no_tack, planner)
             except UnreachableError as exc:
                 reasons.append(str(exc))
     raise UnreachableError(f'pose goal: all {n_tried} polyline(s) found are infeasible; '

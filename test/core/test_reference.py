@@ -229,10 +229,33 @@ def test_q1_follows_start_state_turns(planner):
 def test_gimbal_singularity_is_refused(planner):
     """Rolling sideways (along the first gimbal axis) for long brings q2 to 90 degrees."""
     with pytest.raises(UnreachableError, match='gimbal'):
-        plan_polyline(START, [[0.0, 0.5]], PARAMS, planner=planner)
+        plan_polyline(START, [[0.0, 0.5]], PARAMS, options=ReferenceOptions(auto_tack=False),
+                      planner=planner)
     with pytest.raises(UnreachableError, match='gimbal'):
         plan_to_pose(START, [0.3, 0.0], Rotation.from_euler('x', 90, degrees=True).as_quat(),
                      PARAMS, planner=planner)
+
+
+def test_square_is_rolled_by_tacking():
+    """
+    A 0.5 m square from the identity: its sides along the first gimbal axis are zigzagged.
+
+    Every requested corner is still a vertex, the gimbal keeps its margin, and the open-loop
+    torques reach every vertex.
+    """
+    square = np.array([[0.5, 0.0], [0.5, 0.5], [0.0, 0.5], [0.0, 0.0]])
+    traj = plan_polyline(START, square, PARAMS)
+    assert traj.n_segments > 4, 'some sides must have been split into zigzag legs'
+    for corner in square:
+        assert np.min(np.linalg.norm(traj.vertices - corner, axis=1)) < 1e-12
+    ref = traj.sample_rate(200.0)
+    assert np.abs(np.cos(ref.q[:, 1])).min() >= ReferenceOptions().min_gimbal_cos - 1e-3
+    assert np.abs(ref.residual).max() < 1e-12
+    dt = 2.5e-4
+    ts, xs = _rk4_open_loop(traj, START.to_array(), dt)
+    idx = np.rint(traj.segment_boundaries / dt).astype(int)
+    err = np.linalg.norm(xs[idx, :2] - traj.vertices, axis=1)
+    assert err.max() <= 1e-5, f'vertex errors {err}'
 
 
 def test_bad_inputs(planner):
