@@ -118,7 +118,6 @@ _HALF = _QX < 0.5
 _HX = _QX[_HALF]
 _HW_PHI = _QW[_HALF] * (1.0 - 2.0 * _HX)
 _H0, _H1, _H2, _H3 = swing_shape(_HX)
-_F0, _F1, _F2, _F3 = swing_shape(_QX)
 
 # Septic Hermite interpolation on a panel: p(s) = sum c_j s^j with p, p', p'', p''' given at
 # s = 0 and s = 1 (derivatives in s). _HERMITE maps [y0, y0', y0'', y0''', y1, ...] to c.
@@ -605,16 +604,11 @@ class GeometricPhasePlanner:
         return self._build(phi_des, T, m)
 
     def _build(self, phi_des: float, T: float, m: float) -> RestToRestPlan:
-        sysm = self.system
-        # phi(T) (half-node formula) and phi_dot(T) on the full symmetric node set (a check).
-        phi_end = float(self._phase(np.array(m), T)[0])
-        F_full = sysm.fibre_acceleration(m * _F0, m * _F1 / T, m * _F2 / T ** 2)
-        phi_dot_end = float(T * (F_full @ _QW))
+        phi_end, phi_dot_end, knots, coeffs = _dense_grid(self.system, m, T)
         cost = 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
-        knots, coeffs = _dense_grid(sysm, m, T, phi_end)
-        return RestToRestPlan(system=sysm, phi_des=phi_des, duration=T, theta_m=m, cost=cost,
-                              phi_end=phi_end, phi_dot_end=phi_dot_end, _knots=knots,
-                              _coeffs=coeffs)
+        return RestToRestPlan(system=self.system, phi_des=phi_des, duration=T, theta_m=m,
+                              cost=cost, phi_end=phi_end, phi_dot_end=phi_dot_end,
+                              _knots=knots, _coeffs=coeffs)
 
     def linear_plan_amplitude(self, phi_des: float, duration: float) -> float:
         """Return the linear closed-form amplitude ``7.5132 phi_des / (a T^2)`` (2.34) [rad]."""
@@ -778,35 +772,47 @@ class GeometricPhasePlanner:
             f'{self.shortest_duration(phi_des):.6g} s would reach it')
 
 
-def _dense_grid(system: BaseFibreSystem, m: float, T: float,
-                phi_end: float) -> tuple[FloatArray, FloatArray]:
-    """Knots and septic Hermite coefficients of phi on ``_N_PANELS`` uniform panels."""
+# Dense-grid nodes (normalised time): per-panel Gauss-Legendre nodes, the panel knots, and the
+# full symmetric node set of phi(T); all evaluated by one vectorised fibre_jet call per plan.
+_PX, _PW = _gauss(_N_PANEL_QUAD)
+_GRID_X = np.concatenate([
+    ((np.arange(_N_PANELS)[:, None] + _PX[None, :]) / _N_PANELS).ravel(),
+    np.linspace(0.0, 1.0, _N_PANELS + 1), _QX])
+_GRID_S = swing_shape(_GRID_X)
+_N_PQ = _N_PANELS * _N_PANEL_QUAD
+
+
+def _dense_grid(system: BaseFibreSystem, m: float,
+                T: float) -> tuple[float, float, FloatArray, FloatArray]:
+    """
+    Return ``phi(T)``, ``phi_dot(T)``, the knots and the septic Hermite coefficients of phi.
+
+    ``phi`` and ``phi_dot`` at the knots come from cumulative Gauss-Legendre sums over the
+    panels; ``phi_ddot = F`` and ``phi_dddot = dF/dt`` are exact there.
+    """
     n = _N_PANELS
     h = T / n
-    knots = np.linspace(0.0, T, n + 1)
-    gx, gw = _gauss(_N_PANEL_QUAD)
-    tq = (knots[:-1, None] + h * gx[None, :])          # (n, q)
-    s0, s1, s2, _ = swing_shape(tq / T)
-    F = system.fibre_acceleration(m * s0, m * s1 / T, m * s2 / T ** 2)
-    dphi = h * (F @ gw)                                 # int over the panel of F
-    dmom = h * h * (F @ (gw * (1.0 - gx)))             # int (t_{k+1} - tau) F dtau
+    s0, s1, s2, s3 = _GRID_S
+    th, thd, u = m * s0, m * s1 / T, m * s2 / T ** 2
+    F, F_th, F_thd, F_u = system.fibre_jet(th, thd, u)
+    Fp = F[:_N_PQ].reshape(n, _N_PANEL_QUAD)
+    kn = slice(_N_PQ, _N_PQ + n + 1)
+    Fq = F[_N_PQ + n + 1:]
+    phi_end = float(T * T * (Fq @ (_QW * (1.0 - _QX))))
+    phi_dot_end = float(T * (Fq @ _QW))
+    dphi = h * (Fp @ _PW)                               # int over the panel of F
+    dmom = h * h * (Fp @ (_PW * (1.0 - _PX)))           # int (t_{k+1} - tau) F dtau
     phi_dot = np.concatenate([[0.0], np.cumsum(dphi)])
     phi = np.zeros(n + 1)
     phi[1:] = np.cumsum(phi_dot[:-1] * h + dmom)
-    # phi_ddot = F and phi_dddot = dF/dt at the knots (analytic).
-    k0, k1, k2, k3 = swing_shape(knots / T)
-    th, thd, u, ud = m * k0, m * k1 / T, m * k2 / T ** 2, m * k3 / T ** 3
-    f0, f1 = system.fibre_terms(th, thd)
-    f0_th, f0_thd, f1_th = system.fibre_terms_partials(th, thd)
-    phi_dd = f0 + f1 * u
-    phi_ddd = (f0_th + f1_th * u) * thd + f0_thd * u + f1 * ud
-    # Exact symmetric end values: the quadrature sums are accurate to ~1e-14; pin the end.
+    phi_dd = F[kn]
+    phi_ddd = F_th[kn] * thd[kn] + F_thd[kn] * u[kn] + F_u[kn] * (m * s3[kn] / T ** 3)
+    # The symmetric end quadratures are the reference values at T.
     phi[-1] = phi_end
-    phi_dot[-1] = 0.0 if abs(phi_dot[-1]) < 1e-9 * max(1.0, abs(phi_end)) else phi_dot[-1]
+    phi_dot[-1] = phi_dot_end
     y = np.stack([phi[:-1], h * phi_dot[:-1], h ** 2 * phi_dd[:-1], h ** 3 * phi_ddd[:-1],
                   phi[1:], h * phi_dot[1:], h ** 2 * phi_dd[1:], h ** 3 * phi_ddd[1:]], axis=1)
-    coeffs = y @ _HERMITE.T
-    return knots, coeffs
+    return phi_end, phi_dot_end, np.linspace(0.0, T, n + 1), y @ _HERMITE.T
 
 
 def _check_duration(duration: float) -> float:
