@@ -50,7 +50,8 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 from numpy.typing import ArrayLike, NDArray
 
-from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
+from ros_sphere_robot.core.errors import (ConvergenceError, InvalidInputError, ParameterError,
+                                          UnreachableError)
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.reduced import BaseFibreSystem
 from scipy.optimize import brentq
@@ -352,8 +353,8 @@ class PlanLimits:
     def __post_init__(self) -> None:
         check_fields(self)
         if 0.0 < self.max_duration_s < self.min_duration_s:
-            raise InvalidInputError(f'PlanLimits.max_duration_s = {self.max_duration_s} s is '
-                                    f'below min_duration_s = {self.min_duration_s} s')
+            raise ParameterError(f'PlanLimits.max_duration_s = {self.max_duration_s} s is '
+                                 f'below min_duration_s = {self.min_duration_s} s')
 
 
 class GeometricPhasePlanner:
@@ -630,9 +631,6 @@ class GeometricPhasePlanner:
             if limits.max_speed_mps > 0.0 and peak_speed > limits.max_speed_mps:
                 return None
         return plan
-
-    def _reachable_quick(self, phi: float, T: float) -> bool:
-        return abs(phi) <= self.reach(T).phi_max
 
     def _swing_bound(self, y: float, max_swing: float, t_lo: float) -> float | None:
         """Shortest T >= t_lo at which |theta_m| = max_swing reaches y (None: not bounding)."""

@@ -267,3 +267,13 @@ def test_limits_on_the_other_systems(system):
                         else 20.0)
     plans = planner.plan_with_limits(1.0, limits)
     _check_respects(plans, limits, 1.0)
+
+
+def test_plan_limits_validation():
+    from ros_sphere_robot.core.errors import ParameterError
+    with pytest.raises(ParameterError, match='max_swing_rad'):
+        PlanLimits(max_swing_rad=4.0)
+    with pytest.raises(ParameterError, match='min_duration_s'):
+        PlanLimits(max_duration_s=0.1)
+    with pytest.raises(ParameterError, match='max_speed_mps'):
+        PlanLimits(max_speed_mps=-1.0)
