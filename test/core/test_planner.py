@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ros_sphere_robot.core.errors import InvalidInputError, UnreachableError
+from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, UnreachableError
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.planner import (GeometricPhasePlanner, LINEAR_GAIN, PlanLimits,
                                            SWING_PEAK, swing_shape)
@@ -270,7 +270,6 @@ def test_limits_on_the_other_systems(system):
 
 
 def test_plan_limits_validation():
-    from ros_sphere_robot.core.errors import ParameterError
     with pytest.raises(ParameterError, match='max_swing_rad'):
         PlanLimits(max_swing_rad=4.0)
     with pytest.raises(ParameterError, match='min_duration_s'):
