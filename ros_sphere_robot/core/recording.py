@@ -738,9 +738,10 @@ class BagWriter:
                                  offered_qos_profiles=t.offered_qos_profiles,
                                  type_hash=t.type_hash)
                        for cid, t in self._infos.items())
-        start = self._start_ns or 0
+        start = self._start_ns if self._start_ns is not None else 0
         return BagInfo(path=self.path, files=(self.file,), starting_time_ns=start,
-                       duration_ns=max(self._end_ns - start, 0) if self._start_ns else 0,
+                       duration_ns=(max(self._end_ns - start, 0) if self._start_ns is not None
+                                    else 0),
                        message_count=self.message_count, topics=topics, complete=self._closed,
                        ros_distro=self.options.ros_distro, custom_data=dict(self._custom))
 

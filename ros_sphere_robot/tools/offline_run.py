@@ -28,7 +28,8 @@ diagnostics                 status of the offline run                  1 Hz
 The models, gains, limits and perturbations are those of the installed node configs
 (``config/*.yaml``, as the live stack starts with; ``--params-file`` for others).
 
-Times are simulated: stamps and log times start at 0 (the plan starts at ``--start-delay``),
+Times are simulated: stamps and log times start at 0, when the goal is given and the plan is
+published (its motion starts the generator's ``start_delay_s`` later, as live),
 so a run is deterministic (``--seed`` seeds the measurement noise) and its bag is the same
 every time.
 """
@@ -36,7 +37,7 @@ every time.
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 from pathlib import Path
 import sys
@@ -103,14 +104,16 @@ class OfflineResult:
         Shell centre (x, y) at the end [m] (true state).
     goal : tuple of float
         Last vertex of the contact path [m].
-    plan_duration_s, simulated_s, wall_s : float
-        Planned motion, simulated span and wall time of the run [s].
+    plan_start_s, plan_duration_s, simulated_s, wall_s : float
+        Start and duration of the planned motion (the plan's messages are stamped 0 and rest
+        until ``plan_start_s``), simulated span and wall time of the run [s].
 
     """
 
     bag: BagInfo
     final_position: tuple[float, float]
     goal: tuple[float, float]
+    plan_start_s: float
     plan_duration_s: float
     simulated_s: float
     wall_s: float
@@ -273,17 +276,25 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
         goal = np.vstack([start.position[:2], goal])
     vertices = prepare_path(start.position, goal, PathLimits()).vertices
     traj = plan_polyline(start, vertices, robot, limits)
-    plan_ns = int(round(start_delay_s * _NS))
-    samples = traj.sample_many(sample_times(traj.duration, sample_rate_hz))
+    # As the trajectory generator publishes a plan made at t = 0: stamped 0, sampled from 0,
+    # at rest until the motion starts start_delay_s later. The rest is sampled before the
+    # trajectory's start (where it holds rest, feedforward torque 0), not at its start (where
+    # the right limit is the first swing's torque).
+
+    def sampled(rate_hz: float) -> Any:
+        ts = sample_times(start_delay_s + traj.duration, rate_hz)
+        return replace(traj.sample_many(ts - start_delay_s), t=ts)
+
+    samples = sampled(sample_rate_hz)
     msgs = {
         'goal_path': xy_to_path(goal, frame_id, 0),
         'contact_path': xy_to_path(vertices, frame_id, 0),
-        'planned_trajectory': trajectory_to_joint_trajectory(samples, plan_ns, frame_id),
-        'planned_shell_trajectory': trajectory_to_shell_trajectory(samples, plan_ns, radius,
+        'planned_trajectory': trajectory_to_joint_trajectory(samples, 0, frame_id),
+        'planned_shell_trajectory': trajectory_to_shell_trajectory(samples, 0, radius,
                                                                    frame_id),
     }
-    coarse = traj.sample_many(sample_times(traj.duration, 20.0))
-    msgs['planned_path'] = trajectory_to_path(coarse, plan_ns, radius, frame_id)
+    coarse = sampled(20.0)
+    msgs['planned_path'] = trajectory_to_path(coarse, 0, radius, frame_id)
     # The controller follows what the messages carry, as the controller node does.
     reference, _ = messages_to_trajectory(msgs['planned_trajectory'],
                                           msgs['planned_shell_trajectory'])
@@ -295,21 +306,19 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
               for name, (typ, qos) in _TOPICS.items()}
         clock_ch = writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock',
                                     [qos_from_rclpy(CLOCK_QOS)])
-        for name, t_ns in (('goal_path', 0), ('contact_path', 1000),
-                           ('planned_trajectory', plan_ns - 3000),
-                           ('planned_shell_trajectory', plan_ns - 2000),
-                           ('planned_path', plan_ns - 1000)):
+        for name, t_ns in (('goal_path', 0), ('contact_path', 100), ('planned_trajectory', 200),
+                           ('planned_shell_trajectory', 300), ('planned_path', 400)):
             writer.write(ch[name], serialize_message(msgs[name]), t_ns)
         writer.write(ch['markers'], serialize_message(
-            path_marker(coarse.position, plan_ns, frame_id, z=0.0)), plan_ns - 500)
-        t_end = traj.duration + settle_s
+            path_marker(coarse.position, 0, frame_id, z=0.0)), 500)
+        t_end = start_delay_s + traj.duration + settle_s
         n_steps = int(math.floor(t_end * 200.0 + 1e-9)) + 1
         last_tau = np.zeros(2)
         state = None
-        next_diag_ns = plan_ns
+        next_diag_ns = 0
         for k in range(n_steps):
             t, state, measured, tau, _, _ = loop.step()
-            t_ns = plan_ns + int(round(t * _NS))
+            t_ns = int(round(t * _NS))
             stamp = ns_to_stamp(t_ns)
             clock = Clock()
             clock.clock = stamp
@@ -335,8 +344,8 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
         info = writer.close()
     return OfflineResult(bag=info, final_position=(float(state[0]), float(state[1])),
                          goal=(float(vertices[-1][0]), float(vertices[-1][1])),
-                         plan_duration_s=float(traj.duration), simulated_s=float(t_end),
-                         wall_s=time.perf_counter() - wall0)
+                         plan_start_s=start_delay_s, plan_duration_s=float(traj.duration),
+                         simulated_s=float(t_end), wall_s=time.perf_counter() - wall0)
 
 
 def _points(text: Sequence[str]) -> np.ndarray:

@@ -312,3 +312,13 @@ def test_playback_schedule_keeps_original_timing_scaled_by_rate():
     assert dues == sorted(dues), 'events come in time order'
     with pytest.raises(InvalidInputError):
         list(rec.playback_events(msgs, 0, rate=0.0))
+
+
+def test_times_starting_at_zero_are_summarised(tmp_path):
+    with rec.BagWriter(tmp_path / 'z') as w:
+        cid = w.add_topic('/c', 'rosgraph_msgs/msg/Clock')
+        for k in range(3):
+            w.write(cid, b'\x00\x01\x00\x00' + bytes(8), k * 1000)
+    info = w.info()
+    assert (info.starting_time_ns, info.duration_ns, info.message_count) == (0, 2000, 3), (
+        'a simulated clock starts at 0: that is a time, not "no time"')

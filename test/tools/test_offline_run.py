@@ -21,8 +21,11 @@ hashes, QoS), its physics (the robot ends at the goal, tracks the plan, the refe
 bag is the plan), determinism, and that ``bag_report`` and the player's reader accept it.
 """
 
+import os
 from pathlib import Path
 import subprocess
+import sys
+import time
 
 from ament_index_python.packages import get_package_prefix
 from mcap.reader import make_reader
@@ -88,7 +91,8 @@ def test_bag_has_the_live_stacks_topics_types_schemas_and_qos(run):
 def test_run_reaches_the_goal_and_the_bag_holds_the_plan(run):
     assert run.final_error_m < 0.01, f'the closed loop ends within 1 cm: {run.final_error_m}'
     assert run.goal == pytest.approx((0.6, 0.0))
-    assert run.simulated_s == pytest.approx(run.plan_duration_s + 1.0)
+    assert run.simulated_s == pytest.approx(run.plan_start_s + run.plan_duration_s + 1.0)
+    assert run.plan_start_s == pytest.approx(SETTINGS.start_delay_s)
     series = bag_report.load_series(run.bag.path)
     m = bag_report.compute_metrics(series)
     assert m['final_error_m'] == pytest.approx(run.final_error_m, abs=2e-3), (
@@ -130,3 +134,108 @@ def test_cli_help_and_a_bad_goal(tmp_path):
     out = subprocess.run([str(exe), '--help'], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and out.stdout.startswith('usage:')
     assert offline_run.main(['offline_run', 'nan,0', '-o', str(tmp_path / 'bad')]) == 1
+
+
+def test_live_nodes_on_the_same_plan_agree_with_the_offline_run(run, ros_context, tmp_path):
+    """
+    The real plant_sim and fat_controller nodes, fed the offline run's plan, track alike.
+
+    The nodes run in-process in one executor with their installed configs, the plant driving
+    /clock at a quarter of real time (so a loaded machine keeps every 200 Hz tick) and the
+    controller computing on every state (``trigger_on_state``), which is the harness's timing.
+    The plan messages are the offline bag's, restamped to the current simulated time. The
+    recorder records the live run; its odometry, aligned on the plan start, must agree with
+    the offline odometry within 1 cm (RMS and at the end).
+    """
+    from ament_index_python.packages import get_package_share_directory
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from ros_sphere_robot.nodes.common import LATCHED_QOS
+    from ros_sphere_robot.nodes.fat_controller_node import FatControllerNode
+    from ros_sphere_robot.nodes.mcap_recorder_node import McapRecorderNode
+    from ros_sphere_robot.nodes.plant_sim_node import PlantSimNode
+    from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+
+    ns = f'/live{os.getpid()}'
+    share = Path(get_package_share_directory('ros_sphere_robot')) / 'config'
+
+    def cli(node):
+        return ['--ros-args', '--params-file', str(share / f'{node}.yaml')]
+
+    plant = PlantSimNode(context=ros_context, namespace=ns, cli_args=cli('plant_sim'),
+                         parameter_overrides=[Parameter('publish_clock', value=True),
+                                              Parameter('real_time_factor', value=0.25)])
+    ctrl = FatControllerNode(context=ros_context, namespace=ns, cli_args=cli('fat_controller'),
+                             parameter_overrides=[Parameter('use_sim_time', value=True),
+                                                  Parameter('trigger_on_state', value=True)])
+    bag = tmp_path / 'live'
+    recorder = McapRecorderNode([Parameter('bag_name', value=str(bag)),
+                                 Parameter('topics', value='odom, joint_states, effort_cmd, '
+                                                           'planned_*'),
+                                 Parameter('discovery_period_s', value=0.1),
+                                 Parameter('use_sim_time', value=True)],
+                                namespace=ns, context=ros_context)
+    probe = Node('plan_source', namespace=ns, context=ros_context)
+    odom_stamps = []
+    probe.create_subscription(Odometry, 'odom',
+                              lambda m: odom_stamps.append(m.header.stamp.sec * 10**9
+                                                           + m.header.stamp.nanosec), 50)
+    pub_j = probe.create_publisher(JointTrajectory, 'planned_trajectory', LATCHED_QOS)
+    pub_s = probe.create_publisher(MultiDOFJointTrajectory, 'planned_shell_trajectory',
+                                   LATCHED_QOS)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for n in (plant, ctrl, recorder, probe):
+        executor.add_node(n)
+
+    def spin_until(cond, timeout_s):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and not cond():
+            executor.spin_once(timeout_sec=0.01)
+        return cond()
+
+    try:
+        wanted = {f'{ns}/odom', f'{ns}/effort_cmd'}
+        assert spin_until(lambda: wanted <= set(recorder.recorded_topics) and
+                          len(odom_stamps) > 20, 60.0), 'the live nodes did not come up'
+        plans = {m.topic.rsplit('/', 1)[-1]: m for m in rec.iter_messages(run.bag.path)
+                 if 'planned_' in m.topic and 'path' not in m.topic}
+        jt = deserialize_message(plans['planned_trajectory'].data, JointTrajectory)
+        st = deserialize_message(plans['planned_shell_trajectory'].data,
+                                 MultiDOFJointTrajectory)
+        offline_start = jt.header.stamp.sec * 10**9 + jt.header.stamp.nanosec
+        # Stamped now, as the generator stamps a plan when it publishes it (the plan itself
+        # rests for start_delay_s before the motion).
+        live_start = odom_stamps[-1]
+        for msg in (jt, st):
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(live_start, 10**9)
+        pub_j.publish(jt)
+        pub_s.publish(st)
+        end_ns = live_start + int(run.simulated_s * 1e9)
+        assert spin_until(lambda: odom_stamps[-1] >= end_ns, 120.0), 'the run did not finish'
+    finally:
+        recorder.finish()
+        executor.shutdown()
+        for n in (plant, ctrl, recorder, probe):
+            n.destroy_node()
+
+    def track(path, topic, start):
+        out = []
+        for m in rec.iter_messages(path, [topic]):
+            o = deserialize_message(m.data, Odometry)
+            t = o.header.stamp.sec * 10**9 + o.header.stamp.nanosec - start
+            out.append((t * 1e-9, o.pose.pose.position.x, o.pose.pose.position.y))
+        return np.array(out)
+
+    off = track(run.bag.path, '/robot3/odom', offline_start)
+    live = track(bag, f'{ns}/odom', live_start)
+    window = (off[:, 0] >= 0.0) & (off[:, 0] <= run.simulated_s)
+    t = off[window, 0]
+    diff = np.hypot(np.interp(t, live[:, 0], live[:, 1]) - off[window, 1],
+                    np.interp(t, live[:, 0], live[:, 2]) - off[window, 2])
+    rms, final = float(np.sqrt(np.mean(diff ** 2))), float(diff[-1])
+    print(f'live vs offline over {len(t)} samples: RMS {rms:.3g} m, final {final:.3g} m, '
+          f'max {diff.max():.3g} m', file=sys.stderr)
+    assert rms < 0.01 and final < 0.01, (
+        f'live and offline runs of the same plan must agree within 1 cm: RMS {rms:.4f} m, '
+        f'final {final:.4f} m')
