@@ -79,7 +79,7 @@ def bench_writer(n):
               f'(chunk close and flush amortised), {size / n:6.1f} B/message on disk')
 
 
-def _publisher(duration, ns):
+def _publisher(duration, ns, depth):
     """Publish the stack's topics at full rate (own process); print START and DONE <json>."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -88,7 +88,7 @@ def _publisher(duration, ns):
     rclpy.init()
     node = rclpy.create_node('bench_stack', namespace=ns)
     msgs = _messages()
-    stream = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
+    stream = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     pubs = {k: node.create_publisher(type(m), k, stream) for k, m in msgs.items()}
@@ -134,7 +134,7 @@ def _cpu_s(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def bench_live(duration, keep):
+def bench_live(duration, keep, depth):
     """Record the publisher process with the installed recorder; print drops, cost, size."""
     from ament_index_python.packages import get_package_prefix
     from ros_sphere_robot.core import recording as rec
@@ -148,7 +148,8 @@ def bench_live(duration, keep):
     bag = tmp / 'bench'
     rec_proc = subprocess.Popen([str(exe), '-o', str(bag), '--ros-args', '-r', f'__ns:={ns}'],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    pub = subprocess.Popen([sys.executable, __file__, '--publisher', str(duration), ns],
+    pub = subprocess.Popen([sys.executable, __file__, '--publisher', str(duration), ns,
+                            str(depth)],
                            stdout=subprocess.PIPE, text=True)
     try:
         line = pub.stdout.readline()
@@ -167,8 +168,8 @@ def bench_live(duration, keep):
                 p.kill()
                 p.wait()
     info = rec.read_bag_info(bag)
-    print(f'Live run: {duration:.0f} s at the full stack rates (recorder: default '
-          f'settings, chunk 256 KiB, flush 0.5 s, zstd)')
+    print(f'Live run: {duration:.0f} s at the full stack rates (publisher depth {depth}; '
+          f'recorder: default settings, chunk 256 KiB, flush 0.5 s, zstd)')
     got = {}
     for t in info.topics:
         rel = t.name if t.name == '/clock' else t.name.rsplit('/', 1)[-1]
@@ -202,13 +203,15 @@ def main(argv=None):
     parser.add_argument('--writes', type=int, default=200_000,
                         help='messages of the writer micro-benchmark (default 200000)')
     parser.add_argument('--keep', help='keep the live bag in this directory')
-    parser.add_argument('--publisher', nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument('--depth', type=int, default=20,
+                        help='publisher history depth (default 20, as STATE_QOS)')
+    parser.add_argument('--publisher', nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.publisher:
-        _publisher(float(args.publisher[0]), args.publisher[1])
+        _publisher(float(args.publisher[0]), args.publisher[1], int(args.publisher[2]))
         return 0
     bench_writer(args.writes)
-    bench_live(args.duration, args.keep)
+    bench_live(args.duration, args.keep, args.depth)
     return 0
 
 

@@ -79,7 +79,7 @@ class RecorderParams:
     discovery_period_s: float = param(0.5, unit='s', low=0.05, high=60.0, read_only=True,
                                       description='How often the graph is searched for new '
                                                   'topics')
-    queue_depth: int = param(100, unit='-', low=1, high=100000, read_only=True,
+    queue_depth: int = param(1000, unit='-', low=1, high=100000, read_only=True,
                              description='Subscription history depth (keep_last)')
 
     def __post_init__(self) -> None:
