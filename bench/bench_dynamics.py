@@ -29,8 +29,10 @@ def _rhs_loop(p, g, pert, x, tau, n, H, h, acc, xdot):  # pragma: no cover
 
 
 def _per_call(fun, number):
-    best = min(timeit.repeat(fun, number=number, repeat=5))
-    return best / number * 1e6
+    """Return 'wall / cpu us' per call, each the best of 5 repeats."""
+    wall = min(timeit.repeat(fun, number=number, repeat=5)) / number * 1e6
+    cpu = min(timeit.repeat(fun, number=number, repeat=5, timer=time.process_time))
+    return f'{wall:7.3f} / {cpu / number * 1e6:7.3f}'
 
 
 def main(argv=None):
@@ -41,7 +43,8 @@ def main(argv=None):
                         help='plant step rate [Hz] (default 1000)')
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, 'getloadavg') else float('nan')
-    print(f'{os.cpu_count()} CPUs, load average {load:.1f} (figures are wall-clock, best of 5)')
+    print(f'{os.cpu_count()} CPUs, load average {load:.1f}; per-call figures: wall / CPU time, '
+          'best of 5')
 
     t0 = time.perf_counter()
     params = SphereParams()
@@ -56,7 +59,7 @@ def main(argv=None):
     plant.step(0.0, 1e-3, tau)
     simulate(params, x, tau, 0.01, 1e-3)
     first = time.perf_counter() - t0
-    print(f'first call (numba cache load or compile) : {first * 1e3:8.1f} ms')
+    print(f'first call (numba cache load or compile) : {first * 1e3:7.1f} ms')
 
     H = np.empty((5, 5))
     h = np.empty(5)
@@ -66,17 +69,19 @@ def main(argv=None):
     xx = x.copy()
     _rhs_loop(model.p, model.g, model.pert, xx, tau, 10, H, h, acc, xdot)
     t1 = time.perf_counter()
+    c1 = time.process_time()
     _rhs_loop(model.p, model.g, model.pert, xx, tau, n, H, h, acc, xdot)
-    in_kernel = (time.perf_counter() - t1) / n * 1e6
-    print(f'RHS, compiled (inside numba)            : {in_kernel:8.3f} us')
+    wall = (time.perf_counter() - t1) / n * 1e6
+    cpu = (time.process_time() - c1) / n * 1e6
+    print(f'RHS, compiled (inside numba)             : {wall:7.3f} / {cpu:7.3f} us')
     print(f'RHS, CompiledDynamics.derivative         : '
-          f'{_per_call(lambda: model.derivative(x, tau), 20000):8.3f} us')
+          f'{_per_call(lambda: model.derivative(x, tau), 20000)} us')
     print(f'H, h, CompiledDynamics.blocks_into       : '
-          f'{_per_call(lambda: model.blocks_into(x, H, h), 20000):8.3f} us')
+          f'{_per_call(lambda: model.blocks_into(x, H, h), 20000)} us')
     print(f'H, h, dynamics_blocks (checked API)      : '
-          f'{_per_call(lambda: dyn.dynamics_blocks(params, x), 20000):8.3f} us')
+          f'{_per_call(lambda: dyn.dynamics_blocks(params, x), 20000)} us')
     print(f'RHS, state_derivative (checked API)      : '
-          f'{_per_call(lambda: dyn.state_derivative(x, tau, params), 20000):8.3f} us')
+          f'{_per_call(lambda: dyn.state_derivative(x, tau, params), 20000)} us')
     out = np.empty(13)
     limits = np.array([1e3, 1e3, 1e-4])
     work = np.empty(dyn.WORK_SIZE)
@@ -84,15 +89,17 @@ def main(argv=None):
     def kernel_step():
         dyn._rk4_kernel(model.p, model.g, model.pert, x, tau, 0.0, 1e-3, 1, limits, work, out)
 
-    print(f'RK4 step, kernel call (4 RHS)            : {_per_call(kernel_step, 20000):8.3f} us')
-    best = np.inf
+    print(f'RK4 step, kernel call (4 RHS)            : {_per_call(kernel_step, 20000)} us')
+    wall = cpu = np.inf
     for _ in range(5):
         plant.reset(x)
         t1 = time.perf_counter()
+        c1 = time.process_time()
         for k in range(2000):
             plant.step(k * 1e-3, 1e-3, tau)
-        best = min(best, (time.perf_counter() - t1) / 2000 * 1e6)
-    print(f'RK4 step, SpherePlant.step (checked)     : {best:8.3f} us')
+        wall = min(wall, (time.perf_counter() - t1) / 2000 * 1e6)
+        cpu = min(cpu, (time.process_time() - c1) / 2000 * 1e6)
+    print(f'RK4 step, SpherePlant.step (checked)     : {wall:7.3f} / {cpu:7.3f} us')
 
     dt = 1.0 / args.rate
     steps = int(round(args.duration / dt))

@@ -389,6 +389,51 @@ def _rk4_kernel(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np
     return _rk4_inplace(p, g, pert, out, tau, t0, hstep, n, limits, work)
 
 
+# Layout of the single buffer of a plant (one array argument instead of six: the numba call
+# overhead of a step is dominated by unboxing the arguments).
+PLANT_P = slice(0, 6)
+PLANT_G = slice(6, 9)
+PLANT_PERT = slice(9, 9 + N_PERTURBATION)
+PLANT_LIMITS = slice(19, 22)
+PLANT_X = slice(22, 22 + STATE_SIZE)
+PLANT_BACKUP = slice(22 + STATE_SIZE, 22 + 2 * STATE_SIZE)
+PLANT_WORK = slice(22 + 2 * STATE_SIZE, 22 + 2 * STATE_SIZE + WORK_SIZE)
+PLANT_SIZE = 22 + 2 * STATE_SIZE + WORK_SIZE
+
+
+def plant_buffer(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
+                 limits: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Pack params, gravity, perturbations, blow-up limits and state for :func:`_plant_step`."""
+    buf = np.zeros(PLANT_SIZE)
+    buf[PLANT_P] = p
+    buf[PLANT_G] = g
+    buf[PLANT_PERT] = pert
+    buf[PLANT_LIMITS] = limits
+    buf[PLANT_X] = x
+    return buf
+
+
+@njit(cache=True)
+def _plant_step(buf: NDArray[np.float64], tau: NDArray[np.float64], t0: float, hstep: float,
+                n: int) -> int:  # pragma: no cover
+    """
+    Advance the state held in ``buf`` (layout ``PLANT_*``) by ``n`` RK4 steps of ``hstep``.
+
+    On failure the state is restored to its value before the call and the non-zero status of
+    :func:`_check_state` is returned.
+    """
+    x = buf[22:22 + STATE_SIZE]
+    backup = buf[22 + STATE_SIZE:22 + 2 * STATE_SIZE]
+    for i in range(STATE_SIZE):
+        backup[i] = x[i]
+    status = _rk4_inplace(buf[0:6], buf[6:9], buf[9:19], x, tau, t0, hstep, n, buf[19:22],
+                          buf[22 + 2 * STATE_SIZE:])
+    if status != 0:
+        for i in range(STATE_SIZE):
+            x[i] = backup[i]
+    return status
+
+
 @njit(cache=True)
 def _rk4_samples(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
                  tau: NDArray[np.float64], times: NDArray[np.float64], substeps: int,

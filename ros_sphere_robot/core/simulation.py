@@ -23,8 +23,9 @@ from typing import Callable, Optional, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ros_sphere_robot.core.dynamics import (_check_state, _rhs_kernel, _rk4_kernel,
-                                            _rk4_samples, CompiledDynamics, WORK_SIZE)
+from ros_sphere_robot.core.dynamics import (_check_state, _plant_step, _rhs_kernel,
+                                            _rk4_kernel, _rk4_samples, CompiledDynamics,
+                                            plant_buffer, PLANT_X, WORK_SIZE)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.model import QUAT, SphereParams, SphereState, STATE_SIZE
 from ros_sphere_robot.core.perturbations import Perturbations
@@ -118,9 +119,9 @@ class SpherePlant:
         self._limits = np.array([omega_max, q_dot_max, COS_Q2_MIN])
         self._seed = seed
         self._rng = np.random.default_rng(seed)
-        self._x = SphereState.at_rest().to_array()
-        self._out = np.empty(STATE_SIZE)
-        self._work = np.empty(WORK_SIZE)
+        m = self._model
+        self._buf = plant_buffer(m.p, m.g, m.pert, self._limits, SphereState.at_rest().to_array())
+        self._x = self._buf[PLANT_X]  # a view: the kernel advances the state in place
         self._time = 0.0
 
     @property
@@ -161,7 +162,7 @@ class SpherePlant:
         status = _check_state(x, self._limits[0], self._limits[1], self._limits[2])
         if status != 0:
             raise InvalidInputError('reset: ' + _status_message(status, t, self._limits))
-        self._x = x
+        self._x[:] = x
         self._time = float(t)
         self._rng = np.random.default_rng(self._seed if seed is None else seed)
         return self._x.copy()
@@ -201,15 +202,12 @@ class SpherePlant:
         t = float(t)
         if self.method == 'rk4':
             n = max(1, math.ceil(dt / self.dt - 1e-9))
-            m = self._model
-            status = _rk4_kernel(m.p, m.g, m.pert, self._x, tau_arr, t, dt / n, n,
-                                 self._limits, self._work, self._out)
+            status = _plant_step(self._buf, tau_arr, t, dt / n, n)
             if status != 0:
                 raise SimulationError(_status_message(status, t, self._limits))
-            self._x, self._out = self._out, self._x
         else:
-            self._x = _adaptive_interval(self._model, self._x, tau_arr, t, dt, self.method,
-                                         self.rtol, self.atol, self._limits)
+            self._x[:] = _adaptive_interval(self._model, self._x.copy(), tau_arr, t, dt,
+                                            self.method, self.rtol, self.atol, self._limits)
         self._time = t + dt
         return self._x.copy()
 
