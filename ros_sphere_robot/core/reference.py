@@ -66,6 +66,7 @@ FloatArray = NDArray[np.float64]
 _Z = np.array([0.0, 0.0, 1.0])
 _TWO_PI = 2.0 * math.pi
 _POSE_ATTEMPTS = 4  # multistart rounds (new seeds) of plan_to_pose before giving up
+_REST_EPS = 1e-9  # rad/s: a sample with |omega| and |q_dot| below this is at rest
 _TIME_EPS = 1e-9  # s: times this close to a swing start or end are taken to be on it
 
 
@@ -500,7 +501,7 @@ class Trajectory:
         ends = np.array([sw.t1 for sw in self._swings])
         return np.unique(np.concatenate([self._starts, ends]))
 
-    def sample_rate(self, rate_hz: float, split_jumps: bool = True) -> ReferenceArrays:
+    def sample_rate(self, rate_hz: float, split_jumps: bool = False) -> ReferenceArrays:
         """
         Return samples at ``rate_hz`` from 0 to ``duration`` (both ends included).
 
@@ -511,13 +512,15 @@ class Trajectory:
         split_jumps : bool
             At every swing start and end (where the accelerations and torques jump) emit two
             samples with the same time, the left limit first, then the right limit, so that
-            :class:`SampledTrajectory` interpolates each side correctly. Jump times are on the
-            grid when ``ReferenceOptions.time_quantum_s`` is a multiple of ``1 / rate_hz``.
+            :class:`SampledTrajectory` reproduces the jumps exactly. Default False: a uniform,
+            strictly increasing grid (valid ``time_from_start`` of trajectory messages), with
+            the right limit at a jump. Jump times are on the grid when
+            ``ReferenceOptions.time_quantum_s`` is a multiple of ``1 / rate_hz``.
 
         Returns
         -------
         ReferenceArrays
-            Non-decreasing times (strictly increasing without ``split_jumps``).
+            Strictly increasing times (non-decreasing with ``split_jumps``).
 
         """
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
@@ -976,9 +979,13 @@ class SampledTrajectory:
       ``omega_{i+1} - r(h) x omega_{i+1} / 2`` (first-order inverse left Jacobian);
     * ``tau_ff``, ``residual``: linear; ``segment``: that of sample ``i``.
 
-    At a time given twice (the left then the right limit of a jump of the accelerations and
-    torques, as :meth:`Trajectory.sample_rate` emits them) the interval before uses the left
-    sample and the interval after the right one, so jumps are reproduced exactly.
+    Jumps of the accelerations and torques (at every swing start and end, where the robot is
+    at rest): a sample at rest is taken to carry the right limit (what
+    :meth:`Trajectory.sample_many` returns); the interval that ends there uses end values
+    implied by lower-order interpolants instead (see ``_end_values``). At a time given twice
+    (the left then the right limit, ``Trajectory.sample_rate(rate, split_jumps=True)``) the
+    interval before uses the left sample and the interval after the right one, so the jumps
+    are reproduced exactly.
 
     Parameters
     ----------
@@ -1039,6 +1046,51 @@ class SampledTrajectory:
             self._delta = _quat_log(rel)
         else:
             self._delta = np.zeros((0, 3))
+        self._end_values(t)
+
+    def _end_values(self, t: FloatArray) -> None:
+        """
+        Accelerations and torques at the end of every interval, as seen from inside it.
+
+        A sample at rest (zero omega and q_dot) is where a swing starts or ends; it carries the
+        right limit of the jumping accelerations and torques (``Trajectory.sample_many``'s
+        default), which is wrong for the interval that ends there. Unless the left limit is
+        given explicitly (a duplicated time), the end values of such an interval are replaced
+        by those implied by the lower-order interpolants that do not need them: the quartic
+        Hermite for ``q`` (from q, q_dot at both ends and q_ddot at the start), the quadratic
+        for ``omega``, and a linear extrapolation of the torque from the previous interval.
+        """
+        A = self.arrays
+        n = t.size
+        self._omega_dot_end = np.asarray(A.omega_dot[1:], dtype=float).copy()
+        self._q_ddot_end = np.asarray(A.q_ddot[1:], dtype=float).copy()
+        self._tau_end = np.asarray(A.tau_ff[1:], dtype=float).copy()
+        self._res_end = np.asarray(A.residual[1:], dtype=float).copy()
+        if n < 2:
+            return
+        rest = ((np.abs(A.omega).max(axis=1) <= _REST_EPS)
+                & (np.abs(A.q_dot).max(axis=1) <= _REST_EPS))
+        dup_next = np.zeros(n, dtype=bool)
+        dup_next[:-1] = t[1:] == t[:-1]
+        suspect = np.flatnonzero(rest[1:] & ~dup_next[1:] & ~rest[:-1])
+        for i in suspect:
+            j = i + 1
+            h = float(t[j] - t[i])
+            if h <= 0.0:
+                continue
+            # quartic Hermite of q: its second derivative at the end
+            D = A.q[j] - A.q[i] - A.q_dot[i] * h - 0.5 * A.q_ddot[i] * h * h
+            E = (A.q_dot[j] - A.q_dot[i]) * h - A.q_ddot[i] * h * h
+            self._q_ddot_end[i] = A.q_ddot[i] + (6.0 * E - 12.0 * D) / (h * h)
+            # quadratic of omega: its derivative at the end
+            self._omega_dot_end[i] = 2.0 * (A.omega[j] - A.omega[i]) / h - A.omega_dot[i]
+            if i >= 1 and t[i] > t[i - 1]:
+                k = h / float(t[i] - t[i - 1])
+                self._tau_end[i] = A.tau_ff[i] + k * (A.tau_ff[i] - A.tau_ff[i - 1])
+                self._res_end[i] = A.residual[i] + k * (A.residual[i] - A.residual[i - 1])
+            else:
+                self._tau_end[i] = A.tau_ff[i]
+                self._res_end[i] = A.residual[i]
 
     def _velocity(self, omega: FloatArray) -> FloatArray:
         return self.radius * np.column_stack([omega[:, 1], -omega[:, 0]])
@@ -1055,8 +1107,9 @@ class SampledTrajectory:
         Returns
         -------
         ReferenceArrays
-            Interpolated values; before the first / after the last sample, that sample with
-            zero velocities and accelerations.
+            Interpolated values; before the first sample, its pose with zero velocities,
+            accelerations and torques (rest, pendulum hanging); after the last, the last
+            sample with zero velocities and accelerations.
 
         """
         tt = np.atleast_1d(np.asarray(ts, dtype=float)).reshape(-1)
@@ -1078,12 +1131,17 @@ class SampledTrajectory:
         j = np.minimum(i + 1, n - 1)
         hh = h[:, None]
         ss = s[:, None]
+        if n > 1:
+            wd1, qdd1 = self._omega_dot_end[i], self._q_ddot_end[i]
+            tau1, res1 = self._tau_end[i], self._res_end[i]
+        else:
+            wd1, qdd1, tau1, res1 = A.omega_dot[j], A.q_ddot[j], A.tau_ff[j], A.residual[j]
         v0, v1 = self._velocity(A.omega[i]), self._velocity(A.omega[j])
-        a0, a1 = self._velocity(A.omega_dot[i]), self._velocity(A.omega_dot[j])
+        a0, a1 = self._velocity(A.omega_dot[i]), self._velocity(wd1)
         pos, _ = _quintic(A.position[i], v0, a0, A.position[j], v1, a1, ss, hh)
         q, q_dot, q_ddot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j],
-                                    A.q_ddot[j], ss, hh, second=True)
-        omega, omega_dot = _cubic(A.omega[i], A.omega_dot[i], A.omega[j], A.omega_dot[j], ss, hh)
+                                    qdd1, ss, hh, second=True)
+        omega, omega_dot = _cubic(A.omega[i], A.omega_dot[i], A.omega[j], wd1, ss, hh)
         if n > 1:
             delta = self._delta[i]
             w1 = A.omega[j] - 0.5 * np.cross(delta, A.omega[j])
@@ -1092,12 +1150,17 @@ class SampledTrajectory:
         else:
             quat = self._quat[i].copy()
 
-        def lin(x: FloatArray) -> FloatArray:
-            return x[i] + ss * (x[j] - x[i])
-
-        tau = lin(A.tau_ff)
-        res = lin(A.residual)
+        tau = A.tau_ff[i] + ss * (tau1 - A.tau_ff[i])
+        res = A.residual[i] + ss * (res1 - A.residual[i])
         seg = np.asarray(A.segment, dtype=np.int64)[i].copy()
+        # at the last time: the last sample itself (the right limit there)
+        last = tt == t[-1]
+        if np.any(last) and n > 1:
+            for name, arr in (('position', pos), ('q', q), ('omega', omega),
+                              ('omega_dot', omega_dot), ('q_dot', q_dot), ('q_ddot', q_ddot),
+                              ('tau_ff', tau), ('residual', res)):
+                arr[last] = getattr(A, name)[n - 1]
+            quat[last] = self._quat[n - 1]
         # hold rest outside the samples
         out_lo = tt < t[0]
         out_hi = tt > t[-1]
@@ -1110,8 +1173,10 @@ class SampledTrajectory:
                 omega_dot[mask] = 0.0
                 q_dot[mask] = 0.0
                 q_ddot[mask] = 0.0
-                tau[mask] = A.tau_ff[k]
-                res[mask] = A.residual[k]
+                # before the start: the first sample carries the right limit of the first
+                # swing's torque; at rest the hanging pendulum needs none
+                tau[mask] = A.tau_ff[k] if k else 0.0
+                res[mask] = A.residual[k] if k else 0.0
                 seg[mask] = int(A.segment[k])
         quat /= np.linalg.norm(quat, axis=1, keepdims=True)
         return ReferenceArrays(t=tt.copy(), position=pos, quaternion=quat, omega=omega,
@@ -1132,7 +1197,7 @@ class SampledTrajectory:
         A = self.arrays
         times = A.t
         n = times.size
-        if n == 1 or t < times[0] or t > times[-1]:
+        if n == 1 or t < times[0] or t >= times[-1]:
             return self.sample_many(np.array([t])).at(0)
         i = min(max(int(np.searchsorted(times, t, side='right')) - 1, 0), n - 2)
         j = i + 1
@@ -1143,12 +1208,12 @@ class SampledTrajectory:
             s = min(max((t - float(times[i])) / h, 0.0), 1.0)
         R = self.radius
         w0, w1 = A.omega[i], A.omega[j]
-        wd0, wd1 = A.omega_dot[i], A.omega_dot[j]
+        wd0, wd1 = A.omega_dot[i], self._omega_dot_end[i]
         pos, _ = _quintic(A.position[i], R * np.array([w0[1], -w0[0]]),
                           R * np.array([wd0[1], -wd0[0]]), A.position[j],
                           R * np.array([w1[1], -w1[0]]), R * np.array([wd1[1], -wd1[0]]), s, h)
         q, q_dot, q_ddot = _quintic(A.q[i], A.q_dot[i], A.q_ddot[i], A.q[j], A.q_dot[j],
-                                    A.q_ddot[j], s, h, second=True)
+                                    self._q_ddot_end[i], s, h, second=True)
         omega, omega_dot = _cubic(w0, wd0, w1, wd1, s, h)
         delta = self._delta[i]
         d = delta
@@ -1160,14 +1225,15 @@ class SampledTrajectory:
         return ReferenceSample(
             t=t, position=pos, quaternion=quat, omega=omega, omega_dot=omega_dot, q=q,
             q_dot=q_dot, q_ddot=q_ddot,
-            tau_ff=A.tau_ff[i] + s * (A.tau_ff[j] - A.tau_ff[i]),
-            residual=A.residual[i] + s * (A.residual[j] - A.residual[i]),
+            tau_ff=A.tau_ff[i] + s * (self._tau_end[i] - A.tau_ff[i]),
+            residual=A.residual[i] + s * (self._res_end[i] - A.residual[i]),
             segment=int(A.segment[i]))
 
     @classmethod
-    def from_trajectory(cls, trajectory: Trajectory, rate_hz: float) -> SampledTrajectory:
+    def from_trajectory(cls, trajectory: Trajectory, rate_hz: float,
+                        split_jumps: bool = False) -> SampledTrajectory:
         """Sample ``trajectory`` at ``rate_hz`` and rebuild it (what a message round trip does)."""
-        return cls(trajectory.sample_rate(rate_hz), trajectory.params.shell_radius,
+        return cls(trajectory.sample_rate(rate_hz, split_jumps), trajectory.params.shell_radius,
                    trajectory.segment_boundaries)
 
 

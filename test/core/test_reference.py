@@ -172,17 +172,26 @@ def test_open_loop_orientation_goal(seed, planner):
     assert orientation_error(xs[-1, 2:6], goal_q) <= 1e-4
 
 
-def test_sampled_trajectory_interpolates_the_analytic_reference(polyline_traj):
+@pytest.mark.parametrize('split', [False, True])
+def test_sampled_trajectory_interpolates_the_analytic_reference(polyline_traj, split):
+    """
+    200 Hz samples rebuild the reference (swing ends on the grid: time quantum 5 ms).
+
+    Uniform grid: the interval before each jump uses lower-order end values; split jumps
+    (left and right limits at the same time) reproduce the jumps exactly.
+    """
     traj = polyline_traj
-    sampled = SampledTrajectory.from_trajectory(traj, 200.0)
+    sampled = SampledTrajectory.from_trajectory(traj, 200.0, split_jumps=split)
     tt = np.linspace(-0.5, traj.duration + 0.5, 4001)
     a, b = traj.sample_many(tt), sampled.sample_many(tt)
     assert np.abs(a.position - b.position).max() < 1e-9
     quat_err = max(orientation_error(x, y) for x, y in zip(a.quaternion, b.quaternion))
     assert quat_err < 1e-6
     assert np.abs(a.omega - b.omega).max() < 1e-4
+    assert np.abs(a.omega_dot - b.omega_dot).max() < 0.05
     assert np.abs(a.q - b.q).max() < 1e-6
     assert np.abs(a.q_dot - b.q_dot).max() < 1e-3
+    assert np.abs(a.q_ddot - b.q_ddot).max() < 0.01
     assert np.abs(a.tau_ff - b.tau_ff).max() < 0.02 * np.abs(a.tau_ff).max(), \
         'torques are interpolated linearly (jumps reproduced exactly)'
     np.testing.assert_array_equal(a.segment[(tt > 0.01) & (tt < traj.duration - 0.01)],
