@@ -30,7 +30,10 @@ Published (all latched: reliable + transient_local, depth 1, stamp = the plan's 
     LINE_STRIP. ``diagnostics``: status at ``diagnostics_rate_hz``.
 ROS parameters
     :class:`GeneratorParams` (no prefix), :class:`~ros_sphere_robot.core.planner.PlanLimits`
-    (``limits.``), :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
+    (``limits.``), :class:`~ros_sphere_robot.core.reference.ReferenceOptions`
+    (``reference.``: gimbal margin, dwell at the vertices, tacking around segments that would
+    pass the gimbal singularity), :class:`~ros_sphere_robot.core.model.SphereParams`
+    (``robot.``).
 
 Replanning policy (docs/operation.md): a contact path received while the robot is idle is
 planned at once from the robot's measured pose at rest and starts ``start_delay_s`` later. A
@@ -65,8 +68,8 @@ from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceSample,
-                                             Trajectory)
+from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
+                                             ReferenceSample, Trajectory)
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, NodeDiagnostics,
                                            OK, run_node, StalenessWatchdog, STATE_QOS, Status,
                                            WARN)
@@ -236,6 +239,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._init_reported_parameters()
         self._cfg = DataclassParameters(self, GeneratorParams)
         self._limits = DataclassParameters(self, PlanLimits, prefix='limits.')
+        self._options = DataclassParameters(self, ReferenceOptions, prefix='reference.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
         cfg = self._cfg.value
@@ -344,7 +348,8 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 self._status = Status(OK, 'already at the goal of the contact path', {})
                 return
             wall0 = time.perf_counter()
-            traj = plan_polyline(start, vertices, self._robot.value, self._limits.value)
+            traj = plan_polyline(start, vertices, self._robot.value, self._limits.value,
+                                 self._options.value)
             self._last_plan_ms = (time.perf_counter() - wall0) * 1e3
             from_ns = self._now_ns()
             if not moving:

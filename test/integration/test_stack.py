@@ -28,15 +28,10 @@ import os
 import signal
 import subprocess
 
-import numpy as np
 import pytest
 
 from ros_sphere_robot.adapters.diagnostics import ERROR, values_from_status, WARN
-from ros_sphere_robot.core.errors import UnreachableError
-from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import orientation_error
-from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import plan_polyline
 from ros_sphere_robot.tools.run_stack import executable_path, Monitor, Stack
 import yaml
 
@@ -137,18 +132,19 @@ def test_rates_reported_by_the_nodes_match_what_arrives_over_dds(rig):
         'every control update publishes effort_cmd and DDS delivers it'
 
 
-def _unreachable_heading(monitor):
-    """Return a 0.6 m segment from the current pose that drives the gimbal singular."""
-    x, y = monitor.position()
-    state = SphereState.at_rest(x, y, monitor.odom[-1][3])
-    for deg in range(0, 360, 15):
-        a = math.radians(deg)
-        end = (x + 0.6 * math.cos(a), y + 0.6 * math.sin(a))
-        try:
-            plan_polyline(state, np.array([end]), SphereParams(), PlanLimits(max_swing_rad=0.6))
-        except UnreachableError:
-            return (x, y), end
-    pytest.fail('no unreachable heading found from this pose')
+def _set_parameters(monitor, node, **values):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    client = monitor.node.create_client(SetParameters, f'/{NS}/{node}/set_parameters')
+    try:
+        assert monitor.spin_until(client.service_is_ready, 10.0)
+        future = client.call_async(SetParameters.Request(parameters=[
+            Parameter(k.replace('__', '.'), value=v).to_parameter_msg()
+            for k, v in values.items()]))
+        assert monitor.spin_until(future.done, 10.0)
+        return future.result().results
+    finally:
+        monitor.node.destroy_client(client)
 
 
 def test_bad_inputs_are_refused_and_the_robot_stays(rig):
@@ -174,14 +170,21 @@ def test_bad_inputs_are_refused_and_the_robot_stays(rig):
             and _level(st) == ERROR, 10.0), f'no ERROR diagnostic for {words!r}'
         status = _status(monitor, 'path_input', n0)
         assert words in status.message, status.message
-    # An unreachable goal: refused by the trajectory generator, from the robot's real pose.
-    start, end = _unreachable_heading(monitor)
+    # An unreachable goal: with one swing of at most 0.5 s (about 0.1 m), 0.6 m cannot be
+    # planned; the trajectory generator refuses it.
+    results = _set_parameters(monitor, 'trajectory_generator', limits__max_duration_s=0.5,
+                              limits__max_swings=1)
+    assert all(r.successful for r in results), [r.reason for r in results]
     n0 = len(monitor.diag_log)
-    monitor.send_path([start, end])
-    assert monitor.spin_until(
-        lambda: (st := _status(monitor, 'trajectory_generator', n0)) is not None
-        and _level(st) == ERROR, 20.0), 'no ERROR diagnostic for an unreachable goal'
-    assert 'gimbal' in _status(monitor, 'trajectory_generator', n0).message
+    monitor.send_path([(x0, y0), (x0 + 0.6, y0)])
+    try:
+        assert monitor.spin_until(
+            lambda: (st := _status(monitor, 'trajectory_generator', n0)) is not None
+            and _level(st) == ERROR, 20.0), 'no ERROR diagnostic for an unreachable goal'
+        assert 'cannot be planned' in _status(monitor, 'trajectory_generator', n0).message
+    finally:
+        _set_parameters(monitor, 'trajectory_generator', limits__max_duration_s=0.0,
+                        limits__max_swings=32)
     assert len(monitor.contact_paths) == n_contact + 1, \
         'only the well-formed (unreachable) path became a contact path'
     assert len(monitor.plans) == n_plans, 'no bad input may replace the last good plan'
@@ -193,16 +196,8 @@ def test_bad_inputs_are_refused_and_the_robot_stays(rig):
 
 def test_out_of_range_parameter_at_runtime_is_refused_with_a_diagnostic(rig):
     stack, monitor = rig
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-    client = monitor.node.create_client(SetParameters, f'/{NS}/trajectory_generator/'
-                                        'set_parameters')
-    assert monitor.spin_until(client.service_is_ready, 10.0)
     n0 = len(monitor.diag_log)
-    future = client.call_async(SetParameters.Request(parameters=[
-        Parameter('limits.max_swing_rad', value=25.0).to_parameter_msg()]))
-    assert monitor.spin_until(future.done, 10.0)
-    result = future.result().results[0]
+    result = _set_parameters(monitor, 'trajectory_generator', limits__max_swing_rad=25.0)[0]
     assert not result.successful, 'a swing beyond pi must be refused'
     assert monitor.spin_until(
         lambda: (st := _status(monitor, 'trajectory_generator', n0)) is not None

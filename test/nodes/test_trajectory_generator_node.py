@@ -170,18 +170,22 @@ def test_new_path_while_moving_keeps_the_current_segment(ros_context):
         r.close()
 
 
-def test_unreachable_path_is_refused_and_the_last_plan_kept(rig):
-    rig.send([[0.0, 0.0], [0.2, 0.0]])
-    good = rig.joints[-1]
-    node = rig.node
-    assert rig.spin_until(lambda: node._schedule.end_ns < node._now_ns(), 10.0)
-    # The peer's robot never moved: the next plan starts from rest at the identity pose.
-    # From the identity pose, rolling 0.6 m along +y drives the gimbal into its singularity.
-    status = rig.send([[0.0, 0.0], [0.0, 0.6]], expect_plan=False)
-    assert _level(status) == ERROR and 'gimbal' in status.message, status.message
-    assert rig.joints[-1] is good
-    values = {kv.key: kv.value for kv in status.values}
-    assert values['rejected'] == '1' and 'gimbal' in values['last_error']
+def test_unreachable_path_is_refused_and_the_last_plan_kept(ros_context):
+    # One swing of at most 0.5 s reaches about 0.1 m: a 0.6 m segment cannot be planned.
+    r = Rig(ros_context, overrides=[Parameter('limits.max_duration_s', value=0.5),
+                                    Parameter('limits.max_swings', value=1)])
+    try:
+        assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
+        r.send([[0.0, 0.0], [0.05, 0.0]])
+        good = r.joints[-1]
+        status = r.send([[0.0, 0.0], [0.6, 0.0]], expect_plan=False)
+        assert _level(status) == ERROR and 'cannot be planned' in status.message, \
+            status.message
+        assert r.joints[-1] is good, 'the last good plan stays published'
+        values = {kv.key: kv.value for kv in status.values}
+        assert values['rejected'] == '1' and 'cannot be planned' in values['last_error']
+    finally:
+        r.close()
 
 
 @pytest.mark.parametrize('points, frame, words', [
