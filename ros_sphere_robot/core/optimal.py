@@ -16,10 +16,11 @@ Two methods
   ``degree`` terms, so the four base boundary conditions hold identically. The fibre
   conditions are two quadratures, ``int_0^T F dt = 0`` and ``int_0^T (T - t) F dt = phi_des``
   (the fibre is base-free: no ODE solve), on fixed Gauss-Legendre nodes; the cost is an exact
-  quadratic form. Solved by SLSQP with analytic Jacobians, seeded by the geometric-phase swing
-  (feasible: it is the ``P`` of degree 1), or by the linear solution (2.34) beyond the
-  planner's reach. The optimum over this family converges spectrally as ``degree`` grows
-  (``degree = 20`` agrees with 28 to ~1e-7 in ``J``).
+  quadratic form. Solved by SLSQP with analytic Jacobians, seeded by the linear solution
+  (2.34) (``P`` of degree 1), falling back to the geometric-phase swing (same form, a
+  feasible point) when that fails. The optimum over this family converges spectrally as
+  ``degree`` grows (``degree = 24`` agrees with 32 to ~3e-6 in ``J`` at worst, near the
+  reach of the shortest hoop swing; usually to 1e-10).
 * ``'pontryagin'``: the minimum principle as a two-point boundary-value problem solved by
   scipy's ``solve_bvp``. With costates ``lambda = (l1, l2, l3, l4)`` for
   ``(theta, theta_dot, phi, phi_dot)`` the Hamiltonian
@@ -133,8 +134,8 @@ def _check(phi_des: float, duration: float) -> tuple[float, float]:
 
 
 def solve_minimum_effort(system: BaseFibreSystem, phi_des: float, duration: float,
-                         method: str = 'direct', degree: int = 20, tol: float = 1e-8,
-                         max_nodes: int = 20000) -> OptimalSolution:
+                         method: str = 'direct', degree: int = 24, tol: float = 1e-8,
+                         max_nodes: int = 20000, seed: str = 'linear') -> OptimalSolution:
     """
     Solve the minimum-effort rest-to-rest problem of a reduced system (module docstring).
 
@@ -154,6 +155,10 @@ def solve_minimum_effort(system: BaseFibreSystem, phi_des: float, duration: floa
         ``solve_bvp`` collocation tolerance (Pontryagin).
     max_nodes : int
         Largest mesh ``solve_bvp`` may refine to (Pontryagin).
+    seed : str
+        First seed of the direct method: ``'linear'`` (the linear minimum-effort solution
+        (2.34), default: the baseline does not rely on the planner) or ``'planner'`` (the
+        geometric-phase swing); the other one is tried when the first fails.
 
     Returns
     -------
@@ -176,7 +181,9 @@ def solve_minimum_effort(system: BaseFibreSystem, phi_des: float, duration: floa
     if method == 'direct':
         if not (isinstance(degree, int) and degree >= 2):
             raise ParameterError(f'degree = {degree!r} must be an integer >= 2')
-        return _solve_direct(system, phi, T, degree)
+        if seed not in ('linear', 'planner'):
+            raise ParameterError(f"seed = {seed!r} is not 'linear' or 'planner'")
+        return _solve_direct(system, phi, T, degree, seed)
     return _solve_pontryagin(system, phi, T, tol, max_nodes)
 
 
@@ -198,26 +205,16 @@ def _basis(degree: int) -> tuple[FloatArray, FloatArray, FloatArray, tuple[Legen
     return x, w, B, polys
 
 
-def _solve_direct(system: BaseFibreSystem, phi: float, T: float,
-                  degree: int) -> OptimalSolution:
+def _solve_direct(system: BaseFibreSystem, phi: float, T: float, degree: int,
+                  seed: str) -> OptimalSolution:
     x, w, B, polys = _basis(degree)
     B0, B1, B2 = B[0], B[1] / T, B[2] / T ** 2
     Q = (B2.T * (T * w)) @ B2                  # J = 1/2 c^T Q c exactly
     w_rate = T * w                             # int_0^T F dt
     w_phase = T * T * w * (1.0 - x)            # int_0^T (T - t) F dt
     planner = GeometricPhasePlanner(system)
-    try:
-        amp = planner.solve_amplitude(phi, T)
-        seed = 'planner'
-    except ValueError:
-        amp = planner.linear_plan_amplitude(phi, T)
-        seed = 'linear'
-    # theta = amp s(x) = amp * scale * (1 - 2 x) * x^2 (1 - x)^2: P = amp scale (L0... in 2x-1)
-    c0 = np.zeros(degree)
-    c0[1] = -amp * _SHAPE_SCALE               # 1 - 2x = -L_1(2x - 1)
     if phi == 0.0:
-        return _direct_solution(system, phi, T, c0, polys, 0.0, seed, 0)
-    j_scale = max(0.5 * float(c0 @ Q @ c0), 1e-300)
+        return _direct_solution(system, phi, T, np.zeros(degree), polys, 0.0, seed, 0)
     c_scale = max(1.0, abs(phi))
     cache: dict[str, Any] = {'c': None}
 
@@ -228,10 +225,6 @@ def _solve_direct(system: BaseFibreSystem, phi: float, T: float,
             cache.update(c=c.copy(), F=F, dF=dF)
         return cache['F'], cache['dF']
 
-    def objective(c: FloatArray) -> tuple[float, FloatArray]:
-        Qc = Q @ c
-        return 0.5 * float(c @ Qc) / j_scale, Qc / j_scale
-
     def constraint(c: FloatArray) -> FloatArray:
         F, _ = jet(c)
         return np.array([w_rate @ F, w_phase @ F - phi]) / c_scale
@@ -240,17 +233,38 @@ def _solve_direct(system: BaseFibreSystem, phi: float, T: float,
         _, dF = jet(c)
         return np.vstack([w_rate @ dF, w_phase @ dF]) / c_scale
 
-    with np.errstate(all='ignore'):
-        res = minimize(objective, c0, jac=True, method='SLSQP',
-                       constraints=[{'type': 'eq', 'fun': constraint, 'jac': constraint_jac}],
-                       options={'ftol': 1e-15, 'maxiter': 1000})
-    c = np.asarray(res.x, dtype=float)
-    err = float(np.max(np.abs(constraint(c)))) * c_scale
-    if not np.all(np.isfinite(c)) or err > 1e-8 * c_scale:
-        raise ConvergenceError(f'{system.name}: the direct minimum-effort solve for phi_des = '
-                               f'{phi:.6g}, T = {T:.6g} s did not converge ({res.message}; '
-                               f'constraint error {err:.2e})')
-    return _direct_solution(system, phi, T, c, polys, err, seed, int(res.nit))
+    messages = []
+    for name in (seed, 'planner' if seed == 'linear' else 'linear'):
+        if name == 'planner':
+            try:
+                amp = planner.solve_amplitude(phi, T)
+            except ValueError as exc:  # beyond the planner's reach: no planner seed
+                messages.append(f'planner seed: {exc}')
+                continue
+        else:
+            amp = planner.linear_plan_amplitude(phi, T)
+        # theta = amp s(x) = amp scale x^2 (1 - x)^2 (1 - 2 x) and 1 - 2 x = -L_1(2 x - 1).
+        c0 = np.zeros(degree)
+        c0[1] = -amp * _SHAPE_SCALE
+        j_scale = max(0.5 * float(c0 @ Q @ c0), 1e-300)
+
+        def objective(c: FloatArray, j_scale: float = j_scale) -> tuple[float, FloatArray]:
+            Qc = Q @ c
+            return 0.5 * float(c @ Qc) / j_scale, Qc / j_scale
+
+        with np.errstate(all='ignore'):
+            res = minimize(objective, c0, jac=True, method='SLSQP',
+                           constraints=[{'type': 'eq', 'fun': constraint,
+                                         'jac': constraint_jac}],
+                           options={'ftol': 1e-15, 'maxiter': 1000})
+        c = np.asarray(res.x, dtype=float)
+        err = float(np.max(np.abs(constraint(c)))) * c_scale if np.all(np.isfinite(c)) \
+            else math.inf
+        if res.success and err <= 1e-8 * c_scale:
+            return _direct_solution(system, phi, T, c, polys, err, name, int(res.nit))
+        messages.append(f'{name} seed: {res.message}, constraint error {err:.2e}')
+    raise ConvergenceError(f'{system.name}: the direct minimum-effort solve for phi_des = '
+                           f'{phi:.6g}, T = {T:.6g} s did not converge ({"; ".join(messages)})')
 
 
 def _direct_solution(system: BaseFibreSystem, phi: float, T: float, c: FloatArray,
