@@ -94,7 +94,7 @@ class SpherePlant:
     Raises
     ------
     ParameterError
-        Invalid ``dt``, ``method`` or limits.
+        Invalid ``params``, ``perturbations``, ``dt``, ``method`` or limits.
 
     """
 
@@ -107,6 +107,9 @@ class SpherePlant:
         if not (math.isfinite(dt) and 0.0 < dt <= 1.0):
             raise ParameterError(f'dt = {dt!r} s must be in (0, 1]')
         _check_method(method)
+        if perturbations is not None and not isinstance(perturbations, Perturbations):
+            raise ParameterError('perturbations must be a Perturbations or None, got '
+                                 f'{type(perturbations).__name__}')
         if not (omega_max > 0.0 and q_dot_max > 0.0):
             raise ParameterError('omega_max and q_dot_max must be positive')
         self.params = params

@@ -144,6 +144,8 @@ def test_bad_arguments():
         SpherePlant(P, method='euler')
     with pytest.raises(ParameterError, match='dt'):
         SpherePlant(P, dt=-1.0)
+    with pytest.raises(ParameterError, match='perturbations'):
+        SpherePlant(P, perturbations={'slope': 0.1})
     with pytest.raises(InvalidInputError):
         plant.reset(np.zeros(13))
     with pytest.raises(ParameterError, match='zoh'):
