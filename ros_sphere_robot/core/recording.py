@@ -40,6 +40,7 @@ import json
 import os
 from pathlib import Path
 import re
+import struct
 from typing import Any, BinaryIO, Callable, Iterable, Iterator, Mapping, Sequence
 
 from mcap.exceptions import McapError
@@ -832,7 +833,7 @@ def _summary(stream: BinaryIO) -> Any:
     try:
         stream.seek(0)
         return SeekingReader(stream).get_summary()
-    except (McapError, ValueError, OSError, EOFError, IndexError):
+    except (McapError, ValueError, OSError, EOFError, IndexError, struct.error):
         return None
 
 
@@ -842,7 +843,8 @@ def _scan(stream: BinaryIO) -> Iterator[tuple[Any, Any, Any]]:
     reader = NonSeekingReader(stream)
     try:
         yield from reader.iter_messages(log_time_order=False)
-    except (McapError, ValueError, EOFError):
+    except (McapError, ValueError, EOFError, IndexError, struct.error):
+        # A file cut anywhere (killed writer, full disk) ends at its last complete record.
         return
 
 

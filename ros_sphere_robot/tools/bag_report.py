@@ -27,6 +27,9 @@ periods in the header stamps, or in the receive times for effort_cmd, which has 
 stream that stopped counts its silence as dropped), message counts, and whether the bag was
 finished cleanly.
 
+A bag whose recorder was killed (no summary) is read up to its last flushed chunk;
+``--recover`` also rewrites it into a finished bag first.
+
 Time axis: seconds of the header stamps (sim time in a simulated run) from the start of the
 planned trajectory when there is one, else from the first odometry stamp.
 """
@@ -44,7 +47,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ros_sphere_robot.core.recording import BagError, iter_decoded, read_bag_info
+from ros_sphere_robot.core.recording import BagError, iter_decoded, read_bag_info, recover_bag
 
 __all__ = ['RunSeries', 'load_series', 'compute_metrics', 'plot_report', 'main']
 
@@ -544,8 +547,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--namespace', help='robot namespace (default: that of */odom)')
     parser.add_argument('--no-plots', action='store_true', help='metrics only')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
+    parser.add_argument('--recover', action='store_true',
+                        help='first rewrite a bag whose recorder was killed into a finished one '
+                             '(kept: every flushed chunk)')
     args = parser.parse_args(None if argv is None else list(argv)[1:])
     try:
+        if args.recover:
+            info = recover_bag(args.bag)
+            print(f'bag {info.path}: finished, {info.message_count} messages')
         series = load_series(args.bag, args.namespace,
                              None if args.quiet else _progress_printer(sys.stderr))
     except BagError as exc:

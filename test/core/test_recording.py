@@ -322,3 +322,23 @@ def test_times_starting_at_zero_are_summarised(tmp_path):
     info = w.info()
     assert (info.starting_time_ns, info.duration_ns, info.message_count) == (0, 2000, 3), (
         'a simulated clock starts at 0: that is a time, not "no time"')
+
+
+def test_a_file_cut_anywhere_reads_up_to_its_last_complete_chunk(tmp_path):
+    enc = _encoder('nav_msgs/msg/Odometry')
+    bag = tmp_path / 'whole'
+    with rec.BagWriter(bag, rec.BagWriterOptions(chunk_size=4096, compression='none')) as w:
+        cid = w.add_topic('/o', 'nav_msgs/msg/Odometry')
+        for i in range(300):
+            w.write(cid, enc(_odom(i)), i * 5_000_000)
+    data = (bag / 'whole_0.mcap').read_bytes()
+    rng = np.random.default_rng(7)
+    previous = -1
+    for n, cut in enumerate(sorted(rng.integers(8, len(data), 25))):
+        part = tmp_path / f'cut{n}.mcap'
+        part.write_bytes(data[:cut])
+        got = [m.log_time_ns for m in rec.iter_messages(part)]
+        assert got == [i * 5_000_000 for i in range(len(got))], 'a gap-free prefix'
+        assert len(got) >= previous, 'a longer file never holds fewer messages'
+        previous = len(got)
+        assert rec.read_bag_info(part).message_count == len(got)

@@ -166,3 +166,17 @@ def test_help_exits_zero_and_a_missing_bag_fails_cleanly(tmp_path):
     out = subprocess.run([str(exe), '--help'], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and out.stdout.startswith('usage:')
     assert bag_report.main(['bag_report', str(tmp_path / 'nothing'), '--quiet']) == 1
+
+
+def test_report_of_a_killed_recording_with_recover(tmp_path):
+    bag = _write_run(tmp_path / 'run')
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    data = (bag / 'run_0.mcap').read_bytes()
+    (cut / 'cut_0.mcap').write_bytes(data[:len(data) * 2 // 3])  # what a SIGKILL leaves
+    series = bag_report.load_series(cut)
+    assert not series.complete and 0 < series.odom_t.size < 998, 'read up to the cut'
+    assert bag_report.main(['bag_report', str(cut), '--recover', '--no-plots', '--quiet']) == 0
+    metrics = json.loads((cut / 'report' / 'metrics.json').read_text())
+    assert metrics['complete'] is True, 'recovered into a finished bag'
+    assert metrics['message_counts']['/robot7/odom'] == series.odom_t.size
