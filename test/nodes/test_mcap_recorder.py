@@ -340,3 +340,32 @@ def test_sigkill_loses_at_most_the_last_flush_interval(ros_context, tmp_path):
     assert recovered.complete
     with Reader(bag) as reader:
         assert reader.message_count == recovered.message_count
+
+
+def test_topics_that_appear_later_and_only_the_robots_are_recorded(ros_context, tmp_path):
+    from rclpy.node import Node
+    ns = NS + 'late'
+    recorder = McapRecorderNode([Parameter('bag_name', value=str(tmp_path / 'late')),
+                                 Parameter('discovery_period_s', value=0.1)],
+                                namespace=ns, context=ros_context)
+    probe = Node('late_probe', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(probe)
+    _spin_until(executor, lambda: False, 0.5)
+    mine = probe.create_publisher(Float64MultiArray, f'{ns}/effort_cmd', STREAM)
+    other = probe.create_publisher(Float64MultiArray, f'{ns}x/effort_cmd', STREAM)
+    assert _spin_until(executor, lambda: f'{ns}/effort_cmd' in recorder.recorded_topics, 15.0)
+    _spin_until(executor, lambda: False, 0.3)
+    for i in range(5):
+        mine.publish(Float64MultiArray(data=[float(i), 0.0]))
+        other.publish(Float64MultiArray(data=[float(i), 0.0]))
+    _spin_until(executor, lambda: recorder.writer.message_count >= 5, 10.0)
+    recorder.finish()
+    executor.shutdown()
+    recorder.destroy_node()
+    probe.destroy_node()
+    info = rec.read_bag_info(tmp_path / 'late')
+    assert [t.name for t in info.topics] == [f'{ns}/effort_cmd'], (
+        'a topic that appeared after the start is recorded; another namespace is not')
+    assert info.message_count == 5
