@@ -32,8 +32,8 @@ profile              policy                                                  use
 Run-time helpers
 ----------------
 * :func:`run_node` is the body of every executable's ``main``: ``--help`` (argparse, after the
-  ROS arguments are removed), ``rclpy.init``/``spin``, Ctrl-C and external shutdown, clean
-  teardown.
+  ROS arguments are removed), one BLAS thread (:func:`limit_blas_threads`), ``rclpy.init`` /
+  ``spin``, Ctrl-C and external shutdown, clean teardown.
 * :class:`StalenessWatchdog` and :class:`RateMonitor` are plain Python (time is an argument,
   integer nanoseconds of the node's clock), so they are tested without ROS.
 * :class:`NodeDiagnostics` publishes one ``DiagnosticStatus`` per node on ``diagnostics`` at a
@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import argparse
 from collections import deque
+import ctypes
 from dataclasses import dataclass
 import math
 import sys
@@ -61,8 +62,8 @@ from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STAL
                                                    status_to_msg, WARN)
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
-           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'StalenessWatchdog',
-           'RateStats', 'RateMonitor', 'NodeDiagnostics', 'Status']
+           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'limit_blas_threads',
+           'StalenessWatchdog', 'RateStats', 'RateMonitor', 'NodeDiagnostics', 'Status']
 
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
@@ -84,6 +85,47 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        durability=DurabilityPolicy.VOLATILE)
 
 _NS = 1_000_000_000
+
+
+_BLAS_THREAD_SETTERS = ('scipy_openblas_set_num_threads64_', 'scipy_openblas_set_num_threads',
+                        'openblas_set_num_threads64_', 'openblas_set_num_threads')
+
+
+def limit_blas_threads(n: int = 1) -> list[str]:
+    """
+    Limit every loaded OpenBLAS (numpy's and scipy's each have one) to ``n`` threads.
+
+    A node does small linear algebra (3x3 ``expm``, 5x5 solves) at 200 Hz next to other
+    processes on few cores; OpenBLAS's worker threads then only contend: measured here on
+    2 shared cores, a 3x3 ``scipy.linalg.expm`` took 18 ms with the default threads and
+    0.1 ms with one. ``OPENBLAS_NUM_THREADS=1`` in the environment does the same before start.
+
+    Returns
+    -------
+    list of str
+        The libraries that were limited (empty off Linux or without OpenBLAS).
+
+    """
+    try:
+        with open('/proc/self/maps') as maps:
+            paths = sorted({line.split()[-1] for line in maps
+                            if 'openblas' in line.lower() and line.split()[-1].startswith('/')})
+    except OSError:
+        return []
+    done = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for name in _BLAS_THREAD_SETTERS:
+            setter = getattr(lib, name, None)
+            if setter is not None:
+                setter.argtypes = [ctypes.c_int]
+                setter(int(n))
+                done.append(path)
+                break
+    return done
 
 
 def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
@@ -118,6 +160,7 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
                '-p use_sim_time:=true --params-file config/<node>.yaml',
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.parse_args(remove_ros_args(argv)[1:])
+    limit_blas_threads(1)
     rclpy.init(args=argv)
     node = None
     try:

@@ -256,7 +256,7 @@ class FatControllerNode(Node):
         self._rate.tick(now_ns)
         if self._t0_ns is None or now_ns < self._t0_ns:
             self._t0_ns = now_ns
-        dt = 0.0 if self._last_tick_ns is None else max(0.0, (now_ns - self._last_tick_ns) / _NS)
+        dt = self._hold_interval(now_ns)
         self._last_tick_ns = now_ns
         stale = self._odom_dog.is_stale(now_ns) or self._joints_dog.is_stale(now_ns)
         if stale != self._stale:
@@ -276,6 +276,19 @@ class FatControllerNode(Node):
             self._state_age.add((self.get_clock().now().nanoseconds
                                  - stamp_to_ns(self._joints.header.stamp)) / _NS)
         self._compute.add(time.perf_counter() - start)
+
+    def _hold_interval(self, now_ns: int) -> float:
+        """
+        Return the time [s] the torque of this tick is held: whole nominal periods.
+
+        The measured tick period jitters by microseconds; rounding it to whole periods keeps the
+        controller's discretised filters (recomputed when dt changes) cached, and still counts
+        a missed tick as two periods. The first tick adapts nothing (dt = 0).
+        """
+        if self._last_tick_ns is None or now_ns <= self._last_tick_ns:
+            return 0.0
+        periods = max(1, round((now_ns - self._last_tick_ns) / _NS / self._period_s))
+        return periods * self._period_s
 
     def _control(self, now_ns: int, dt: float) -> NDArray[np.float64]:
         """Return the torque for the latest state, or zero (and report) on a core error."""
