@@ -145,10 +145,10 @@ class ControllerParams:
                                         description='Bandwidth of the filter that '
                                                     'differentiates the FAT estimate for '
                                                     'the backstepping feedforward.')
-    lean_command_limit: float = param(1.2, unit='rad', low=0.05, high=1.5,
-                                      description='Largest commanded pendulum lean from the '
-                                                  'vertical (the gimbal is singular at '
-                                                  'pi/2).')
+    lean_command_limit: float = param(1.3, unit='rad', low=0.05, high=1.5,
+                                      description='Pendulum angle from the vertical beyond '
+                                                  'which the controller brakes the lean '
+                                                  '(keeps the pendulum from swinging over).')
     model: SphereParams = field(default_factory=SphereParams)
 
     def __post_init__(self) -> None:
@@ -507,14 +507,22 @@ def _control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray
         ta0 += k_a[k] * v0[k]
         ta1 += k_a[k] * v1[k]
     cmd = np.array([sdd_r0 + u0 - d_hat[0, 2], sdd_r1 + u1 - d_hat[0, 3]])
-    # keep the commanded lean away from the gimbal singularity: no further lean outwards
-    lean = math.sqrt(e[0] * e[0] + e[1] * e[1])
-    smax = math.sin(lean_limit)
-    if lean > smax:
-        rate = (e[1] * cmd[0] - e[0] * cmd[1]) / lean
-        if rate > 0.0:
-            cmd[0] -= rate * e[1] / lean
-            cmd[1] += rate * e[0] / lean
+    # Lean barrier: the pendulum angle lam from the vertical (cos lam = -e_z) may not be
+    # accelerated outwards faster than lam_ddot_max = -100 (lam - lam_max) - 20 lam_dot, a
+    # critically damped (10 rad/s) approach to lean_limit; only the radial part of the command
+    # is clipped (sigma_r = sin lam, sigma_r_ddot = cos lam lam_ddot - sin lam lam_dot^2).
+    r = math.sqrt(e[0] * e[0] + e[1] * e[1])
+    if r > 1e-9:
+        lam = math.acos(max(-1.0, min(1.0, -e[2])))
+        lam_dot = e_dot[2] / r
+        lam_ddot_max = -100.0 * (lam - lean_limit) - 20.0 * lam_dot
+        radial_max = max(math.cos(lam), 0.05) * lam_ddot_max - r * lam_dot * lam_dot
+        ux = e[1] / r
+        uy = -e[0] / r
+        radial = ux * cmd[0] + uy * cmd[1]
+        if radial > radial_max:
+            cmd[0] += (radial_max - radial) * ux
+            cmd[1] += (radial_max - radial) * uy
     rhs2 = np.empty((2, 1))
     rhs2[0, 0] = cmd[0] - n[0]
     rhs2[1, 0] = cmd[1] - n[1]
