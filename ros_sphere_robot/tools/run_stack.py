@@ -261,10 +261,15 @@ class Monitor:
         Robot namespace.
     context : rclpy.context.Context, optional
         Context to use (default: a new one, initialised here, shut down by :meth:`close`).
+    name : str
+        Node name.
+    share : Monitor, optional
+        Another monitor whose context and executor this one joins (one spin serves both).
 
     """
 
-    def __init__(self, namespace: str, context: Any = None, name: str = 'run_stack') -> None:
+    def __init__(self, namespace: str, context: Any = None, name: str = 'run_stack',
+                 share: Monitor | None = None) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -280,6 +285,8 @@ class Monitor:
                                                    STATE_QOS)
         from ros_sphere_robot.nodes.path_input_node import INPUT_QOS
 
+        if share is not None:
+            context = share.context
         self._own_context = context is None
         if context is None:
             context = Context()
@@ -287,7 +294,9 @@ class Monitor:
         self.context = context
         self.namespace = '/' + namespace.strip('/')
         self.node = Node(name, namespace=self.namespace, context=context)
-        self.executor = SingleThreadedExecutor(context=context)
+        self._own_executor = share is None
+        self.executor = (SingleThreadedExecutor(context=context) if share is None
+                         else share.executor)
         self.executor.add_node(self.node)
         self.odom: list[tuple[float, float, float, tuple[float, ...], float]] = []
         self.effort: list[tuple[float, float, float]] = []
@@ -412,7 +421,10 @@ class Monitor:
     def close(self) -> None:
         """Destroy the node (and the context if it was created here)."""
         import rclpy
-        self.executor.shutdown()
+        if self._own_executor:
+            self.executor.shutdown()
+        else:
+            self.executor.remove_node(self.node)
         self.node.destroy_node()
         if self._own_context:
             rclpy.try_shutdown(context=self.context)

@@ -44,10 +44,9 @@ def test_two_robots_follow_their_own_goals(tmp_path):
         for s in stacks:
             s.start()
         ma = Monitor(a, name='monitor_a')
-        mb = Monitor(b, name='monitor_b', context=ma.context)
-        mb.executor.remove_node(mb.node)
-        ma.executor.add_node(mb.node)  # one executor spins both monitors
-        monitors = [mb, ma]
+        monitors.append(ma)
+        mb = Monitor(b, name='monitor_b', share=ma)  # one executor spins both
+        monitors.insert(0, mb)
         for m, s in zip((ma, mb), stacks):
             assert m.wait_ready(4, 120.0, s), f'stack {s.namespace} did not come up'
         # A node of robot a that tasks robot b (absolute topic name into b's namespace).
