@@ -201,7 +201,8 @@ def _report(fig):
         print(f"plant timer (node)   {p.get('tick_rate_hz')} Hz  period error p50 "
               f"{p.get('tick_period_error_p50_ms')} / p99 {p.get('tick_period_error_p99_ms')} / "
               f"max {p.get('tick_period_error_max_ms')} ms, gap {p.get('tick_max_gap_periods')}"
-              f" periods; integration {p.get('integration_rate_hz')} Hz")
+              f" periods; integration {p.get('integration_rate_hz')} Hz; tick compute p50 "
+              f"{p.get('tick_compute_p50_ms')} / p99 {p.get('tick_compute_p99_ms')} ms")
     if c:
         print(f"controller (node)    {c.get('control_rate_hz')} Hz  period error p50 "
               f"{c.get('control_period_error_p50_ms')} / p99 "

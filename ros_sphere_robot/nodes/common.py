@@ -63,7 +63,8 @@ from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STAL
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'limit_blas_threads',
-           'StalenessWatchdog', 'RateStats', 'RateMonitor', 'NodeDiagnostics', 'Status']
+           'StalenessWatchdog', 'RateStats', 'RateMonitor', 'DurationWindow', 'NodeDiagnostics',
+           'Status']
 
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
@@ -323,6 +324,37 @@ class RateMonitor:
                          period_error_p99_s=float(np.percentile(err, 99)),
                          period_error_max_s=float(err.max()),
                          max_gap_periods=float(p.max() / self.nominal_period_s))
+
+
+class DurationWindow:
+    """
+    Percentiles of the most recent durations (latencies, compute times) for diagnostics.
+
+    Parameters
+    ----------
+    size : int
+        Number of most recent samples kept (default 2000: 10 s at 200 Hz).
+
+    """
+
+    def __init__(self, size: int = 2000) -> None:
+        self._values = np.full(int(size), np.nan)
+        self._count = 0
+
+    def add(self, seconds: float) -> None:
+        """Record one duration [s]."""
+        self._values[self._count % self._values.size] = seconds
+        self._count += 1
+
+    def values(self, key: str) -> dict[str, float]:
+        """Return ``{key}_p50_ms``, ``{key}_p99_ms``, ``{key}_max_ms`` (nan when empty)."""
+        v = self._values[:min(self._count, self._values.size)]
+        if v.size == 0:
+            nan = float('nan')
+            return {f'{key}_p50_ms': nan, f'{key}_p99_ms': nan, f'{key}_max_ms': nan}
+        return {f'{key}_p50_ms': float(np.percentile(v, 50)) * 1e3,
+                f'{key}_p99_ms': float(np.percentile(v, 99)) * 1e3,
+                f'{key}_max_ms': float(v.max()) * 1e3}
 
 
 @dataclass(frozen=True)

@@ -62,9 +62,9 @@ from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerP
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
-from ros_sphere_robot.nodes.common import (COMMAND_QOS, ERROR, LATCHED_QOS, NodeDiagnostics,
-                                           OK, RateMonitor, run_node, StalenessWatchdog,
-                                           STATE_QOS, Status, WARN)
+from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, LATCHED_QOS,
+                                           NodeDiagnostics, OK, RateMonitor, run_node,
+                                           StalenessWatchdog, STATE_QOS, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 from sensor_msgs.msg import JointState
@@ -122,26 +122,6 @@ class HoldReference:
                    omega_dot=np.zeros(3), q=rest.q, q_dot=np.zeros(2), q_ddot=np.zeros(2))
 
 
-class _Window:
-    """Percentiles of the most recent samples of one figure (milliseconds in diagnostics)."""
-
-    def __init__(self, size: int = 2000) -> None:
-        self._values = np.full(size, np.nan)
-        self._i = 0
-
-    def add(self, value: float) -> None:
-        self._values[self._i % self._values.size] = value
-        self._i += 1
-
-    def values(self, key: str) -> dict[str, float]:
-        v = self._values[:min(self._i, self._values.size)]
-        if v.size == 0:
-            return {f'{key}_p50_ms': float('nan'), f'{key}_p99_ms': float('nan')}
-        return {f'{key}_p50_ms': float(np.percentile(v, 50)) * 1e3,
-                f'{key}_p99_ms': float(np.percentile(v, 99)) * 1e3,
-                f'{key}_max_ms': float(v.max()) * 1e3}
-
-
 class FatControllerNode(Node):
     """FAT adaptive backstepping tracking controller of the spherical robot (200 Hz)."""
 
@@ -165,8 +145,8 @@ class FatControllerNode(Node):
         self._t0_ns: int | None = None       # node-clock time of the controller's t = 0
         self._last_tick_ns: int | None = None
         self._rate = RateMonitor(cfg.rate_hz)
-        self._state_age = _Window()
-        self._compute = _Window()
+        self._state_age = DurationWindow()
+        self._compute = DurationWindow()
         self._last_diag: ControllerDiagnostics | None = None
         self._last_tau = np.zeros(2)
         self._error = ''

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import time
 
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -65,9 +66,10 @@ from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.simulation import ADAPTIVE_METHODS, SpherePlant
-from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, ERROR, MARKERS_QOS,
-                                           NodeDiagnostics, OK, RateMonitor, run_node,
-                                           StalenessWatchdog, STATE_QOS, Status, WARN)
+from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DurationWindow, ERROR,
+                                           MARKERS_QOS, NodeDiagnostics, OK, RateMonitor,
+                                           run_node, StalenessWatchdog, STATE_QOS, Status,
+                                           WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -187,6 +189,7 @@ class PlantSimNode(Node):
         self._applied = np.zeros(2)           # torque applied over the last tick [N m]
         self._watchdog = StalenessWatchdog(cfg.command_timeout_s)
         self._rate = RateMonitor(cfg.publish_rate_hz)
+        self._compute = DurationWindow()
         self._rejected = 0
         self._rejected_reported = 0
         self._last_rejection = ''
@@ -248,6 +251,7 @@ class PlantSimNode(Node):
         self._watchdog.feed(self.get_clock().now().nanoseconds)
 
     def _on_tick(self) -> None:
+        start = time.perf_counter()
         now_ns = self.get_clock().now().nanoseconds
         self._rate.tick(now_ns)
         if self._t_ns is None or now_ns < self._t_ns:
@@ -260,12 +264,15 @@ class PlantSimNode(Node):
         else:
             self._advance(now_ns)
         self._publish_state()
+        self._compute.add(time.perf_counter() - start)
 
     def _on_clock_tick(self) -> None:
+        start = time.perf_counter()
         self._rate.tick(Clock(clock_type=ClockType.STEADY_TIME).now().nanoseconds)
         self._advance(self._t_ns + self._period_ns)
         self._clock_pub.publish(ClockMsg(clock=ns_to_stamp(self._t_ns)))
         self._publish_state()
+        self._compute.add(time.perf_counter() - start)
 
     def _advance(self, target_ns: int) -> None:
         """Integrate whole steps from the plant time up to ``target_ns`` with the held torque."""
@@ -326,6 +333,7 @@ class PlantSimNode(Node):
             'sim_time_s': self._plant.time,
             'integration_rate_hz': 1.0 / self._cfg.value.integration_step_s,
             **ticks.as_values('tick_'),
+            **self._compute.values('tick_compute'),
             'command_age_s': age if age is not None else float('nan'),
             'commands_received': self._watchdog.count,
             'commands_rejected': self._rejected,
