@@ -256,7 +256,7 @@ def _solve_direct(system: BaseFibreSystem, phi: float, T: float, degree: int,
             res = minimize(objective, c0, jac=True, method='SLSQP',
                            constraints=[{'type': 'eq', 'fun': constraint,
                                          'jac': constraint_jac}],
-                           options={'ftol': 1e-15, 'maxiter': 1000})
+                           options={'ftol': 1e-15, 'maxiter': 400})
         c = np.asarray(res.x, dtype=float)
         err = float(np.max(np.abs(constraint(c)))) * c_scale if np.all(np.isfinite(c)) \
             else math.inf

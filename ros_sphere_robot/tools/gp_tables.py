@@ -69,7 +69,7 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
     planner = GeometricPhasePlanner(system)
     unit = system.fibre_unit
     head = ['T [s]', '% reach', f'phi_des [{unit}]', 'theta_m [rad]', 'J_gp', 'J_opt',
-            'J_gp/J_opt', 'conv J_opt', 't theta_m [ms]', 't plan [ms]', 't opt [ms]',
+            'J_gp/J_opt', 'conv J_opt', 'seed', 't theta_m [ms]', 't plan [ms]', 't opt [ms]',
             'speed-up']
     if with_bvp:
         head += ['J_bvp/J_opt - 1', 't bvp [ms]']
@@ -92,7 +92,7 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
             worst[frac] = max(worst.get(frac, 0.0), ratio)
             row = [f'{T:g}', f'{100 * frac:g}', f'{phi:.5g}', f'{plan.theta_m:+.4f}',
                    f'{plan.cost:.6g}', f'{opt.cost:.6g}', f'{ratio:.5f}',
-                   f'{abs(opt.cost / richer.cost - 1.0):.1e}', f'{1e3 * t_solve:.3f}',
+                   f'{abs(opt.cost / richer.cost - 1.0):.1e}', opt.seed, f'{1e3 * t_solve:.3f}',
                    f'{1e3 * t_plan:.3f}', f'{1e3 * t_opt:.1f}', f'{t_opt / t_plan:.0f}x']
             if with_bvp:
                 try:
@@ -164,7 +164,8 @@ def make_tables(keys: Sequence[str], fractions: Sequence[float],
              'as a fraction of phi_max(T), the largest phase of one swing. '
              '`t theta_m`: the amplitude root-find alone; `t plan`: the full plan (root-find, '
              'checks and the dense grid used by sample(t)); `t opt`: the direct '
-             '(pseudospectral, SLSQP) minimum-effort solve, seeded by the planner swing; '
+             '(pseudospectral, SLSQP) minimum-effort solve seeded by the linear solution '
+             '(2.34), falling back to the planner swing when that fails (column `seed`); '
              '`conv J_opt`: |J_opt(degree) / J_opt(degree + 8) - 1|, the transcription '
              'error; speed-up = t opt / t plan. With --with-bvp, `J_bvp` is the Pontryagin '
              'solve_bvp optimum (tol 1e-6) seeded by the linear solution.', '']

@@ -19,7 +19,9 @@ def _ratio(system, T, frac):
     planner = GeometricPhasePlanner(system)
     phi = frac * planner.reach(T).phi_max
     gp = planner.plan(phi, T)
-    opt = solve_minimum_effort(system, phi, T)
+    # Seeded by the planner's swing (a feasible point): the fastest start; the linear seed
+    # reaches the same optimum (docs/tables.md) but needs more iterations near the reach.
+    opt = solve_minimum_effort(system, phi, T, seed='planner')
     return gp.cost / opt.cost, gp, opt
 
 
@@ -86,7 +88,8 @@ def test_direct_and_pontryagin_agree(system, T, frac):
 def test_optimal_motion_meets_the_boundary_conditions(system):
     T = 1.0
     phi = 0.6 * GeometricPhasePlanner(system).reach(T).phi_max
-    opt = solve_minimum_effort(system, phi, T)
+    opt = solve_minimum_effort(system, phi, T, seed='linear')
+    assert opt.seed == 'linear', 'the baseline converges from the linear solution here'
     th, thd, _ = opt.base(np.array([0.0, T]))
     np.testing.assert_allclose(np.concatenate([th, thd]), 0.0, atol=1e-12,
                                err_msg='theta, theta_dot vanish at both ends')
