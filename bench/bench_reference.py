@@ -13,7 +13,8 @@ are longer). Figures are for the machine it runs on. Parts:
    duration bisection runs).
 3. ``solve_pose_goal`` (4 segments, least squares with multistart) on random goals: success
    rate and solve time; ``plan_to_pose`` (solve + plan + gimbal check) time.
-4. ``Trajectory.sample(t)`` and ``SampledTrajectory.sample(t)`` per call (controller side).
+4. The APPROXIMATE smooth mode (``plan_smooth``): shell residual and open-loop end error.
+5. ``Trajectory.sample(t)`` and ``SampledTrajectory.sample(t)`` per call (controller side).
 """
 
 import argparse
@@ -21,11 +22,13 @@ import statistics
 import time
 
 import numpy as np
+from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import solve_pose_goal
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
 from ros_sphere_robot.core.reduced import HoopPendulum
-from ros_sphere_robot.core.reference import plan_polyline, plan_to_pose, SampledTrajectory
+from ros_sphere_robot.core.reference import (plan_polyline, plan_smooth, plan_to_pose,
+                                             SampledTrajectory)
 from scipy.spatial.transform import Rotation
 
 POLYLINE = np.array([[0.3, 0.1], [0.6, -0.1], [0.9, 0.15], [1.2, 0.0]])
@@ -44,6 +47,26 @@ def _median_ms(fun, repeat):
         fun()
         times.append(time.process_time() - t0)
     return 1e3 * statistics.median(times), 1e3 * min(times)
+
+
+def _open_loop_end_error(reference, start, params, dt=2.5e-4):
+    """Apply ``reference.tau_ff`` open loop (RK4, torque at the stage times); end error [m]."""
+    model = CompiledDynamics(params)
+    n = int(round(reference.duration / dt))
+    ts = np.arange(n + 1) * dt
+    tau0 = reference.sample_many(ts[:-1]).tau_ff
+    taum = reference.sample_many(ts[:-1] + 0.5 * dt).tau_ff
+    tau1 = reference.sample_many(ts[1:]).tau_ff
+    x = start.to_array()
+    for k in range(n):
+        k1 = model.derivative(x, tau0[k])
+        k2 = model.derivative(x + 0.5 * dt * k1, taum[k])
+        k3 = model.derivative(x + 0.5 * dt * k2, taum[k])
+        k4 = model.derivative(x + dt * k3, tau1[k])
+        x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        x[2:6] /= np.linalg.norm(x[2:6])
+    goal = reference.sample(reference.duration + 1.0).position
+    return float(np.linalg.norm(x[:2] - goal))
 
 
 def main(argv=None):
@@ -106,6 +129,17 @@ def main(argv=None):
         ptimes.append(time.process_time() - t0)
     print(f'plan_to_pose (solve + plan + gimbal check): {ok}/{len(ptimes)} planned; median '
           f'{1e3 * statistics.median(ptimes):.1f} ms, max {1e3 * max(ptimes):.1f} ms')
+
+    smooth_path = [[0.5, 0.0], [0.9, 0.3], [1.3, 0.3]]
+    for label, limits in (('default limits', PlanLimits()),
+                          ('max speed 0.3 m/s', PlanLimits(max_speed_mps=0.3))):
+        smooth = plan_smooth(start, smooth_path, params, limits, planner=planner)
+        err = _open_loop_end_error(smooth, start, params)
+        peak = float(np.max(np.abs(smooth.arrays.residual)))
+        print(f'smooth mode (APPROXIMATE), 0.5 m + 37 deg corner + 0.4 m, {label}: '
+              f'{smooth.duration:.2f} s, peak shell residual {peak:.2f} N m (peak torque '
+              f'{float(np.max(np.abs(smooth.arrays.tau_ff))):.2f} N m), open-loop end error '
+              f'{err:.3f} m')
 
     sampled = SampledTrajectory.from_trajectory(traj, args.rate)
     ts = np.linspace(0.0, traj.duration, 500)

@@ -11,8 +11,9 @@ from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import orientation_error
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
 from ros_sphere_robot.core.reduced import HoopPendulum
-from ros_sphere_robot.core.reference import (_fastest_swing, plan_polyline, plan_to_pose,
-                                             ReferenceOptions, SampledTrajectory)
+from ros_sphere_robot.core.reference import (_fastest_swing, plan_polyline, plan_smooth,
+                                             plan_to_pose, ReferenceOptions, SampledTrajectory,
+                                             SmoothOptions)
 from ros_sphere_robot.core.simulation import simulate
 from scipy.spatial.transform import Rotation
 
@@ -297,3 +298,30 @@ def test_dwell_at_vertices(planner):
     np.testing.assert_allclose(s.position, POLYLINE[0], atol=1e-12)
     assert np.abs(s.q_ddot).max() == 0.0 and s.segment == 0
     assert traj.segment_boundaries[1] == pytest.approx(t_end0 + 0.5)
+
+
+def test_smooth_mode_is_approximate(planner):
+    """
+    Smooth mode: rolls through a rounded corner without stopping; exact only where straight.
+
+    The kinematics are exact (rolling without slip or spin, end at the goal, at rest), the
+    residual of the shell equations vanishes on the straight parts and is comparable to the
+    drive torque in the corner (THESIS_NOTES Sec. 4: the pendulum cannot supply it).
+    """
+    goal = np.array([1.3, 0.3])
+    smooth = plan_smooth(START, [[0.5, 0.0], [0.9, 0.3], goal], PARAMS, planner=planner,
+                         options=SmoothOptions(sample_rate_hz=500.0))
+    end = smooth.sample(smooth.duration + 1.0)
+    np.testing.assert_allclose(end.position, goal, atol=1e-9)
+    A = smooth.arrays
+    moving = np.linalg.norm(A.omega, axis=1) > 1e-6
+    stops = np.flatnonzero(~moving[1:-1]) + 1
+    assert stops.size == 0 or A.t[stops].min() > A.t[moving].max(), 'no stop inside the path'
+    v = PARAMS.shell_radius * np.column_stack([A.omega[:, 1], -A.omega[:, 0]])
+    np.testing.assert_allclose(np.gradient(A.position, A.t, axis=0)[5:-5], v[5:-5], atol=2e-3)
+    assert np.abs(A.omega[:, 2]).max() < 1e-12, 'no spin'
+    bounds = smooth.segment_boundaries
+    straight = (A.t > 0.05) & (A.t < 0.8 * bounds[1])
+    assert np.abs(A.residual[straight]).max() < 1e-3
+    assert np.abs(A.residual).max() > 0.2 * np.abs(A.tau_ff).max(), \
+        'in the corner the shell needs moments the in-plane pendulum does not give'
