@@ -32,6 +32,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ros_sphere_robot.core.errors import ConvergenceError
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.optimal import solve_minimum_effort
 from ros_sphere_robot.core.planner import GeometricPhasePlanner
@@ -85,9 +86,14 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
             phi = frac * reach
             t_solve, _ = _median_time(lambda: planner.solve_amplitude(phi, T), repeat_gp)
             t_plan, plan = _median_time(lambda: planner.plan(phi, T), repeat_gp)
-            t_opt, opt = _median_time(
-                lambda: solve_minimum_effort(system, phi, T, degree=degree), repeat_opt)
-            richer = solve_minimum_effort(system, phi, T, degree=degree + 8)
+            try:
+                t_opt, opt = _median_time(
+                    lambda: solve_minimum_effort(system, phi, T, degree=degree), repeat_opt)
+                richer = solve_minimum_effort(system, phi, T, degree=degree + 8, seed='planner')
+            except ConvergenceError as exc:
+                lines.append(f'| {T:g} | {100 * frac:g} | {phi:.5g} | optimal solve failed: '
+                             f'{exc} |')
+                continue
             ratio = plan.cost / opt.cost
             worst[frac] = max(worst.get(frac, 0.0), ratio)
             row = [f'{T:g}', f'{100 * frac:g}', f'{phi:.5g}', f'{plan.theta_m:+.4f}',
