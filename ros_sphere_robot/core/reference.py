@@ -34,9 +34,16 @@ the minimum-effort solution).
 
 Gimbal singularity: the 2-DOF gimbal is singular at ``cos q2 = 0`` (pendulum axis along the
 shell's first gimbal axis). A straight segment rolls ``d`` along a great circle of the shell
-frame, so a long segment in an unlucky direction passes near it; such a segment is rejected
-with :class:`~ros_sphere_robot.core.errors.UnreachableError` (limit
-``ReferenceOptions.min_gimbal_cos``). :func:`plan_to_pose` tries the next candidate polyline.
+frame, so a long segment in an unlucky direction passes near it (limit
+``ReferenceOptions.min_gimbal_cos``). :func:`plan_polyline` then replaces the segment by a
+zigzag through the same end points (``auto_tack``), or raises
+:class:`~ros_sphere_robot.core.errors.UnreachableError`; :func:`plan_to_pose` (where a zigzag
+would change the final orientation) tries the next candidate polyline instead.
+
+Sampled references: :class:`SampledTrajectory` rebuilds a reference from fixed-rate samples
+(the trajectory messages) by Hermite interpolation, with the jumps at swing ends handled.
+:func:`plan_smooth` is an APPROXIMATE mode that rolls through rounded corners without stopping
+(not exact: its shell residual is reported).
 """
 
 from __future__ import annotations
