@@ -367,21 +367,6 @@ def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_
     solutions (a caller with further constraints, such as the gimbal check of the reference
     generator, tries them in order).
 
-    Parameters
-    ----------
-    start_xy : array_like, shape (2,)
-        Start position [m].
-    start_quaternion : array_like, shape (4,)
-        Start orientation (x, y, z, w).
-    goal_xy : array_like, shape (2,)
-        Goal position [m].
-    goal_quaternion : array_like, shape (4,)
-        Goal orientation (x, y, z, w).
-    radius : float
-        Shell radius R [m].
-    options : PoseGoalOptions
-        Segments, multistart and tolerances.
-
     Returns
     -------
     list of PoseSolution
