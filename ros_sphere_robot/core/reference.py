@@ -582,15 +582,14 @@ def _start_gimbal(state: SphereState) -> tuple[FloatArray, float, float]:
     d0 = _hanging_direction(state.quaternion)
     q1a = math.atan2(-d0[0], -d0[2])
     q2a = math.asin(max(-1.0, min(1.0, float(d0[1]))))
-    best: tuple[float, FloatArray, float, float] | None = None
+    options = []
     for branch, q1b, q2b in ((1.0, q1a, q2a), (-1.0, q1a + math.pi, math.pi - q2a)):
         cand = np.array([q1b + _TWO_PI * round((state.q[0] - q1b) / _TWO_PI),
                          q2b + _TWO_PI * round((state.q[1] - q2b) / _TWO_PI)])
-        dist = float(np.linalg.norm(cand - state.q))
-        if best is None or dist < best[0]:
-            best = (dist, cand, branch, float(cand[1] - q2b))
-    assert best is not None
-    return best[1], best[2], best[3]
+        options.append((float(np.linalg.norm(cand - state.q)), cand, branch,
+                        float(cand[1] - q2b)))
+    _, q, branch, q2_offset = min(options, key=lambda item: item[0])
+    return q, branch, q2_offset
 
 
 def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy: FloatArray,
