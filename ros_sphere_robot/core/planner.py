@@ -597,6 +597,8 @@ class GeometricPhasePlanner:
             Beyond the reach (the message gives the reach and the shortest duration).
         InvalidInputError
             Non-finite ``phi_des`` or a non-positive duration.
+        ParameterError
+            The system lacks the parity of ``F`` (the swing would not end at rest).
 
         """
         T = _check_duration(duration)
@@ -606,6 +608,10 @@ class GeometricPhasePlanner:
 
     def _build(self, phi_des: float, T: float, m: float) -> RestToRestPlan:
         phi_end, phi_dot_end, knots, coeffs = _dense_grid(self.system, m, T)
+        if abs(phi_dot_end) * T > 1e-8 * max(1.0, abs(phi_end)):
+            raise ParameterError(
+                f'{self.system.name}: phi_dot(T) = {phi_dot_end:.3g} after a swing; the fibre '
+                f'acceleration F must be odd in (theta, u) and even in theta_dot')
         cost = 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
         return RestToRestPlan(system=self.system, phi_des=phi_des, duration=T, theta_m=m,
                               cost=cost, phi_end=phi_end, phi_dot_end=phi_dot_end,

@@ -276,3 +276,17 @@ def test_plan_limits_validation():
         PlanLimits(max_duration_s=0.1)
     with pytest.raises(ParameterError, match='max_speed_mps'):
         PlanLimits(max_speed_mps=-1.0)
+
+
+class _NoParity(HoopPendulum):
+    """A hoop with an extra fibre term even in theta: phi_dot(T) = 0.1 int theta^2 != 0."""
+
+    def fibre_jet(self, theta, theta_dot, u):
+        F, F_th, F_thd, F_u = super().fibre_jet(theta, theta_dot, u)
+        th = np.asarray(theta, dtype=float)
+        return F + 0.1 * th**2, F_th + 0.2 * th, F_thd, F_u
+
+
+def test_a_system_without_the_parity_is_refused():
+    with pytest.raises(ParameterError, match='odd in'):
+        GeometricPhasePlanner(_NoParity()).plan(0.5, 1.0)
