@@ -325,3 +325,17 @@ def test_smooth_mode_is_approximate(planner):
     assert np.abs(A.residual[straight]).max() < 1e-3
     assert np.abs(A.residual).max() > 0.2 * np.abs(A.tau_ff).max(), \
         'in the corner the shell needs moments the in-plane pendulum does not give'
+
+
+def test_start_on_the_other_gimbal_branch(planner):
+    """q = (pi, pi) hangs the pendulum too (cos q2 < 0): the reference stays on that branch."""
+    start = SphereState(q=np.array([math.pi, math.pi]))
+    traj = plan_polyline(start, [[0.3, 0.1]], PARAMS, planner=planner)
+    np.testing.assert_allclose(traj.sample(0.0).q, [math.pi, math.pi], atol=1e-12)
+    ref = traj.sample_many(np.linspace(0.0, traj.duration, 101))
+    assert np.all(np.cos(ref.q[:, 1]) < 0.0)
+    assert np.abs(ref.residual).max() < 1e-12
+    for k in (20, 50, 80):
+        acc = accelerations(PARAMS, ref.states()[k], ref.tau_ff[k])
+        np.testing.assert_allclose(acc, np.concatenate([ref.omega_dot[k], ref.q_ddot[k]]),
+                                   atol=1e-9)
