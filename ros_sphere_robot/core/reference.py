@@ -761,6 +761,12 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
     if planner is None:
         planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
     q_start, branch, q2_offset = _start_gimbal(start_state)
+    if len(poly) > 1 and abs(math.cos(float(q_start[1]))) < options.min_gimbal_cos:
+        raise UnreachableError(
+            f'at the start orientation the hanging pendulum sits at |cos q2| = '
+            f'{abs(math.cos(float(q_start[1]))):.3g} < min_gimbal_cos = '
+            f'{options.min_gimbal_cos:g} (the first shell gimbal axis nearly vertical: the '
+            f'gimbal singularity); no reference can start there')
     swings: list[_Swing] = []
     boundaries = [0.0]
     verts = [poly[0]]

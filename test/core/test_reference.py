@@ -244,6 +244,10 @@ def test_gimbal_singularity_is_refused(planner):
     with pytest.raises(UnreachableError, match='gimbal'):
         plan_to_pose(START, [0.3, 0.0], Rotation.from_euler('x', 90, degrees=True).as_quat(),
                      PARAMS, planner=planner)
+    upright_axis = SphereState.at_rest(quaternion=Rotation.from_euler('x', 88, degrees=True)
+                                       .as_quat())
+    with pytest.raises(UnreachableError, match='start orientation'):
+        plan_polyline(upright_axis, [[0.3, 0.0]], PARAMS, planner=planner)
 
 
 def test_square_is_rolled_by_tacking():
