@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerParams,
                                               FatTrackingController, ReferenceLike)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
+from ros_sphere_robot.core.kinematics import pendulum_axis
 from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.simulation import SpherePlant
@@ -173,14 +174,8 @@ class ClosedLoopResult:
 
 def _pendulum_lean(x: FloatArray) -> float:
     """Angle [rad] between the pendulum body axis and the floor's downward vertical."""
-    qx, qy, qz, qw = x[2:6] / np.linalg.norm(x[2:6])
-    c1, s1 = math.cos(x[9]), math.sin(x[9])
-    c2, s2 = math.cos(x[10]), math.sin(x[10])
-    d = (-s1 * c2, s2, -c1 * c2)
-    # z component of R d (third row of the rotation matrix)
-    ez = (2.0 * (qx * qz - qy * qw) * d[0] + 2.0 * (qy * qz + qx * qw) * d[1]
-          + (1.0 - 2.0 * (qx * qx + qy * qy)) * d[2])
-    return math.acos(max(-1.0, min(1.0, -ez)))
+    e_p = pendulum_axis(x[2:6], x[9:11])
+    return math.acos(max(-1.0, min(1.0, -float(e_p[2]))))
 
 
 def _reference_state(sample: ReferenceLike) -> FloatArray:
