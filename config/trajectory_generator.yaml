@@ -8,7 +8,7 @@
     sample_rate_hz: 200.0
     path_rate_hz: 20.0
     diagnostics_rate_hz: 2.0
-    start_delay_s: 0.3
+    start_delay_s: 0.5
     replan_margin_s: 0.3
     state_timeout_s: 0.5
     max_points: 200000

@@ -126,7 +126,7 @@ class GeneratorParams:
                                 description='Sampling rate of planned_path and the marker.')
     diagnostics_rate_hz: float = param(2.0, unit='Hz', low=0.1, high=100.0, read_only=True,
                                        description='Rate of the periodic diagnostics status.')
-    start_delay_s: float = param(0.3, unit='s', low=0.0, high=10.0,
+    start_delay_s: float = param(0.5, unit='s', low=0.0, high=10.0,
                                  description='Delay from publishing a plan made while idle '
                                              'to its start.')
     replan_margin_s: float = param(0.3, unit='s', low=0.0, high=10.0,

@@ -281,8 +281,9 @@ class Monitor:
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
 
-        from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS,
-                                                   STATE_QOS)
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        from ros_sphere_robot.nodes.common import DIAGNOSTICS_QOS, LATCHED_QOS
         from ros_sphere_robot.nodes.path_input_node import INPUT_QOS
 
         if share is not None:
@@ -299,14 +300,18 @@ class Monitor:
                          else share.executor)
         self.executor.add_node(self.node)
         self.odom: list[tuple[float, float, float, tuple[float, ...], float]] = []
+        self.odom_stamps: list[float] = []
         self.effort: list[tuple[float, float, float]] = []
         self.diagnostics: dict[str, Any] = {}
         self.diag_log: list[Any] = []
         self.plans: list[Any] = []
         self.contact_paths: list[Any] = []
         n = self.node
-        n.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
-        n.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort, COMMAND_QOS)
+        # Deep queues: a monitor starved of CPU for a moment catches up instead of losing
+        # messages (reliable, keep_last; compatible with the publishers' profiles).
+        deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        n.create_subscription(Odometry, 'odom', self._on_odom, deep)
+        n.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort, deep)
         n.create_subscription(DiagnosticArray, 'diagnostics', self._on_diag, DIAGNOSTICS_QOS)
         n.create_subscription(JointTrajectory, 'planned_trajectory', self.plans.append,
                               LATCHED_QOS)
@@ -321,6 +326,7 @@ class Monitor:
         p, o, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
         self.odom.append((time.monotonic(), p.x, p.y, (o.x, o.y, o.z, o.w),
                           math.sqrt(v.x * v.x + v.y * v.y + v.z * v.z)))
+        self.odom_stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
 
     def _on_effort(self, msg: Any) -> None:
         data = list(msg.data) + [0.0, 0.0]

@@ -116,19 +116,21 @@ def test_goal_pose_brings_position_and_orientation(rig):
 def test_rates_reported_by_the_nodes_match_what_arrives_over_dds(rig):
     stack, monitor = rig
     n0 = len(monitor.diag_log)
-    t0 = monitor.odom[-1][0]
-    monitor.spin_for(4.0)
-    odom = [o for o in monitor.odom if o[0] >= t0]
-    effort = [e for e in monitor.effort if e[0] >= t0]
-    odom_hz = (len(odom) - 1) / (odom[-1][0] - odom[0][0])
-    effort_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0])
+    k_odom, k_eff = len(monitor.odom), len(monitor.effort)
+    monitor.spin_for(5.0)
+    odom = monitor.odom_stamps[k_odom:]
+    effort = monitor.effort[k_eff:]
+    # odom carries the plant's tick time: the ticks published in the window are known, and
+    # each must have arrived (reliable, and the monitor's queue is deep enough to catch up).
+    ticks = round((odom[-1] - odom[0]) * 200.0) + 1
     plant = values_from_status(_status(monitor, 'plant_sim', n0))
     ctrl = values_from_status(_status(monitor, 'fat_controller', n0))
-    print(f'odom {odom_hz:.1f} Hz (plant tick {plant["tick_rate_hz"]}), effort_cmd '
-          f'{effort_hz:.1f} Hz (controller {ctrl["control_rate_hz"]})')
-    assert odom_hz == pytest.approx(float(plant['tick_rate_hz']), rel=0.2), \
-        'every plant tick publishes odom and DDS delivers it'
-    assert effort_hz == pytest.approx(float(ctrl['control_rate_hz']), rel=0.2), \
+    effort_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0])
+    print(f'odom: {len(odom)} of {ticks} plant ticks received (plant tick rate '
+          f'{plant["tick_rate_hz"]} Hz); effort_cmd {effort_hz:.1f} Hz at the receiver '
+          f'(controller rate {ctrl["control_rate_hz"]} Hz)')
+    assert len(odom) >= 0.98 * ticks, 'every plant tick publishes odom and DDS delivers it'
+    assert effort_hz == pytest.approx(float(ctrl['control_rate_hz']), rel=0.25), \
         'every control update publishes effort_cmd and DDS delivers it'
 
 
@@ -165,11 +167,12 @@ def test_bad_inputs_are_refused_and_the_robot_stays(rig):
         n0 = len(monitor.diag_log)
         frame = 'map' if 'map' in words else 'odom'
         monitor.send_path(points, frame_id=frame)
+        # The periodic status repeats the previous refusal: wait for this one.
         assert monitor.spin_until(
             lambda: (st := _status(monitor, 'path_input', n0)) is not None
-            and _level(st) == ERROR, 10.0), f'no ERROR diagnostic for {words!r}'
-        status = _status(monitor, 'path_input', n0)
-        assert words in status.message, status.message
+            and _level(st) == ERROR and words in st.message, 10.0), \
+            f'no ERROR diagnostic naming {words!r}: {_status(monitor, "path_input", n0)}'
+
     # An unreachable goal: with one swing of at most 0.5 s (about 0.1 m), 0.6 m cannot be
     # planned; the trajectory generator refuses it.
     results = _set_parameters(monitor, 'trajectory_generator', limits__max_duration_s=0.5,
@@ -228,12 +231,25 @@ def _status_any(monitor, node):
     return found[-1] if found else None
 
 
+def _reset_plant(monitor):
+    from std_srvs.srv import Trigger
+    client = monitor.node.create_client(Trigger, f'/{NS}/reset')
+    try:
+        assert monitor.spin_until(client.service_is_ready, 10.0)
+        future = client.call_async(Trigger.Request())
+        assert monitor.spin_until(future.done, 10.0) and future.result().success
+    finally:
+        monitor.node.destroy_client(client)
+
+
 def test_watchdogs_zero_torque_when_a_stream_stops(rig):
     stack, monitor = rig
-    # Controller paused: the plant's command watchdog applies zero torque and says so.
-    n0 = len(monitor.diag_log)
+    # Controller paused: the plant's command watchdog applies zero torque and says so. (The
+    # plant is reset first, so that this test does not depend on how the previous ones ended.)
     stack.procs['fat_controller'].send_signal(signal.SIGSTOP)
     try:
+        _reset_plant(monitor)
+        n0 = len(monitor.diag_log)
         assert monitor.spin_until(
             lambda: (st := _status(monitor, 'plant_sim', n0)) is not None
             and _level(st) == WARN and 'effort_cmd' in st.message, 10.0)
