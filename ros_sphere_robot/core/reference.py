@@ -499,8 +499,36 @@ class Trajectory:
         return _merge(n, parts)
 
     def sample(self, t: float, side: str = 'right') -> ReferenceSample:
-        """Return the reference at time ``t`` [s] (rest before 0 and after ``duration``)."""
-        return self.sample_many(np.array([float(t)]), side).at(0)
+        """
+        Return the reference at time ``t`` [s] (rest before 0 and after ``duration``).
+
+        Same values as :meth:`sample_many`; inside a swing a scalar path (the controller
+        calls it every tick) avoids the vectorised bookkeeping.
+        """
+        t = float(t)
+        if side not in ('right', 'left') or not math.isfinite(t) or not self._swings:
+            return self.sample_many(np.array([t]), side).at(0)
+        shift = _TIME_EPS if side == 'right' else -_TIME_EPS
+        k = int(np.searchsorted(self._starts, t + shift, side=side)) - 1
+        if k < 0:
+            return self.sample_many(np.array([t]), side).at(0)
+        sw = self._swings[k]
+        T = sw.plan.duration
+        tl = max(t - sw.t0, 0.0)
+        if abs(tl - T) <= _TIME_EPS:
+            tl = T
+        if (tl >= T) if side == 'right' else (tl > T):
+            return self.sample_many(np.array([t]), side).at(0)
+        pos, quat, omega, omega_dot, q, q_dot, q_ddot = (
+            a[0] for a in _swing_state(sw, np.array([tl]), self.params.shell_radius))
+        x = np.concatenate([pos, quat, omega, q, q_dot])
+        H = np.empty((5, 5))
+        h = np.empty(5)
+        self._model.blocks_into(x, H, h)
+        out = H @ np.concatenate([omega_dot, q_ddot]) + h
+        return ReferenceSample(t=t, position=pos, quaternion=quat, omega=omega,
+                               omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot,
+                               tau_ff=out[3:], residual=out[:3], segment=sw.segment)
 
     def jump_times(self) -> FloatArray:
         """Return the times where accelerations and torques jump (swing starts and ends) [s]."""

@@ -343,3 +343,18 @@ def test_start_on_the_other_gimbal_branch(planner):
         acc = accelerations(PARAMS, ref.states()[k], ref.tau_ff[k])
         np.testing.assert_allclose(acc, np.concatenate([ref.omega_dot[k], ref.q_ddot[k]]),
                                    atol=1e-9)
+
+
+def test_scalar_sample_matches_sample_many(planner):
+    traj = plan_polyline(START, POLYLINE, PARAMS, options=ReferenceOptions(dwell_s=0.1),
+                         planner=planner)
+    ts = np.concatenate([np.linspace(-0.2, traj.duration + 0.2, 97), traj.jump_times()])
+    for side in ('right', 'left'):
+        many = traj.sample_many(ts, side)
+        for k, t in enumerate(ts):
+            one = traj.sample(t, side)
+            for name in ('position', 'quaternion', 'omega', 'omega_dot', 'q', 'q_dot',
+                         'q_ddot', 'tau_ff', 'residual'):
+                np.testing.assert_allclose(getattr(one, name), getattr(many, name)[k],
+                                           atol=1e-13, err_msg=f'{name} at t = {t} ({side})')
+            assert one.segment == many.segment[k]
