@@ -261,8 +261,8 @@ class PlantSimNode(Node):
                                           'time (state kept)')
             self._t_ns = now_ns
             self._t0_ns = now_ns - int(round(self._plant.time * _NS))
-        else:
-            self._advance(now_ns)
+        elif not self._advance(now_ns):
+            return
         self._publish_state()
         self._compute.add(time.perf_counter() - start)
 
@@ -274,16 +274,25 @@ class PlantSimNode(Node):
         self._publish_state()
         self._compute.add(time.perf_counter() - start)
 
-    def _advance(self, target_ns: int) -> None:
-        """Integrate whole steps from the plant time up to ``target_ns`` with the held torque."""
+    def _advance(self, target_ns: int) -> bool:
+        """
+        Integrate whole steps from the plant time up to ``target_ns`` with the held torque.
+
+        Returns whether the plant time advanced (a tick less than one step after the last
+        one has nothing new to publish). After a simulation failure the time still advances
+        with the state frozen, so the stamps stay current.
+        """
         steps = (target_ns - self._t_ns) // self._step_ns
         limit = max(1, int(self._cfg.value.max_catch_up_s * _NS) // self._step_ns)
         if steps > limit:
             self._skipped_ns += (steps - limit) * self._step_ns
             self._t_ns += (steps - limit) * self._step_ns
             steps = limit
-        if steps <= 0 or self._failure:
-            return
+        if steps <= 0:
+            return False
+        if self._failure:
+            self._t_ns += steps * self._step_ns
+            return True
         stale, changed = self._watchdog.check(self.get_clock().now().nanoseconds)
         if changed and stale and self._watchdog.ever_fed():
             self.get_logger().warning(f'no effort_cmd for {self._watchdog.timeout_s:g} s: '
@@ -295,8 +304,8 @@ class PlantSimNode(Node):
         except SimulationError as exc:
             self._failure = str(exc)
             self.get_logger().error(f'simulation stopped: {exc}; call the reset service')
-            return
         self._t_ns += steps * self._step_ns
+        return True
 
     def _publish_state(self) -> None:
         stamp = ns_to_stamp(self._t_ns)

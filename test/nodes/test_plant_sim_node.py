@@ -147,6 +147,12 @@ class Probe:
         assert self.odom, 'plant_sim published no odom'
 
     def status(self):
+        """Collect the plant's status now (not at its next diagnostics tick)."""
+        n = len(self.diag)
+        self.plant._diagnostics.publish()
+        end = time.monotonic() + 2.0
+        while len(self.diag) == n and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
         return self.diag[-1].status[0]
 
     def close(self):
@@ -301,8 +307,12 @@ def test_publish_clock_mode_drives_simulated_time(probe):
     clocks = np.array([stamp_to_ns(c.clock) for c in p.clock])
     assert np.all(np.diff(clocks) == 5 * MS), '/clock advances by exactly one period per tick'
     sim = (clocks[-1] - clocks[0]) / 1e9
-    assert sim == pytest.approx(0.5 * wall, rel=0.1), (
+    # A simulator that drives the clock never runs faster than asked; on a starved machine it
+    # runs slower (every tick still advances one period) and says so in its diagnostics.
+    assert 0.2 * wall < sim <= 0.5 * wall * 1.05, (
         f'real_time_factor 0.5: {sim:.2f} s simulated in {wall:.2f} s')
+    achieved = float(values_from_status(p.status())['real_time_factor_achieved'])
+    assert 0.2 < achieved <= 0.5 * 1.05, f'reported real_time_factor_achieved {achieved}'
     stamps = np.array([stamp_to_ns(m.header.stamp) for _, m in p.odom])
     assert np.all(stamps % (5 * MS) == 0) and np.all(np.diff(stamps) == 5 * MS), (
         'odom is stamped with the simulated time of each tick')
