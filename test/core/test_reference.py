@@ -332,7 +332,7 @@ def test_smooth_mode_is_approximate(planner):
 
 
 def test_start_on_the_other_gimbal_branch(planner):
-    """q = (pi, pi) hangs the pendulum too (cos q2 < 0): the reference stays on that branch."""
+    """Start at q = (pi, pi), which hangs the pendulum too (cos q2 < 0): stay on that branch."""
     start = SphereState(q=np.array([math.pi, math.pi]))
     traj = plan_polyline(start, [[0.3, 0.1]], PARAMS, planner=planner)
     np.testing.assert_allclose(traj.sample(0.0).q, [math.pi, math.pi], atol=1e-12)
