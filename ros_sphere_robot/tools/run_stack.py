@@ -490,6 +490,7 @@ def _print(text: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the main job with parsed arguments; return the exit code."""
+    from rclpy.executors import ExternalShutdownException
     stamp = time.strftime('%Y_%m_%d-%H_%M_%S')
     base = FsPath(args.bag_dir).resolve()
     base.mkdir(parents=True, exist_ok=True)
@@ -503,6 +504,7 @@ def run(args: argparse.Namespace) -> int:
         goal_xy, goal_q = points[-1], None
     monitor = None
     interrupted = False
+    since = None
     summary = RunSummary()
     previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
@@ -528,16 +530,20 @@ def run(args: argparse.Namespace) -> int:
             lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
                 goal_xy, args.tolerance, args.rest_speed, args.hold, since)),
             args.timeout)
-        summary = monitor.summary(goal_xy, since, goal_q)
         summary.reached = reached and not stack.dead()
         if stack.dead():
             _print(f'process(es) died: {stack.dead()}')
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
+        # Ctrl-C: rclpy's handler shuts the context down (or Python raises KeyboardInterrupt).
         interrupted = True
         _print('interrupted; stopping the stack')
     finally:
         signal.signal(signal.SIGTERM, previous)
         if monitor is not None:
+            if since is not None:
+                reached = summary.reached
+                summary = monitor.summary(goal_xy, since, goal_q)
+                summary.reached = reached
             monitor.close()
         summary.stopped_cleanly = stack.stop()
         if stack.record and (stack.bag_path / 'metadata.yaml').is_file():
