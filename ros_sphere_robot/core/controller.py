@@ -141,6 +141,11 @@ class ControllerParams:
     fat_weight_bound: float = param(200.0, unit='', low=1e-6, high=1e12,
                                     description='Projection bound on the Frobenius norm of the '
                                                 'FAT weights.')
+    residual_feedforward: bool = param(False, unit='-',
+                                       description='Feed forward the shell residual of an '
+                                                   'inexact reference (rolling through '
+                                                   'curves) as a known disturbance; helps '
+                                                   'slow curves, destabilises fast ones.')
     derivative_filter_hz: float = param(5.0, unit='Hz', low=0.1, high=50.0,
                                         description='Bandwidth of the filter that '
                                                     'differentiates the FAT estimate for '
@@ -666,16 +671,15 @@ class FatTrackingController:
         self._filter_ready = False
         self._d_hat[:] = 0.0
 
-    def _estimate_with_derivatives(self, t: float, dt: float) -> None:
+    def _disturbance_with_derivatives(self, d: FloatArray, dt: float) -> None:
         """
-        Fill d_hat = W^T z(t) and its first two time derivatives.
+        Fill the chain's disturbance d and its first two time derivatives (rows of _d_hat).
 
         The weights move fast (the estimate of a constant is a constant only because W_hat
         cancels the oscillation of z), so the derivatives of W^T z with W frozen are wrong;
-        the derivatives come from a critically damped second-order filter of d_hat with
+        the derivatives come from a critically damped second-order filter of d with
         bandwidth ``derivative_filter_hz`` (exact zero-order-hold discretisation).
         """
-        d = self._fat.estimate(t) + self._bias.estimate(t)
         self._d_hat[0] = d
         if not self._filter_ready:
             self._filt[0] = d
@@ -691,6 +695,28 @@ class FatTrackingController:
         w = 2.0 * math.pi * self._params.derivative_filter_hz
         self._d_hat[1] = self._filt[1]
         self._d_hat[2] = w * w * (d - self._filt[0]) - 2.0 * w * self._filt[1]
+
+    def _reference_disturbance(self, reference: ReferenceLike) -> FloatArray:
+        """
+        Return the known shell-acceleration shortfall of an inexact reference (4,).
+
+        A reference with a shell residual r = H_oo omega_dot_ref + H_op q_ddot_ref + h_o != 0
+        (rolling through curves) asks for a shell acceleration the pendulum rows do not
+        produce: under the model the shell falls short by -H_oo^-1 r. It is fed forward like
+        d_hat (the pendulum pre-leans against its horizontal part; the vertical part, a spin
+        moment, cannot be produced).
+        """
+        out = np.zeros(4)
+        residual = getattr(reference, 'residual', None)
+        if residual is None or not self._params.residual_feedforward:
+            return out
+        r = np.asarray(residual, dtype=float)
+        if r.shape != (3,) or not np.all(np.isfinite(r)):
+            raise InvalidInputError('reference.residual must be 3 finite values [N m]')
+        if r @ r == 0.0:
+            return out
+        out[:2] = -np.linalg.solve(self._H[:3, :3], r)[:2]
+        return out
 
     def _filter_matrices(self, dt: float) -> None:
         w = 2.0 * math.pi * self._params.derivative_filter_hz
@@ -747,12 +773,12 @@ class FatTrackingController:
             raise InvalidInputError(f'q2 = {x[10]:.4g} rad is at the gimbal singularity')
         ref = reference_array(reference)
         p = self._params
-        if p.adaptive:
-            self._estimate_with_derivatives(t, dt)
-        else:
-            self._d_hat[:] = 0.0
-        d_hat = self._d_hat[0].copy()
         self._model.blocks_into(x, self._H, self._h)
+        if p.adaptive:
+            d_hat = self._fat.estimate(t) + self._bias.estimate(t)
+        else:
+            d_hat = np.zeros(4)
+        self._disturbance_with_derivatives(d_hat + self._reference_disturbance(reference), dt)
         _control_kernel(x, ref, self._H, self._h, self._k_u, self._k_a, self._b, self._radius,
                         self._d_hat, p.torque_limit, p.lean_command_limit, self._tau,
                         self._diag)

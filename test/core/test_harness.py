@@ -127,3 +127,21 @@ def test_model_params_override_the_controller_model(trajectory):
     wrong = run_closed_loop(trajectory, SphereParams(), SphereParams().scaled(1.2, 1.2),
                             Perturbations(), ControllerParams(adaptive=False), t_end=2.0)
     assert wrong.metrics(0.1).rms_tracking_error > 2.0 * right.metrics(0.1).rms_tracking_error
+
+
+def test_residual_feedforward_absorbs_a_slow_inexact_curve():
+    # plan_smooth rolls through a rounded corner: the reference has a shell residual (a roll
+    # moment the in-plane pendulum does not supply). Feeding -H_oo^-1 r forward as a known
+    # disturbance lets the pendulum pre-lean sideways: at 0.3 m/s the RMS error drops >= 4x.
+    from ros_sphere_robot.core.planner import PlanLimits
+    from ros_sphere_robot.core.reference import plan_smooth
+    traj = plan_smooth(SphereState.at_rest(), np.array(PATH_VERTICES), SphereParams(),
+                       PlanLimits(max_speed_mps=0.3))
+    off = run_closed_loop(traj, SphereParams(), settle_s=1.0,
+                          controller_params=ControllerParams(residual_feedforward=False))
+    on = run_closed_loop(traj, SphereParams(), settle_s=1.0,
+                         controller_params=ControllerParams(residual_feedforward=True))
+    rms_off = off.metrics(0.1).rms_tracking_error
+    rms_on = on.metrics(0.1).rms_tracking_error
+    assert rms_on < 0.25 * rms_off, (f'RMS {rms_on * 1e3:.1f} mm with vs '
+                                     f'{rms_off * 1e3:.1f} mm without')
