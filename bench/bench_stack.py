@@ -210,8 +210,12 @@ def _report(fig):
               f"{c.get('control_period_error_max_ms')} ms, gap {c.get('control_max_gap_periods')}"
               ' periods')
         print(f"state->command       p50 {c.get('state_to_command_p50_ms')} / p99 "
-              f"{c.get('state_to_command_p99_ms')} / max {c.get('state_to_command_max_ms')} ms;"
-              f" compute p50 {c.get('compute_p50_ms')} / p99 {c.get('compute_p99_ms')} ms")
+              f"{c.get('state_to_command_p99_ms')} / max {c.get('state_to_command_max_ms')} ms"
+              ' (state stamp -> command publication)')
+        print(f"receipt->command     p50 {c.get('receipt_to_command_p50_ms')} / p99 "
+              f"{c.get('receipt_to_command_p99_ms')} ms (arrival at the controller -> "
+              f"publication); compute p50 {c.get('compute_p50_ms')} / p99 "
+              f"{c.get('compute_p99_ms')} ms")
         print(f"controller status    {c.get('message')}; position error "
               f"{c.get('position_error_m')} m")
     cpu = fig['cpu_percent_of_one_core']

@@ -145,7 +145,9 @@ class FatControllerNode(Node):
         self._t0_ns: int | None = None       # node-clock time of the controller's t = 0
         self._last_tick_ns: int | None = None
         self._rate = RateMonitor(cfg.rate_hz)
-        self._state_age = DurationWindow()
+        self._state_age = DurationWindow()     # command publication - state stamp
+        self._receipt_age = DurationWindow()   # command publication - state arrival
+        self._joints_ns = 0                    # node-clock arrival of the latest joint_states
         self._compute = DurationWindow()
         self._last_diag: ControllerDiagnostics | None = None
         self._last_tau = np.zeros(2)
@@ -196,7 +198,8 @@ class FatControllerNode(Node):
 
     def _on_joint_states(self, msg: JointState) -> None:
         self._joints = msg
-        self._joints_dog.feed(self.get_clock().now().nanoseconds)
+        self._joints_ns = self.get_clock().now().nanoseconds
+        self._joints_dog.feed(self._joints_ns)
         if self._cfg.value.trigger_on_state:
             self._on_tick()
 
@@ -253,8 +256,9 @@ class FatControllerNode(Node):
         self._last_tau = tau
         self._cmd_pub.publish(effort_to_msg(tau))
         if not stale:
-            self._state_age.add((self.get_clock().now().nanoseconds
-                                 - stamp_to_ns(self._joints.header.stamp)) / _NS)
+            sent_ns = self.get_clock().now().nanoseconds
+            self._state_age.add((sent_ns - stamp_to_ns(self._joints.header.stamp)) / _NS)
+            self._receipt_age.add((sent_ns - self._joints_ns) / _NS)
         self._compute.add(time.perf_counter() - start)
 
     def _hold_interval(self, now_ns: int) -> float:
@@ -296,6 +300,7 @@ class FatControllerNode(Node):
         values: dict[str, object] = {
             **self._rate.stats().as_values('control_'),
             **self._state_age.values('state_to_command'),
+            **self._receipt_age.values('receipt_to_command'),
             **self._compute.values('compute'),
             'trigger': 'joint_states' if self._cfg.value.trigger_on_state else 'timer',
             'reference': ('trajectory' if self._trajectory is not None
