@@ -31,6 +31,7 @@ import subprocess
 import pytest
 
 from ros_sphere_robot.adapters.diagnostics import ERROR, values_from_status, WARN
+from ros_sphere_robot.core.kinematics import quat_multiply
 from ros_sphere_robot.core.orientation import orientation_error
 from ros_sphere_robot.tools.run_stack import executable_path, Monitor, Stack
 import yaml
@@ -100,8 +101,10 @@ def test_goal_pose_brings_position_and_orientation(rig):
     stack, monitor = rig
     x0, y0 = monitor.position()
     goal = (x0 + 0.3, y0 + 0.1)
-    # Back to the upright, unrotated shell: a change of orientation only rolling can make.
-    goal_q = (0.0, 0.0, 0.0, 1.0)
+    # The shell turned by 45 deg about the vertical: only rolling a loop can do that
+    # (holonomy; the shell cannot spin on the spot).
+    yaw = (0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8))
+    goal_q = tuple(quat_multiply(yaw, monitor.odom[-1][3]))
     start_err = orientation_error(monitor.odom[-1][3], goal_q)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_pose(goal, goal_q),
                          timeout=90.0)
