@@ -7,8 +7,11 @@ system (hoop-pendulum of the example robot, cart-pole, planar ballbot), duration
 0.5 / 1 / 2 s and moves of 10 / 50 / 90 % of the reach. Reported per case: the median time of
 the theta_m root-find, of the full plan (root-find plus the dense grid behind sample(t)), of
 one sample(t) call on a 200 Hz grid, and of the direct (pseudospectral) optimal solve; the
-speed-up t_opt / t_plan. Targets from the brief: theta_m solve <= 0.2 ms median; >= 50x
-faster than the optimal-control baseline on every case.
+speed-up t_opt / t_plan; with ``--bvp`` also the Pontryagin ``solve_bvp`` baseline. Times are
+process CPU time (``time.process_time``): on shared cores wall-clock time penalises the
+longer optimal solves, which get descheduled, far more than the sub-millisecond plans.
+Targets from the brief: theta_m solve <= 0.2 ms median; >= 50x faster than the
+optimal-control baseline on every case.
 """
 
 import argparse
@@ -25,9 +28,9 @@ from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
 def _median(fun, repeat):
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fun()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return statistics.median(times)
 
 
@@ -42,9 +45,10 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     systems = [HoopPendulum.from_sphere(SphereParams()), CartPole(), PlanarBallbot()]
-    solve_times, ratios = [], []
+    solve_times, ratios, solve_ratios, bvp_ratios = [], [], [], []
     print(f'{"system":15s} {"T":>4s} {"reach":>6s} {"theta_m":>9s} {"plan":>9s} '
-          f'{"sample200":>9s} {"opt":>9s} {"speed-up":>9s}' + ('  bvp [ms]' if args.bvp else ''))
+          f'{"sample200":>9s} {"opt":>9s} {"speed-up":>9s}'
+          + (f' {"bvp":>9s} {"speed-up":>9s}' if args.bvp else ''))
     print(f'{"":15s} {"[s]":>4s} {"[%]":>6s} {"[ms]":>9s} {"[ms]":>9s} {"[ms]":>9s} '
           f'{"[ms]":>9s} {"[x]":>9s}')
     for system in systems:
@@ -62,19 +66,30 @@ def main(argv=None):
                 t_opt = _median(lambda: solve_minimum_effort(system, phi, T), args.repeat_opt)
                 solve_times.append(t_solve)
                 ratios.append(t_opt / t_plan)
+                solve_ratios.append(t_opt / t_solve)
                 line = (f'{system.name:15s} {T:4.1f} {100 * frac:6.0f} {1e3 * t_solve:9.3f} '
                         f'{1e3 * t_plan:9.3f} {1e3 * t_sample:9.3f} {1e3 * t_opt:9.1f} '
                         f'{t_opt / t_plan:9.0f}')
                 if args.bvp:
-                    t_bvp = _median(lambda: solve_minimum_effort(
-                        system, phi, T, method='pontryagin', tol=1e-6), 1)
-                    line += f' {1e3 * t_bvp:9.0f}'
+                    try:
+                        t_bvp = _median(lambda: solve_minimum_effort(
+                            system, phi, T, method='pontryagin', tol=1e-6), 1)
+                        line += f' {1e3 * t_bvp:9.0f} {t_bvp / t_plan:9.0f}'
+                        bvp_ratios.append(t_bvp / t_plan)
+                    except (RuntimeError, ValueError) as exc:
+                        line += f'  failed: {type(exc).__name__}'
                 print(line, flush=True)
     med = statistics.median(solve_times)
     print(f'\ntheta_m solve: median {1e3 * med:.3f} ms, max {1e3 * max(solve_times):.3f} ms '
           f'over {len(solve_times)} cases (target <= 0.2 ms median)')
-    print(f'speed-up t_opt / t_plan: min {min(ratios):.0f}x, median '
+    print(f'speed-up t_opt / t_plan (direct baseline): min {min(ratios):.0f}x, median '
           f'{statistics.median(ratios):.0f}x (target >= 50x on every case)')
+    print(f'speed-up t_opt / t_theta_m (direct baseline): min {min(solve_ratios):.0f}x, '
+          f'median {statistics.median(solve_ratios):.0f}x')
+    if bvp_ratios:
+        print(f'speed-up t_bvp / t_plan (Pontryagin baseline): min {min(bvp_ratios):.0f}x, '
+              f'median {statistics.median(bvp_ratios):.0f}x over {len(bvp_ratios)} converged '
+              f'cases')
 
 
 if __name__ == '__main__':
