@@ -22,8 +22,9 @@ number of steps from the first tick, so the integration rate is exact and the ru
 deterministic for a given command sequence; the state is stamped with its own simulated time.
 
 With ``publish_clock`` the plant *is* the clock: a steady (wall) timer advances the simulated
-time by one publication period per tick (scaled by ``real_time_factor``) and publishes it on
-``/clock`` before the state; the other nodes then run with ``use_sim_time:=true``.
+time by one publication period per tick (scaled by ``real_time_factor``; on a starved machine
+the simulation slows down rather than skipping) and publishes it on ``/clock`` right after
+the state of that instant; the other nodes then run with ``use_sim_time:=true``.
 
 Topics (relative names: one namespace per robot)
 ------------------------------------------------
@@ -270,8 +271,11 @@ class PlantSimNode(Node):
         start = time.perf_counter()
         self._rate.tick(Clock(clock_type=ClockType.STEADY_TIME).now().nanoseconds)
         self._advance(self._t_ns + self._period_ns)
-        self._clock_pub.publish(ClockMsg(clock=ns_to_stamp(self._t_ns)))
+        # State first, then the clock: a controller whose timer the new time triggers then
+        # already holds the state of that instant (sample and compute at the same t, as the
+        # in-process harness does), instead of the one a period older.
         self._publish_state()
+        self._clock_pub.publish(ClockMsg(clock=ns_to_stamp(self._t_ns)))
         self._compute.add(time.perf_counter() - start)
 
     def _advance(self, target_ns: int) -> bool:
