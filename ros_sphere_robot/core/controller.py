@@ -80,7 +80,6 @@ from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.fat import FatEstimator, FatParams
 from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
-from scipy.linalg import expm
 
 __all__ = ['ControllerParams', 'ControllerDiagnostics', 'ReferenceLike', 'FatTrackingController',
            'backstepping_gains', 'hoop_coefficients', 'reference_array']
@@ -630,9 +629,6 @@ class FatTrackingController:
         self._d_hat = np.zeros((3, 4))
         self._filt = np.zeros((2, 4))
         self._filter_ready = False
-        self._filter_dt = -1.0
-        self._filter_phi = np.eye(2)
-        self._filter_u = np.zeros(2)
         self._rates_hat = np.zeros(4)
         self._observer_ready = False
 
@@ -678,7 +674,7 @@ class FatTrackingController:
         The weights move fast (the estimate of a constant is a constant only because W_hat
         cancels the oscillation of z), so the derivatives of W^T z with W frozen are wrong;
         the derivatives come from a critically damped second-order filter of d with
-        bandwidth ``derivative_filter_hz`` (exact zero-order-hold discretisation).
+        bandwidth ``derivative_filter_hz`` (exact zero-order-hold step, closed form).
         """
         self._d_hat[0] = d
         if not self._filter_ready:
@@ -686,12 +682,15 @@ class FatTrackingController:
             self._filt[1] = 0.0
             self._filter_ready = True
         elif dt > 0.0:
-            if dt != self._filter_dt:
-                self._filter_matrices(dt)
-            y, yd = self._filt[0].copy(), self._filt[1].copy()
-            u = self._filter_u  # response to the held input
-            self._filt[0] = self._filter_phi[0, 0] * y + self._filter_phi[0, 1] * yd + u[0] * d
-            self._filt[1] = self._filter_phi[1, 0] * y + self._filter_phi[1, 1] * yd + u[1] * d
+            # exact ZOH step of y'' = w^2 (d - y) - 2 w y' (double pole at -w):
+            # x(t + dt) = Phi(dt) (x - (d, 0)) + (d, 0), Phi = e^(-w dt) [[1 + w dt, dt],
+            # [-w^2 dt, 1 - w dt]] (closed form: cheap for any dt, no matrix exponential)
+            w = 2.0 * math.pi * self._params.derivative_filter_hz
+            decay = math.exp(-w * dt)
+            y = self._filt[0] - d
+            yd = self._filt[1].copy()
+            self._filt[0] = decay * ((1.0 + w * dt) * y + dt * yd) + d
+            self._filt[1] = decay * (-w * w * dt * y + (1.0 - w * dt) * yd)
         w = 2.0 * math.pi * self._params.derivative_filter_hz
         self._d_hat[1] = self._filt[1]
         self._d_hat[2] = w * w * (d - self._filt[0]) - 2.0 * w * self._filt[1]
@@ -717,17 +716,6 @@ class FatTrackingController:
             return out
         out[:2] = -np.linalg.solve(self._H[:3, :3], r)[:2]
         return out
-
-    def _filter_matrices(self, dt: float) -> None:
-        w = 2.0 * math.pi * self._params.derivative_filter_hz
-        a = np.array([[0.0, 1.0], [-w * w, -2.0 * w]])
-        m = np.zeros((3, 3))
-        m[:2, :2] = a * dt
-        m[1, 2] = w * w * dt
-        e = expm(m)
-        self._filter_phi = e[:2, :2]
-        self._filter_u = e[:2, 2]
-        self._filter_dt = dt
 
     def update(self, t: float, dt: float, state: ArrayLike, reference: ReferenceLike
                ) -> tuple[FloatArray, ControllerDiagnostics]:
