@@ -92,6 +92,11 @@ class Stack:
         Extra ROS arguments per executable (e.g. ``{'plant_sim': ['-p', 'x:=1.0']}``).
     executables : sequence of str
         The nodes to start (default: the four of the stack).
+    real_time_factor : float, optional
+        Run on simulated time: the plant publishes the clock (``publish_clock``) at this many
+        simulated seconds per wall second, every other node uses ``use_sim_time``, and
+        ``/clock`` is remapped into the namespace (so several robots keep separate clocks).
+        None (default): wall-clock time.
 
     """
 
@@ -99,7 +104,8 @@ class Stack:
                  bag_path: os.PathLike | str | None = None,
                  params_files: Sequence[os.PathLike | str] = (),
                  node_args: dict[str, list[str]] | None = None,
-                 executables: Sequence[str] = STACK_EXECUTABLES) -> None:
+                 executables: Sequence[str] = STACK_EXECUTABLES,
+                 real_time_factor: float | None = None) -> None:
         self.namespace = '/' + namespace.strip('/')
         self.log_dir = FsPath(log_dir)
         self.record = record
@@ -107,6 +113,7 @@ class Stack:
         self.params_files = [FsPath(p) for p in params_files]
         self.node_args = dict(node_args or {})
         self.executables = list(executables) + ([RECORDER] if record else [])
+        self.real_time_factor = real_time_factor
         self.procs: dict[str, subprocess.Popen] = {}
         self.return_codes: dict[str, int | None] = {}
 
@@ -120,6 +127,13 @@ class Stack:
             cmd += ['--params-file', str(extra)]
         if exe == RECORDER:
             cmd += ['-p', f'bag_name:={self.bag_path}']
+        if self.real_time_factor is not None:
+            cmd += ['-r', f'/clock:={self.namespace}/clock']
+            if exe == 'plant_sim':
+                cmd += ['-p', 'publish_clock:=true',
+                        '-p', f'real_time_factor:={float(self.real_time_factor)!r}']
+            else:
+                cmd += ['-p', 'use_sim_time:=true']
         return cmd + list(self.node_args.get(exe, []))
 
     def start(self) -> None:
@@ -401,17 +415,24 @@ class Monitor:
         return False
 
     def summary(self, goal_xy: Sequence[float], since: float,
-                goal_quaternion: Sequence[float] | None = None) -> RunSummary:
-        """Measure the run since ``since`` (monotonic time of sending the goal)."""
+                goal_quaternion: Sequence[float] | None = None,
+                real_time_factor: float = 1.0) -> RunSummary:
+        """
+        Measure the run since ``since`` (monotonic time of sending the goal).
+
+        Rates are per second of the stack's clock: odom from its stamps, effort_cmd from its
+        arrival times divided by ``real_time_factor``.
+        """
         odom = [o for o in self.odom if o[0] >= since]
         s = RunSummary(plans=len(self.plans))
         if odom:
             s.distance_m = sum(math.hypot(b[1] - a[1], b[2] - a[2])
                                for a, b in zip(odom, odom[1:]))
             s.final_error_m = math.hypot(odom[-1][1] - goal_xy[0], odom[-1][2] - goal_xy[1])
-            s.duration_s = odom[-1][0] - since
-            if len(odom) > 1:
-                s.odom_rate_hz = (len(odom) - 1) / (odom[-1][0] - odom[0][0])
+            s.duration_s = (odom[-1][0] - since) * real_time_factor
+            stamps = self.odom_stamps[len(self.odom) - len(odom):]
+            if len(stamps) > 1 and stamps[-1] > stamps[0]:
+                s.odom_rate_hz = (len(stamps) - 1) / (stamps[-1] - stamps[0])
             if goal_quaternion is not None:
                 from ros_sphere_robot.core.orientation import orientation_error
                 s.final_orientation_error_rad = orientation_error(odom[-1][3], goal_quaternion)
@@ -419,7 +440,8 @@ class Monitor:
         if effort:
             s.peak_torque_nm = max(max(abs(e[1]), abs(e[2])) for e in effort)
         if len(effort) > 1:
-            s.effort_rate_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0])
+            s.effort_rate_hz = ((len(effort) - 1) / (effort[-1][0] - effort[0][0])
+                                / real_time_factor)
         s.diagnostics = {name: (int.from_bytes(st.level, 'little'), st.message)
                          for name, st in self.diagnostics.items()}
         return s
@@ -469,7 +491,8 @@ def _parser() -> argparse.ArgumentParser:
     goal.add_argument('--pose', type=_parse_pose, default=None,
                       help='goal pose "x,y,qx,qy,qz,qw" instead of a path')
     parser.add_argument('--timeout', type=float, default=90.0,
-                        help='give up this long after sending the goal [s] (90)')
+                        help='give up this long after sending the goal [s of the stack clock] '
+                             '(90)')
     parser.add_argument('--tolerance', type=float, default=0.05,
                         help='position tolerance at the goal [m] (0.05)')
     parser.add_argument('--rest-speed', type=float, default=0.01,
@@ -481,6 +504,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--no-record', action='store_true', help='do not start the recorder')
     parser.add_argument('--params-file', action='append', default=[],
                         help='extra parameter YAML for every node (repeatable)')
+    parser.add_argument('--real-time-factor', type=float, default=None,
+                        help='run on simulated time at this many simulated seconds per wall '
+                             'second (the plant is the clock; e.g. 0.5 on a busy machine); '
+                             'default: wall-clock time')
     return parser
 
 
@@ -495,8 +522,13 @@ def run(args: argparse.Namespace) -> int:
     base = FsPath(args.bag_dir).resolve()
     base.mkdir(parents=True, exist_ok=True)
     run_dir = FsPath(tempfile.mkdtemp(prefix=f'run_stack_{stamp}_', dir=base))
+    rtf = args.real_time_factor
+    if rtf is not None and not (math.isfinite(rtf) and 0.0 < rtf <= 100.0):
+        _print(f'--real-time-factor must be in (0, 100], got {rtf}')
+        return 2
     stack = Stack(args.namespace, run_dir / 'logs', record=not args.no_record,
-                  bag_path=run_dir / 'bag', params_files=args.params_file)
+                  bag_path=run_dir / 'bag', params_files=args.params_file,
+                  real_time_factor=rtf)
     if args.pose is not None:
         goal_xy, goal_q = args.pose[:2], args.pose[2:]
     else:
@@ -526,10 +558,11 @@ def run(args: argparse.Namespace) -> int:
             _print(f'stack up; sending a goal path of {len(points)} poses on '
                    f'{stack.namespace}/goal_path')
             monitor.send_path(points)
+        scale = 1.0 / (rtf or 1.0)  # wall seconds per second of the stack's clock
         reached = monitor.spin_until(
             lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
-                goal_xy, args.tolerance, args.rest_speed, args.hold, since)),
-            args.timeout)
+                goal_xy, args.tolerance, args.rest_speed, args.hold * scale, since)),
+            args.timeout * scale)
         summary.reached = reached and not stack.dead()
         if stack.dead():
             _print(f'process(es) died: {stack.dead()}')
@@ -542,7 +575,7 @@ def run(args: argparse.Namespace) -> int:
         if monitor is not None:
             if since is not None:
                 reached = summary.reached
-                summary = monitor.summary(goal_xy, since, goal_q)
+                summary = monitor.summary(goal_xy, since, goal_q, rtf or 1.0)
                 summary.reached = reached
             monitor.close()
         summary.stopped_cleanly = stack.stop()
