@@ -37,6 +37,7 @@ Usage::
     python bench/bench_stack.py --duration 60
     python bench/bench_stack.py --duration 60 --trigger state   # compute on every state
     python bench/bench_stack.py --duration 60 --sim-time        # plant drives /clock
+    python bench/bench_stack.py --duration 60 --sim-time --lockstep
 """
 
 import argparse
@@ -114,13 +115,13 @@ def _stop(procs):
             p.wait()
 
 
-def run(duration, trigger, sim_time, warmup, start_timeout=180.0):
+def run(duration, trigger, sim_time, warmup, start_timeout=180.0, lockstep=False):
     """Run the stack and return the measured figures as a dict."""
     ns = f'/bench_{os.getpid()}'
     plant_args = ['-p', 'diagnostics_rate_hz:=1.0']
     ctrl_args = ['-p', 'diagnostics_rate_hz:=1.0']
     if sim_time:
-        plant_args += ['-p', 'publish_clock:=true']
+        plant_args += ['-p', 'publish_clock:=true', '-p', f'lockstep:={str(lockstep).lower()}']
         ctrl_args += ['-p', 'use_sim_time:=true']
     if trigger == 'state':
         ctrl_args += ['-p', 'trigger_on_state:=true']
@@ -233,6 +234,8 @@ def main(argv=None):
                         help='controller trigger: its 200 Hz timer or every joint_states')
     parser.add_argument('--sim-time', action='store_true',
                         help='plant publishes /clock, controller uses sim time')
+    parser.add_argument('--lockstep', action='store_true',
+                        help='with --sim-time: each plant step waits for the command')
     parser.add_argument('--start-timeout', type=float, default=180.0,
                         help='seconds allowed for the nodes to start (a cold numba cache '
                              'compiles for a while)')
@@ -240,7 +243,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + (os.getpid() + 50) % 100))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    fig = run(args.duration, args.trigger, args.sim_time, args.warmup, args.start_timeout)
+    fig = run(args.duration, args.trigger, args.sim_time, args.warmup, args.start_timeout,
+              args.lockstep)
     _report(fig)
     if args.json:
         args.json.write_text(json.dumps(fig, indent=2))

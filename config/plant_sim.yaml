@@ -14,6 +14,7 @@
     child_frame_id: 'base_link'
     publish_clock: false          # true: the plant drives /clock (others use_sim_time)
     real_time_factor: 1.0         # simulated s per wall s with publish_clock
+    lockstep: false               # with publish_clock: each step waits for an effort_cmd
     robot.shell_radius: 0.1       # [m]
     robot.shell_mass: 1.0         # [kg]
     robot.pendulum_mass: 1.5      # [kg]

@@ -24,7 +24,10 @@ deterministic for a given command sequence; the state is stamped with its own si
 With ``publish_clock`` the plant *is* the clock: a steady (wall) timer advances the simulated
 time by one publication period per tick (scaled by ``real_time_factor``; on a starved machine
 the simulation slows down rather than skipping) and publishes it on ``/clock`` right after
-the state of that instant; the other nodes then run with ``use_sim_time:=true``.
+the state of that instant; the other nodes then run with ``use_sim_time:=true``. With
+``lockstep`` the next step waits (up to ``lockstep_timeout_s`` of wall time) until an
+``effort_cmd`` has arrived after the last published state: the closed loop is then the exact
+sampled-data loop of the in-process harness, whatever the load of the machine.
 
 Topics (relative names: one namespace per robot)
 ------------------------------------------------
@@ -114,7 +117,16 @@ class PlantSimParams:
                                             'timer (run the other nodes with use_sim_time).')
     real_time_factor: float = param(1.0, unit='', low=0.01, high=100.0, read_only=True,
                                     description='Simulated seconds per wall second when '
-                                                'publish_clock is true.')
+                                                'publish_clock is true (an upper bound with '
+                                                'lockstep).')
+    lockstep: bool = param(False, unit='-', read_only=True,
+                           description='With publish_clock: advance the simulated time only '
+                                       'once an effort_cmd has arrived after the last '
+                                       'published state, so the closed loop does not depend '
+                                       'on the machine load.')
+    lockstep_timeout_s: float = param(1.0, unit='s', low=1e-3, high=60.0,
+                                      description='Wall time lockstep waits for an effort_cmd '
+                                                  'before advancing anyway (counted).')
     seed: int = param(0, unit='-', low=0, high=2 ** 31 - 1, read_only=True,
                       description='Seed of the measurement-noise generator.')
     method: str = param('rk4', unit='-', read_only=True, choices=('rk4',) + ADAPTIVE_METHODS,
@@ -206,11 +218,14 @@ class PlantSimNode(Node):
         self.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort_cmd,
                                  COMMAND_QOS)
         self.create_service(Trigger, 'reset', self._on_reset)
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._sent_wall_ns: int | None = None  # lockstep: wall time of the last publication
+        self._replied = False                  # lockstep: an effort_cmd arrived since then
+        self._lockstep_timeouts = 0
         if cfg.publish_clock:
             self._t_ns = 0
-            wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / (cfg.publish_rate_hz * cfg.real_time_factor),
-                              self._on_clock_tick, clock=wall)
+                              self._on_clock_tick, clock=self._wall)
         else:
             self.create_timer(1.0 / cfg.publish_rate_hz, self._on_tick)
         if cfg.markers_rate_hz > 0.0:
@@ -250,6 +265,7 @@ class PlantSimNode(Node):
                                       throttle_duration_sec=5.0)
             return
         self._watchdog.feed(self.get_clock().now().nanoseconds)
+        self._replied = True
 
     def _on_tick(self) -> None:
         start = time.perf_counter()
@@ -269,13 +285,19 @@ class PlantSimNode(Node):
 
     def _on_clock_tick(self) -> None:
         start = time.perf_counter()
-        self._rate.tick(Clock(clock_type=ClockType.STEADY_TIME).now().nanoseconds)
+        wall_ns = self._wall.now().nanoseconds
+        if self._cfg.value.lockstep and self._sent_wall_ns is not None and not self._replied:
+            if wall_ns - self._sent_wall_ns < self._cfg.value.lockstep_timeout_s * _NS:
+                return                                   # wait for the controller
+            self._lockstep_timeouts += 1
+        self._rate.tick(wall_ns)
         self._advance(self._t_ns + self._period_ns)
         # State first, then the clock: a controller whose timer the new time triggers then
         # already holds the state of that instant (sample and compute at the same t, as the
         # in-process harness does), instead of the one a period older.
         self._publish_state()
         self._clock_pub.publish(ClockMsg(clock=ns_to_stamp(self._t_ns)))
+        self._sent_wall_ns, self._replied = wall_ns, False
         self._compute.add(time.perf_counter() - start)
 
     def _advance(self, target_ns: int) -> bool:
@@ -356,6 +378,7 @@ class PlantSimNode(Node):
         }
         if self._clock_pub is not None:
             values['real_time_factor_achieved'] = ticks.rate_hz / self._cfg.value.publish_rate_hz
+            values['lockstep_timeouts'] = self._lockstep_timeouts
         rejected_now = self._rejected > self._rejected_reported
         self._rejected_reported = self._rejected
         if self._failure:

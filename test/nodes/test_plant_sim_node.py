@@ -319,6 +319,34 @@ def test_publish_clock_mode_drives_simulated_time(probe):
     assert abs(int(stamps[-1]) - int(clocks[-1])) <= 5 * MS
 
 
+def test_lockstep_waits_for_the_controller(probe):
+    p = probe([Parameter('publish_clock', value=True), Parameter('lockstep', value=True),
+               Parameter('lockstep_timeout_s', value=0.5),
+               Parameter('real_time_factor', value=2.0)])
+    p.wait_for_odom()
+    p.clock.clear()
+    p.spin(0.3)
+    assert len(p.clock) <= 1, 'without a controller the simulated time waits (for 0.5 s)'
+    p.spin(0.5)
+    assert len(p.clock) >= 1, 'after lockstep_timeout_s it advances anyway'
+    # A controller that answers every state: one step per answer, none lost or doubled.
+    p.clock.clear()
+    p.odom.clear()
+    end = time.monotonic() + 1.0
+    answered = 0
+    while time.monotonic() < end:
+        p.executor.spin_once(timeout_sec=0.002)
+        if len(p.odom) > answered:
+            answered = len(p.odom)
+            p.cmd.publish(effort_to_msg([0.01, 0.0]))
+    clocks = np.array([stamp_to_ns(c.clock) for c in p.clock])
+    assert len(clocks) > 20 and np.all(np.diff(clocks) == 5 * MS)
+    assert len(clocks) <= answered + 1, (
+        f'{len(clocks)} steps for {answered} answers: lockstep must never run ahead')
+    vals = values_from_status(p.status())
+    assert int(vals['lockstep_timeouts']) >= 1
+
+
 def test_installed_config_applies_to_a_namespaced_plant(probe, tmp_path):
     share = Path(get_package_share_directory('ros_sphere_robot'))
     installed = share / 'config' / 'plant_sim.yaml'
