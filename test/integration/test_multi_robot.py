@@ -32,13 +32,18 @@ from ros_sphere_robot.tools.run_stack import Monitor, Stack
 
 pytestmark = pytest.mark.integration
 TOL_M = 0.03
+# Simulated time as in test_stack.py (each robot's plant is its own, namespaced, clock).
+_RTF = os.environ.get('RSR_TEST_RTF', '0.5')
+RTF = None if _RTF == 'wall' else float(_RTF)
+SCALE = 1.0 / (RTF or 1.0)
 
 
 def test_two_robots_follow_their_own_goals(tmp_path):
     from nav_msgs.msg import Path
 
     a, b = f'it_a_{os.getpid()}', f'it_b_{os.getpid()}'
-    stacks = [Stack(a, tmp_path / 'a', record=False), Stack(b, tmp_path / 'b', record=False)]
+    stacks = [Stack(a, tmp_path / 'a', record=False, real_time_factor=RTF),
+              Stack(b, tmp_path / 'b', record=False, real_time_factor=RTF)]
     monitors = []
     try:
         for s in stacks:
@@ -60,11 +65,13 @@ def test_two_robots_follow_their_own_goals(tmp_path):
 
         def both_there():
             return (bool(ma.plans) and bool(mb.plans)
-                    and ma.at_goal(goal_a, TOL_M, 0.01, 0.5, since)
-                    and mb.at_goal(goal_b, TOL_M, 0.01, 0.5, since))
+                    and ma.at_goal(goal_a, TOL_M, 0.01, 0.5 * SCALE, since)
+                    and mb.at_goal(goal_b, TOL_M, 0.01, 0.5 * SCALE, since))
 
-        ok = ma.spin_until(lambda: both_there() or any(s.dead() for s in stacks), 90.0)
-        sa, sb = ma.summary(goal_a, since), mb.summary(goal_b, since)
+        ok = ma.spin_until(lambda: both_there() or any(s.dead() for s in stacks),
+                           30.0 * SCALE)
+        sa = ma.summary(goal_a, since, real_time_factor=RTF or 1.0)
+        sb = mb.summary(goal_b, since, real_time_factor=RTF or 1.0)
         print('robot a:', *sa.lines(), 'robot b:', *sb.lines(), sep='\n  ')
         assert not any(s.dead() for s in stacks), [s.dead() for s in stacks]
         assert ok, f'a: {sa.lines()}\nb: {sb.lines()}'

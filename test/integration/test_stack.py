@@ -21,6 +21,13 @@ path, a goal pose, the achieved rates, the bad inputs, the watchdogs, and finall
 SIGINT stop with a readable bag. Each test starts from wherever the previous one left the
 robot. The namespace is unique per test process; conftest gives the process its own
 ROS_DOMAIN_ID and keeps discovery on localhost; every process is stopped by PID at the end.
+
+The stack runs on simulated time, the plant being the clock at ``RSR_TEST_RTF`` (default 0.5)
+simulated seconds per wall second, so that a busy machine (CI shares its two cores) cannot
+starve the 200 Hz loops; every node's ``use_sim_time`` path is exercised on the way. With
+``RSR_TEST_RTF=wall`` the stack runs on wall-clock time. The controller's state watchdog,
+which needs a clock that keeps running while the plant is stopped, is checked on a small
+wall-clock stack of plant and controller.
 """
 
 import math
@@ -40,13 +47,16 @@ pytestmark = pytest.mark.integration
 NS = f'it_stack_{os.getpid()}'
 TOL_M = 0.03          # position tolerance at the goal [m] (shell radius 0.1 m)
 REST_MPS = 0.01       # at rest below this centre speed [m/s]
-GOAL_TIMEOUT_S = 60.0
+_RTF = os.environ.get('RSR_TEST_RTF', '0.5')
+RTF = None if _RTF == 'wall' else float(_RTF)
+SCALE = 1.0 / (RTF or 1.0)   # wall seconds per second of the stack's clock
+GOAL_TIMEOUT_S = 30.0 * SCALE
 
 
 @pytest.fixture(scope='module')
 def rig(tmp_path_factory):
     base = tmp_path_factory.mktemp('stack')
-    stack = Stack(NS, base / 'logs', record=True, bag_path=base / 'bag')
+    stack = Stack(NS, base / 'logs', record=True, bag_path=base / 'bag', real_time_factor=RTF)
     monitor = None
     try:
         stack.start()
@@ -70,7 +80,7 @@ def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
     send()
     ok = monitor.spin_until(
         lambda: bool(stack.dead()) or (len(monitor.plans) > n_plans and monitor.at_goal(
-            goal_xy, TOL_M, REST_MPS, 0.5, since)), timeout)
+            goal_xy, TOL_M, REST_MPS, 0.5 * SCALE, since)), timeout)
     assert not stack.dead(), f'a process died: {stack.dead()}' + _tails(stack)
     return ok, since
 
@@ -90,7 +100,7 @@ def test_goal_path_rolls_the_robot_to_the_goal_and_stops(rig):
     x0, y0 = monitor.position()
     goal = (x0 + 0.6, y0)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_path([(x0, y0), goal]))
-    s = monitor.summary(goal, since)
+    s = monitor.summary(goal, since, real_time_factor=RTF or 1.0)
     print('goal path:', *s.lines(), sep='\n  ')
     assert ok, f'robot not at the goal and at rest: {s.lines()}' + _tails(stack)
     assert s.final_error_m < TOL_M
@@ -107,8 +117,8 @@ def test_goal_pose_brings_position_and_orientation(rig):
     goal_q = tuple(quat_multiply(yaw, monitor.odom[-1][3]))
     start_err = orientation_error(monitor.odom[-1][3], goal_q)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_pose(goal, goal_q),
-                         timeout=90.0)
-    s = monitor.summary(goal, since, goal_q)
+                         timeout=45.0 * SCALE)
+    s = monitor.summary(goal, since, goal_q, RTF or 1.0)
     print('goal pose:', *s.lines(), sep='\n  ')
     assert ok, f'robot not at the goal pose: {s.lines()}' + _tails(stack)
     assert start_err > 0.5, 'the test must ask for a real change of orientation'
@@ -126,7 +136,7 @@ def test_rates_reported_by_the_nodes_match_what_arrives_over_dds(rig):
     # Rates over the plant's own time (odom stamps; the monitor's deep queue loses nothing
     # when it is briefly starved), against what the nodes report about their own loops.
     odom_hz = (len(odom) - 1) / (odom[-1] - odom[0])
-    effort_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0])
+    effort_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0]) * SCALE
     plant = values_from_status(_status(monitor, 'plant_sim', n0))
     ctrl = values_from_status(_status(monitor, 'fat_controller', n0))
     print(f'odom {odom_hz:.1f} Hz received (plant tick {plant["tick_rate_hz"]} Hz), '
@@ -260,20 +270,40 @@ def test_watchdogs_zero_torque_when_a_stream_stops(rig):
         assert [float(v) for v in applied.split(',')] == [0.0, 0.0]
     finally:
         stack.procs['fat_controller'].send_signal(signal.SIGCONT)
-    # Plant paused: the controller's state watchdog publishes zero torque and an ERROR.
-    monitor.spin_for(1.0)
-    n0, n_eff = len(monitor.diag_log), len(monitor.effort)
-    stack.procs['plant_sim'].send_signal(signal.SIGSTOP)
-    try:
-        assert monitor.spin_until(
-            lambda: (st := _status(monitor, 'fat_controller', n0)) is not None
-            and _level(st) == ERROR, 10.0)
-        assert monitor.spin_until(lambda: len(monitor.effort) > n_eff + 5, 5.0)
-        assert monitor.effort[-1][1:] == (0.0, 0.0), 'stale state -> zero torque'
-    finally:
-        stack.procs['plant_sim'].send_signal(signal.SIGCONT)
     monitor.spin_for(1.0)
     assert not stack.dead()
+
+
+def test_controller_state_watchdog_zero_torque_when_the_plant_stops(tmp_path):
+    ns = f'{NS}_watchdog'
+    stack = Stack(ns, tmp_path / 'logs', record=False,
+                  executables=('plant_sim', 'fat_controller'))
+    monitor = None
+    try:
+        stack.start()
+        monitor = Monitor(ns, name='watchdog_monitor')
+        assert monitor.wait_ready(2, 120.0, stack) or monitor.odom, 'plant and controller up'
+        assert monitor.spin_until(lambda: len(monitor.effort) > 20, 30.0)
+        n0, n_eff = len(monitor.diag_log), len(monitor.effort)
+        stack.procs['plant_sim'].send_signal(signal.SIGSTOP)
+        try:
+            assert monitor.spin_until(
+                lambda: (st := _status_of(monitor, ns, 'fat_controller', n0)) is not None
+                and _level(st) == ERROR, 10.0), 'no ERROR diagnostic for a stale state'
+            assert monitor.spin_until(lambda: len(monitor.effort) > n_eff + 5, 5.0)
+            assert monitor.effort[-1][1:] == (0.0, 0.0), 'stale state -> zero torque'
+        finally:
+            stack.procs['plant_sim'].send_signal(signal.SIGCONT)
+        assert stack.stop(), stack.return_codes
+    finally:
+        if monitor is not None:
+            monitor.close()
+        stack.stop()
+
+
+def _status_of(monitor, ns, node, since_index=0):
+    found = [s for s in monitor.diag_log[since_index:] if s.name.startswith(f'/{ns}/{node}')]
+    return found[-1] if found else None
 
 
 def test_stack_stops_cleanly_and_the_bag_holds_the_run(rig):
@@ -291,8 +321,9 @@ def test_main_job_runs_the_stack_to_the_goal_and_exits_0(tmp_path):
     from ament_index_python.packages import get_package_prefix
     exe = os.path.join(get_package_prefix('ros_sphere_robot'), 'lib', 'ros_sphere_robot',
                        'run_stack')
+    rtf = [] if RTF is None else ['--real-time-factor', str(RTF)]
     proc = subprocess.run([exe, '--namespace', f'{NS}_main', '--path', '0,0;0.4,0',
-                           '--bag-dir', str(tmp_path), '--timeout', '60'],
+                           '--bag-dir', str(tmp_path), '--timeout', '30'] + rtf,
                           capture_output=True, text=True, timeout=300)
     print(proc.stdout)
     assert proc.returncode == 0, proc.stdout + proc.stderr
