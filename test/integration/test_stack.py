@@ -139,9 +139,13 @@ def test_rates_reported_by_the_nodes_match_what_arrives_over_dds(rig):
     effort_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0]) * SCALE
     plant = values_from_status(_status(monitor, 'plant_sim', n0))
     ctrl = values_from_status(_status(monitor, 'fat_controller', n0))
-    print(f'odom {odom_hz:.1f} Hz received (plant tick {plant["tick_rate_hz"]} Hz), '
-          f'effort_cmd {effort_hz:.1f} Hz received (controller {ctrl["control_rate_hz"]} Hz)')
-    assert odom_hz == pytest.approx(float(plant['tick_rate_hz']), rel=0.2), \
+    # In clock mode the plant counts its ticks per wall second; per simulated second they are
+    # SCALE times more. The controller counts on its own (simulated) clock.
+    ticks_hz = float(plant['tick_rate_hz']) * SCALE
+    print(f'odom {odom_hz:.1f} Hz received (plant ticks {ticks_hz:.1f} Hz), effort_cmd '
+          f'{effort_hz:.1f} Hz received (controller {ctrl["control_rate_hz"]} Hz), per second '
+          'of the stack clock')
+    assert odom_hz == pytest.approx(ticks_hz, rel=0.2), \
         'every plant tick publishes odom and DDS delivers it'
     assert effort_hz == pytest.approx(float(ctrl['control_rate_hz']), rel=0.25), \
         'every control update publishes effort_cmd and DDS delivers it'
@@ -282,8 +286,8 @@ def test_controller_state_watchdog_zero_torque_when_the_plant_stops(tmp_path):
     try:
         stack.start()
         monitor = Monitor(ns, name='watchdog_monitor')
-        assert monitor.wait_ready(2, 120.0, stack) or monitor.odom, 'plant and controller up'
-        assert monitor.spin_until(lambda: len(monitor.effort) > 20, 30.0)
+        assert monitor.spin_until(lambda: len(monitor.effort) > 20 or bool(stack.dead()),
+                                  120.0) and not stack.dead(), 'plant and controller up'
         n0, n_eff = len(monitor.diag_log), len(monitor.effort)
         stack.procs['plant_sim'].send_signal(signal.SIGSTOP)
         try:
