@@ -62,6 +62,7 @@ from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerP
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.reference import SampledTrajectory
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, LATCHED_QOS,
                                            NodeDiagnostics, OK, RateMonitor, run_node,
                                            StalenessWatchdog, STATE_QOS, Status, WARN)
@@ -139,7 +140,7 @@ class FatControllerNode(Node):
         self._joints_dog = StalenessWatchdog(cfg.state_timeout_s)
         self._joint_traj: JointTrajectory | None = None
         self._shell_traj: MultiDOFJointTrajectory | None = None
-        self._trajectory = None              # core trajectory with sample(t)
+        self._trajectory: SampledTrajectory | None = None
         self._trajectory_start_ns = 0
         self._hold: HoldReference | None = None
         self._t0_ns: int | None = None       # node-clock time of the controller's t = 0
