@@ -32,9 +32,10 @@ from ros_sphere_robot.tools.run_stack import Monitor, Stack
 
 pytestmark = pytest.mark.integration
 TOL_M = 0.03
-# Simulated time as in test_stack.py (each robot's plant is its own, namespaced, clock).
+# Simulated time as in test_stack.py (each robot's plant is its own, namespaced, clock), at
+# half the rate: two stacks share the CPU.
 _RTF = os.environ.get('RSR_TEST_RTF', '0.5')
-RTF = None if _RTF == 'wall' else float(_RTF)
+RTF = None if _RTF == 'wall' else float(_RTF) / 2.0
 SCALE = 1.0 / (RTF or 1.0)
 
 
