@@ -8,14 +8,17 @@ system (hoop-pendulum of the example robot, cart-pole, planar ballbot), duration
 the theta_m root-find, of the full plan (root-find plus the dense grid behind sample(t)), of
 one sample(t) call on a 200 Hz grid, and of the direct (pseudospectral) optimal solve; the
 speed-up t_opt / t_plan; with ``--bvp`` also the Pontryagin ``solve_bvp`` baseline. Times are
-process CPU time (``time.process_time``): on shared cores wall-clock time penalises the
-longer optimal solves, which get descheduled, far more than the sub-millisecond plans.
+process CPU time (``time.process_time``) with single-threaded BLAS (the script re-executes
+itself with ``OPENBLAS_NUM_THREADS=1``): on shared cores wall-clock time penalises the longer
+optimal solves, which get descheduled, far more than the sub-millisecond plans.
 Targets from the brief: theta_m solve <= 0.2 ms median; >= 50x faster than the
 optimal-control baseline on every case.
 """
 
 import argparse
+import os
 import statistics
+import sys
 import time
 
 import numpy as np
@@ -43,6 +46,11 @@ def main(argv=None):
     parser.add_argument('--bvp', action='store_true',
                         help='also time the Pontryagin solve_bvp baseline (slow)')
     args = parser.parse_args(argv)
+    if os.environ.get('OPENBLAS_NUM_THREADS') != '1' and argv is None:
+        # Single-threaded BLAS for both methods: the optimal solves' small matrix products
+        # otherwise spin a second BLAS thread, which on 2 shared cores inflates their time.
+        os.environ['OPENBLAS_NUM_THREADS'] = '1'
+        os.execv(sys.executable, [sys.executable] + sys.argv)
 
     systems = [HoopPendulum.from_sphere(SphereParams()), CartPole(), PlanarBallbot()]
     solve_times, ratios, solve_ratios, bvp_ratios = [], [], [], []

@@ -74,9 +74,9 @@ _S2 = npoly.polyder(_S, 2)
 _S2_SQUARED_INTEGRAL = float(npoly.polyval(1.0, npoly.polyint(npoly.polymul(_S2, _S2))))
 
 _N_QUAD = 96          # Gauss-Legendre nodes on [0, 1] for phi(T) (converged to ~1e-13)
-_N_SCAN = 33          # amplitudes in the branch scan
-_N_PANELS = 128       # panels of the dense grid used by RestToRestPlan.sample
-_N_PANEL_QUAD = 8     # Gauss-Legendre nodes per panel
+_N_SCAN = 17          # amplitudes in the branch scan
+_N_PANELS = 96        # panels of the dense grid used by RestToRestPlan.sample
+_N_PANEL_QUAD = 6     # Gauss-Legendre nodes per panel
 _HOOP_CAP = math.pi
 _RESTRICTED_CAP_FRACTION = 0.8
 
@@ -549,6 +549,7 @@ class GeometricPhasePlanner:
             j = int(above[0])
             lo, hi, g_lo, g_hi = float(grid[j - 1]), float(grid[j]), float(G[j - 1]), \
                 float(G[j])
+            d_lo, d_hi = float(dG[j - 1]), float(dG[j])
         else:
             # The root, if any, lies between the last rising grid point and the first maximum.
             _, m_star, g_star, _ = self._first_max(T, grid, G, dG)
@@ -556,6 +557,7 @@ class GeometricPhasePlanner:
                 self._raise_unreachable(phi_des, T, g_star)
             k = i_max - 1
             lo, hi, g_lo, g_hi = float(grid[k]), m_star, float(G[k]), g_star
+            d_lo, d_hi = float(dG[k]), 0.0
             if y >= g_hi:
                 return out_sign * hi
 
@@ -563,7 +565,9 @@ class GeometricPhasePlanner:
             val, der = self._G(m, T)
             return val - y, der
 
-        m = _newton_bracketed(residual, lo, hi, g_lo - y, g_hi - y, 1e-12 * max(1.0, y))
+        start = _hermite_root(lo, hi, g_lo - y, g_hi - y, d_lo, d_hi)
+        m = _newton_bracketed(residual, lo, hi, g_lo - y, g_hi - y, 1e-12 * max(1.0, y),
+                              start)
         return out_sign * m
 
     def _raise_unreachable(self, phi_des: float, T: float, g_star: float) -> None:
@@ -846,13 +850,35 @@ def _brent_root(fun: Callable[[float], float], lo: float, hi: float, f_lo: float
     return float(brentq(fun, lo, hi, xtol=xtol, rtol=4.0 * np.finfo(float).eps, maxiter=200))
 
 
+def _hermite_root(lo: float, hi: float, r_lo: float, r_hi: float, d_lo: float,
+                  d_hi: float) -> float:
+    """Root in ``[lo, hi]`` of the cubic Hermite interpolant of an increasing residual."""
+    h = hi - lo
+    # p(s) = r_lo H00 + h d_lo H10 + r_hi H01 + h d_hi H11, s in [0, 1]; Newton on p from
+    # the secant point (p is monotone enough on a bracket of a rising branch).
+    s = -r_lo / (r_hi - r_lo) if r_hi != r_lo else 0.5
+    for _ in range(8):
+        s2, s3 = s * s, s * s * s
+        p = (r_lo * (2 * s3 - 3 * s2 + 1) + h * d_lo * (s3 - 2 * s2 + s)
+             + r_hi * (-2 * s3 + 3 * s2) + h * d_hi * (s3 - s2))
+        dp = (r_lo * (6 * s2 - 6 * s) + h * d_lo * (3 * s2 - 4 * s + 1)
+              + r_hi * (-6 * s2 + 6 * s) + h * d_hi * (3 * s2 - 2 * s))
+        if dp <= 0.0:
+            break
+        s_new = min(1.0, max(0.0, s - p / dp))
+        if abs(s_new - s) < 1e-14:
+            s = s_new
+            break
+        s = s_new
+    return lo + s * h
+
+
 def _newton_bracketed(fun: Callable[[float], tuple[float, float]], lo: float, hi: float,
-                      r_lo: float, r_hi: float, ftol: float) -> float:
+                      r_lo: float, r_hi: float, ftol: float, start: float) -> float:
     """Safeguarded Newton (rtsafe) for an increasing residual with ``r_lo < 0 <= r_hi``."""
     if r_hi == 0.0:
         return hi
-    # Start from the secant point of the bracket.
-    x = lo - r_lo * (hi - lo) / (r_hi - r_lo)
+    x = start if lo < start < hi else lo - r_lo * (hi - lo) / (r_hi - r_lo)
     for _ in range(60):
         r, d = fun(x)
         if abs(r) <= ftol:
@@ -861,8 +887,7 @@ def _newton_bracketed(fun: Callable[[float], tuple[float, float]], lo: float, hi
             lo = x
         else:
             hi = x
-        step_ok = d > 0.0
-        x_new = x - r / d if step_ok else 0.5 * (lo + hi)
+        x_new = x - r / d if d > 0.0 else 0.5 * (lo + hi)
         if not (lo < x_new < hi):
             x_new = 0.5 * (lo + hi)
         if abs(x_new - x) <= 1e-15 * max(1.0, abs(x)):

@@ -164,7 +164,8 @@ def make_tables(keys: Sequence[str], fractions: Sequence[float],
              f'{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}. '
              'Timings are medians of repeated calls in one process, measured as process CPU '
              'time (time.process_time, so that other jobs sharing the cores do not inflate '
-             'the longer solves), Python overhead included.', '',
+             'the longer solves) with single-threaded BLAS (OPENBLAS_NUM_THREADS=1), Python '
+             'overhead included.', '',
              'Definitions: both methods solve the same rest-to-rest problem (theta, theta_dot, '
              'phi_dot zero at both ends, phi: 0 -> phi_des in T) and report '
              'J = 1/2 int u^2 dt, u = theta_ddot (thesis eq. (2.30)). `% reach` is phi_des '
@@ -208,6 +209,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--quick', action='store_true',
                         help='small grid: T = 1 s, 10/50/90 %% of the reach, few repeats')
     args = parser.parse_args(argv)
+    if os.environ.get('OPENBLAS_NUM_THREADS') != '1' and argv is None:
+        # Single-threaded BLAS for both methods (see the document header); numpy is already
+        # loaded here, so re-execute the tool with the variable set.
+        os.environ['OPENBLAS_NUM_THREADS'] = '1'
+        os.execv(sys.executable, [sys.executable, '-m', 'ros_sphere_robot.tools.gp_tables']
+                 + sys.argv[1:])
     if any(not 0.0 < f <= 1.0 for f in args.fractions):
         parser.error('--fractions must lie in (0, 1]')
     if args.durations is not None and any(T <= 0.0 for T in args.durations):
