@@ -80,6 +80,7 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
              f'{planner.amplitude_cap:.4g} rad.', '',
              '| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     worst: dict[float, float] = {}
+    speedups: list[tuple[float, float]] = []
     for T in durations:
         reach = planner.reach(T).phi_max
         for frac in fractions:
@@ -96,6 +97,7 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
                 continue
             ratio = plan.cost / opt.cost
             worst[frac] = max(worst.get(frac, 0.0), ratio)
+            speedups.append((t_opt / t_plan, t_opt / t_solve))
             row = [f'{T:g}', f'{100 * frac:g}', f'{phi:.5g}', f'{plan.theta_m:+.4f}',
                    f'{plan.cost:.6g}', f'{opt.cost:.6g}', f'{ratio:.5f}',
                    f'{abs(opt.cost / richer.cost - 1.0):.1e}', opt.seed, f'{1e3 * t_solve:.3f}',
@@ -110,6 +112,13 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
             lines.append('| ' + ' | '.join(row) + ' |')
     lines += ['', 'Worst J_gp/J_opt over the durations: ' + ', '.join(
         f'{100 * f:g} %: {r:.4f}' for f, r in sorted(worst.items())) + '.', '']
+    if speedups:
+        plan_x = sorted(x for x, _ in speedups)
+        solve_x = sorted(x for _, x in speedups)
+        lines += [f'Speed-up over the direct optimal solve: t opt / t plan min '
+                  f'{plan_x[0]:.0f}x, median {statistics.median(plan_x):.0f}x; '
+                  f't opt / t theta_m min {solve_x[0]:.0f}x, median '
+                  f'{statistics.median(solve_x):.0f}x.', '']
     return lines
 
 
