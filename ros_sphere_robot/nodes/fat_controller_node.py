@@ -276,7 +276,14 @@ class FatControllerNode(Node):
         return periods * self._period_s
 
     def _control(self, now_ns: int, dt: float) -> NDArray[np.float64]:
-        """Return the torque for the latest state, or zero (and report) on a core error."""
+        """
+        Return the torque for the latest state, or zero (and report) on a core error.
+
+        The reference is sampled at ``now``, when the torque starts to act, not at the stamp of
+        the (older) state: in the wall-clock stack on loaded cores, sampling at the stamp
+        overshot a 0.5 m move by 1-3 m where sampling at ``now`` settled on it (with
+        ``lockstep`` both are the same instant).
+        """
         try:
             state = state_from_messages(self._odom, self._joints)
             if self._trajectory is not None:
