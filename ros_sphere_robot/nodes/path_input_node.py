@@ -46,6 +46,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import signal
 from typing import Any, Callable
 
 from geometry_msgs.msg import PoseStamped
@@ -71,7 +72,7 @@ from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, 
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 __all__ = ['PathInputParams', 'PathInputNode', 'ReportedParameters', 'INPUT_QOS',
-           'warm_up_planner', 'main']
+           'warm_up_planner', 'run_interruptible', 'main']
 
 # Goals come from people and from other robots' planners: reliable, volatile (a transient_local
 # subscription would refuse volatile publishers), a few deep so a burst is not lost.
@@ -339,9 +340,34 @@ class PathInputNode(ReportedParameters, Node):
         return self.get_clock().now().nanoseconds
 
 
+def run_interruptible(node_cls: Callable[[], Node], argv: list[str] | None = None) -> int:
+    """
+    Run a node with :func:`~ros_sphere_robot.nodes.common.run_node`; SIGINT always exits 0.
+
+    A SIGINT that lands while rclpy converts a message in C++ surfaces as a ``RuntimeError``
+    ("Unable to convert call argument") instead of ``KeyboardInterrupt``; after a SIGINT that
+    is part of a clean stop, not a failure.
+    """
+    interrupted = []
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        interrupted.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_sigint)  # rclpy chains to it
+    try:
+        return run_node(node_cls, argv)
+    except RuntimeError:
+        if interrupted:
+            return 0
+        raise
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the path_input node (``ros2 run ros_sphere_robot path_input``)."""
-    return run_node(PathInputNode, argv)
+    return run_interruptible(PathInputNode, argv)
 
 
 if __name__ == '__main__':

@@ -71,10 +71,11 @@ from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
                                              ReferenceSample, Trajectory)
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, NodeDiagnostics,
-                                           OK, run_node, StalenessWatchdog, STATE_QOS, Status,
+                                           OK, StalenessWatchdog, STATE_QOS, Status,
                                            WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
-from ros_sphere_robot.nodes.path_input_node import ReportedParameters, warm_up_planner
+from ros_sphere_robot.nodes.path_input_node import (ReportedParameters, run_interruptible,
+                                                    warm_up_planner)
 
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -424,7 +425,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the trajectory_generator node (``ros2 run ros_sphere_robot trajectory_generator``)."""
-    return run_node(TrajectoryGeneratorNode, argv)
+    return run_interruptible(TrajectoryGeneratorNode, argv)
 
 
 if __name__ == '__main__':
