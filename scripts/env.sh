@@ -6,3 +6,5 @@ export AMENT_PREFIX_PATH="$_rsr_root/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PA
 # shellcheck source=/dev/null
 . "$_rsr_root/install/setup.bash"
 unset _rsr_root
+# Small matrices only: one BLAS thread avoids oversubscribing the 2 cores (nodes do the same).
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
