@@ -189,7 +189,7 @@ class Schedule:
         """Return the reference at absolute time ``t_ns``."""
         i = self._piece_index(np.array([t_ns]))[0]
         start, traj = self.pieces[i]
-        return traj.sample(max(0.0, (t_ns - start) / _NS))
+        return traj.sample((t_ns - start) / _NS)  # before the start: rest, no torque
 
     def _piece_index(self, t_ns: NDArray[np.int64]) -> NDArray[np.int64]:
         starts = np.array([s for s, _ in self.pieces], dtype=np.int64)
@@ -218,7 +218,9 @@ class Schedule:
         for i, (start, traj) in enumerate(self.pieces):
             mask = idx == i
             if np.any(mask):
-                local = np.maximum(0.0, (abs_ns[mask] - start) / _NS)
+                # Unclamped: before its start a piece holds rest with zero feedforward
+                # (t = 0 itself is the first swing's torque jump).
+                local = (abs_ns[mask] - start) / _NS
                 s = traj.sample_many(local)
                 parts.append(_with(s, segment=np.asarray(s.segment) + seg_offset))
             seg_offset += traj.n_segments

@@ -130,10 +130,15 @@ class Stack:
         if self.real_time_factor is not None:
             cmd += ['-r', f'/clock:={self.namespace}/clock']
             if exe == 'plant_sim':
-                cmd += ['-p', 'publish_clock:=true',
+                # lockstep: each 5 ms step waits for the command computed from the state of
+                # the step before, so the loop is the in-process harness's sampled-data loop
+                # whatever the machine load (a starved machine slows the clock down).
+                cmd += ['-p', 'publish_clock:=true', '-p', 'lockstep:=true',
                         '-p', f'real_time_factor:={float(self.real_time_factor)!r}']
             else:
                 cmd += ['-p', 'use_sim_time:=true']
+            if exe == 'fat_controller':
+                cmd += ['-p', 'trigger_on_state:=true']
         return cmd + list(self.node_args.get(exe, []))
 
     def start(self) -> None:
