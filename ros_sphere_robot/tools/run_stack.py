@@ -95,8 +95,10 @@ class Stack:
     real_time_factor : float, optional
         Run on simulated time: the plant publishes the clock (``publish_clock``) at this many
         simulated seconds per wall second, every other node uses ``use_sim_time``, and
-        ``/clock`` is remapped into the namespace (so several robots keep separate clocks).
-        None (default): wall-clock time.
+        ``/clock`` is remapped into the namespace (so several robots keep separate clocks);
+        the plant runs in ``lockstep`` with the controller (``trigger_on_state``).
+        None (default of this class): wall-clock time. The ``run_stack`` command defaults to
+        simulated time at 1.0 (``--wall-clock`` for wall-clock time).
 
     """
 
@@ -509,10 +511,14 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--no-record', action='store_true', help='do not start the recorder')
     parser.add_argument('--params-file', action='append', default=[],
                         help='extra parameter YAML for every node (repeatable)')
-    parser.add_argument('--real-time-factor', type=float, default=None,
-                        help='run on simulated time at this many simulated seconds per wall '
-                             'second (the plant is the clock; e.g. 0.5 on a busy machine); '
-                             'default: wall-clock time')
+    clock = parser.add_mutually_exclusive_group()
+    clock.add_argument('--real-time-factor', type=float, default=1.0,
+                       help='simulated seconds per wall second (1.0): the plant is the clock '
+                            '(/clock), in lockstep with the controller, so the 200 Hz loop is '
+                            'exact whatever the machine load (a busy machine slows the clock)')
+    clock.add_argument('--wall-clock', action='store_true',
+                       help='run every node on wall-clock time instead, as on the robot (the '
+                            'loop then depends on the machine keeping up with 200 Hz)')
     return parser
 
 
@@ -527,7 +533,7 @@ def run(args: argparse.Namespace) -> int:
     base = FsPath(args.bag_dir).resolve()
     base.mkdir(parents=True, exist_ok=True)
     run_dir = FsPath(tempfile.mkdtemp(prefix=f'run_stack_{stamp}_', dir=base))
-    rtf = args.real_time_factor
+    rtf = None if args.wall_clock else args.real_time_factor
     if rtf is not None and not (math.isfinite(rtf) and 0.0 < rtf <= 100.0):
         _print(f'--real-time-factor must be in (0, 100], got {rtf}')
         return 2
