@@ -96,9 +96,11 @@ class Stack:
         Run on simulated time: the plant publishes the clock (``publish_clock``) at this many
         simulated seconds per wall second, every other node uses ``use_sim_time``, and
         ``/clock`` is remapped into the namespace (so several robots keep separate clocks);
-        the plant runs in ``lockstep`` with the controller (``trigger_on_state``).
-        None (default of this class): wall-clock time. The ``run_stack`` command defaults to
-        simulated time at 1.0 (``--wall-clock`` for wall-clock time).
+        None (default of this class): wall-clock time.
+    lockstep : bool
+        With ``real_time_factor``: the plant waits for the controller's command every step
+        (``lockstep``; the controller computes on each state, ``trigger_on_state``). The
+        ``run_stack`` command uses simulated time at 1.0 in lockstep (``--wall-clock``: none).
 
     """
 
@@ -107,7 +109,7 @@ class Stack:
                  params_files: Sequence[os.PathLike | str] = (),
                  node_args: dict[str, list[str]] | None = None,
                  executables: Sequence[str] = STACK_EXECUTABLES,
-                 real_time_factor: float | None = None) -> None:
+                 real_time_factor: float | None = None, lockstep: bool = False) -> None:
         self.namespace = '/' + namespace.strip('/')
         self.log_dir = FsPath(log_dir)
         self.record = record
@@ -116,6 +118,7 @@ class Stack:
         self.node_args = dict(node_args or {})
         self.executables = list(executables) + ([RECORDER] if record else [])
         self.real_time_factor = real_time_factor
+        self.lockstep = lockstep and real_time_factor is not None
         self.procs: dict[str, subprocess.Popen] = {}
         self.return_codes: dict[str, int | None] = {}
 
@@ -132,14 +135,17 @@ class Stack:
         if self.real_time_factor is not None:
             cmd += ['-r', f'/clock:={self.namespace}/clock']
             if exe == 'plant_sim':
-                # lockstep: each 5 ms step waits for the command computed from the state of
-                # the step before, so the loop is the in-process harness's sampled-data loop
-                # whatever the machine load (a starved machine slows the clock down).
-                cmd += ['-p', 'publish_clock:=true', '-p', 'lockstep:=true',
+                cmd += ['-p', 'publish_clock:=true',
                         '-p', f'real_time_factor:={float(self.real_time_factor)!r}']
             else:
                 cmd += ['-p', 'use_sim_time:=true']
-            if exe == 'fat_controller':
+        if self.lockstep:
+            # Each 5 ms step waits for the command computed from the state of the step before,
+            # so the loop is the in-process harness's sampled-data loop whatever the machine
+            # load (a starved machine slows the simulated clock down instead).
+            if exe == 'plant_sim':
+                cmd += ['-p', 'lockstep:=true']
+            elif exe == 'fat_controller':
                 cmd += ['-p', 'trigger_on_state:=true']
         return cmd + list(self.node_args.get(exe, []))
 
@@ -539,7 +545,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     stack = Stack(args.namespace, run_dir / 'logs', record=not args.no_record,
                   bag_path=run_dir / 'bag', params_files=args.params_file,
-                  real_time_factor=rtf)
+                  real_time_factor=rtf, lockstep=not args.wall_clock)
     if args.pose is not None:
         goal_xy, goal_q = args.pose[:2], args.pose[2:]
     else:
