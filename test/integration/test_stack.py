@@ -320,6 +320,36 @@ def test_stack_stops_cleanly_and_the_bag_holds_the_run(rig):
                   'diagnostics'):
         assert counts.get(f'/{NS}/{topic}', 0) > 0, f'{topic} not recorded: {counts}'
 
+    # The live bag, read back by two independent readers: every message decodes with the
+    # reader's own definitions (rosbags) and with the schemas stored in the file (mcap_ros2),
+    # both see the counts of metadata.yaml, and the odom stamps are intact (increasing, one
+    # 5 ms period apart: the plant publishes every state at 200 Hz of its clock).
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import get_typestore, Stores
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    seen: dict = {}
+    with Reader(stack.bag_path) as reader:
+        for conn, _, data in reader.messages():
+            store.deserialize_cdr(bytes(data), conn.msgtype)
+            seen[conn.topic] = seen.get(conn.topic, 0) + 1
+    assert seen == {t: n for t, n in counts.items() if n}, 'rosbags sees every message'
+    (mcap_file,) = stack.bag_path.glob('*.mcap')
+    stamps, decoded = [], {}
+    with open(mcap_file, 'rb') as f:
+        for _, channel, _, msg in make_reader(
+                f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            decoded[channel.topic] = decoded.get(channel.topic, 0) + 1
+            if channel.topic == f'/{NS}/odom':
+                stamps.append(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
+    assert decoded == seen, 'mcap + mcap_ros2 decode the same messages'
+    steps = {b - a for a, b in zip(stamps, stamps[1:])}
+    assert steps and min(steps) > 0, 'odom stamps strictly increasing'
+    assert steps <= {5_000_000 * k for k in range(1, 11)}, \
+        f'odom stamps are whole 5 ms periods of the plant clock, got steps {sorted(steps)[:5]}'
+
 
 def test_main_job_runs_the_stack_to_the_goal_and_exits_0(tmp_path):
     from ament_index_python.packages import get_package_prefix
