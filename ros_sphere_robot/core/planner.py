@@ -26,6 +26,13 @@ feasible duration. Small moves reduce to the linear closed form (2.33)-(2.34):
 ``theta_m = 7.5132 phi_des / (a T^2)``. The cost reported is that of eq. (2.30) with
 ``u = theta_ddot``: ``J = 1/2 int u^2 dt = theta_m^2 int_0^1 s''(x)^2 dx / (2 T^3)``.
 
+Performance: for the closed-form systems of :mod:`ros_sphere_robot.core.reduced` (those whose
+``fibre_jet`` is not redefined) ``F`` and the quadratures run in compiled kernels
+(:mod:`ros_sphere_robot.core._planner_kernels`, numba, ``cache=True``): the scan stops as soon
+as it brackets the root, one phase evaluation costs ~1 us, the dense sampling grid ~20 us. Any
+other :class:`~ros_sphere_robot.core.reduced.BaseFibreSystem` uses the vectorised NumPy
+``fibre_jet`` with the same nodes and formulas.
+
 Amplitudes are capped at ``pi`` for the hoop-pendulum (pendulum upright) and at 80 % of the
 admissible base range for the cart-pole and the ballbot (``|theta| < pi/2``), our choice.
 
@@ -50,6 +57,7 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core import _planner_kernels as _kernels
 from ros_sphere_robot.core.errors import (ConvergenceError, InvalidInputError, ParameterError,
                                           UnreachableError)
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -384,10 +392,18 @@ class GeometricPhasePlanner:
         self.amplitude_cap = cap
         self._sign_a = 1.0 if system.a >= 0.0 else -1.0
         self._reach_cache: dict[float, Reach] = {}
+        # Compiled F of the closed-form systems (None: the vectorised NumPy fibre_jet).
+        self._kernel = system._kernel_spec()
 
     # -- the scalar map theta_m -> phi(T) -------------------------------------------------
     def _phase(self, m: FloatArray, T: float) -> tuple[FloatArray, FloatArray]:
         """Return ``phi(T)`` and ``d phi(T) / d theta_m`` for amplitudes ``m`` (any shape)."""
+        if self._kernel is not None:
+            arr = np.asarray(m, dtype=float)
+            kind, par = self._kernel
+            G, dG = _kernels.phase_many(kind, par, np.ascontiguousarray(arr.ravel()), T,
+                                        _H0, _H1, _H2, _HW_PHI)
+            return G.reshape(arr.shape), dG.reshape(arr.shape)
         mm = np.asarray(m, dtype=float)[..., None]
         th = mm * _H0
         thd = mm * (_H1 / T)
@@ -429,6 +445,10 @@ class GeometricPhasePlanner:
         return grid, G, self._sign_a * dG
 
     def _G(self, m: float, T: float) -> tuple[float, float]:
+        if self._kernel is not None:
+            kind, par = self._kernel
+            val, der = _kernels.phase(kind, par, self._sign_a * m, T, _H0, _H1, _H2, _HW_PHI)
+            return val, self._sign_a * der
         val, der = self._phase(np.array(self._sign_a * m), T)
         return float(val), self._sign_a * float(der)
 
@@ -541,25 +561,10 @@ class GeometricPhasePlanner:
             return 0.0
         out_sign = math.copysign(1.0, phi_des) * self._sign_a
         y = abs(phi_des)
-        grid, G, dG = self._scan(T)
-        falling = np.nonzero(dG[1:] <= 0.0)[0]
-        i_max = int(falling[0]) + 1 if falling.size else grid.size
-        above = np.nonzero(G[:i_max] >= y)[0]
-        if above.size:
-            j = int(above[0])
-            lo, hi, g_lo, g_hi = float(grid[j - 1]), float(grid[j]), float(G[j - 1]), \
-                float(G[j])
-            d_lo, d_hi = float(dG[j - 1]), float(dG[j])
-        else:
-            # The root, if any, lies between the last rising grid point and the first maximum.
-            _, m_star, g_star, _ = self._first_max(T, grid, G, dG)
-            if y > g_star * (1.0 + 1e-12):
-                self._raise_unreachable(phi_des, T, g_star)
-            k = i_max - 1
-            lo, hi, g_lo, g_hi = float(grid[k]), m_star, float(G[k]), g_star
-            d_lo, d_hi = float(dG[k]), 0.0
-            if y >= g_hi:
-                return out_sign * hi
+        bracket = self._bracket_compiled if self._kernel is not None else self._bracket
+        lo, hi, g_lo, g_hi, d_lo, d_hi = bracket(phi_des, T, y)
+        if y >= g_hi:
+            return out_sign * hi
 
         def residual(m: float) -> tuple[float, float]:
             val, der = self._G(m, T)
@@ -569,6 +574,44 @@ class GeometricPhasePlanner:
         m = _newton_bracketed(residual, lo, hi, g_lo - y, g_hi - y, 1e-12 * max(1.0, y),
                               start)
         return out_sign * m
+
+    def _bracket_compiled(self, phi_des: float, T: float,
+                          y: float) -> tuple[float, float, float, float, float, float]:
+        """Bracket of the root by the compiled scan (stops as soon as it brackets)."""
+        kind, par = self._kernel
+        status, lo, hi, g_lo, g_hi, d_lo, d_hi = _kernels.scan_bracket(
+            kind, par, self._sign_a, self.amplitude_cap, _N_SCAN, y, T, _H0, _H1, _H2,
+            _HW_PHI)
+        if status == 0:
+            return lo, hi, g_lo, g_hi, d_lo, d_hi
+        if status == 1:
+            # [lo, hi] holds the first maximum: the root lies between lo and the maximum.
+            m_star = _brent_root(lambda m: self._G(m, T)[1], lo, hi, d_lo, d_hi, 1e-13)
+            g_star = self._G(m_star, T)[0]
+        else:
+            m_star, g_star = hi, g_hi
+        if y > g_star * (1.0 + 1e-12):
+            self._raise_unreachable(phi_des, T, g_star)
+        return lo, m_star, g_lo, g_star, d_lo, 0.0
+
+    def _bracket(self, phi_des: float, T: float,
+                 y: float) -> tuple[float, float, float, float, float, float]:
+        """Bracket of the root on the first rising branch by the vectorised scan."""
+        grid, G, dG = self._scan(T)
+        falling = np.nonzero(dG[1:] <= 0.0)[0]
+        i_max = int(falling[0]) + 1 if falling.size else grid.size
+        above = np.nonzero(G[:i_max] >= y)[0]
+        if above.size:
+            j = int(above[0])
+            lo, hi, g_lo, g_hi = float(grid[j - 1]), float(grid[j]), float(G[j - 1]), \
+                float(G[j])
+            return lo, hi, g_lo, g_hi, float(dG[j - 1]), float(dG[j])
+        # The root, if any, lies between the last rising grid point and the first maximum.
+        _, m_star, g_star, _ = self._first_max(T, grid, G, dG)
+        if y > g_star * (1.0 + 1e-12):
+            self._raise_unreachable(phi_des, T, g_star)
+        k = i_max - 1
+        return float(grid[k]), m_star, float(G[k]), g_star, float(dG[k]), 0.0
 
     def _raise_unreachable(self, phi_des: float, T: float, g_star: float) -> None:
         t_min = self.shortest_duration(phi_des)
@@ -611,7 +654,13 @@ class GeometricPhasePlanner:
         return self._build(phi_des, T, m)
 
     def _build(self, phi_des: float, T: float, m: float) -> RestToRestPlan:
-        phi_end, phi_dot_end, knots, coeffs = _dense_grid(self.system, m, T)
+        if self._kernel is not None:
+            kind, par = self._kernel
+            phi_end, phi_dot_end, coeffs = _kernels.dense_grid(
+                kind, par, m, T, _N_PANELS, _PX, _PW, _QX, _QW, _HERMITE)
+            knots = np.linspace(0.0, T, _N_PANELS + 1)
+        else:
+            phi_end, phi_dot_end, knots, coeffs = _dense_grid(self.system, m, T)
         if abs(phi_dot_end) * T > 1e-8 * max(1.0, abs(phi_end)):
             raise ParameterError(
                 f'{self.system.name}: phi_dot(T) = {phi_dot_end:.3g} after a swing; the fibre '

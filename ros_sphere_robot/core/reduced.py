@@ -47,6 +47,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core import _planner_kernels as _kernels
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.model import HoopParams, SphereParams
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -170,6 +171,10 @@ class BaseFibreSystem(abc.ABC):
         f0, f1 = self.fibre_terms(theta, theta_dot)
         f0_th, f0_thd, f1_th = self.fibre_terms_partials(theta, theta_dot)
         return f0 + f1 * uu, f0_th + f1_th * uu, f0_thd, f1
+
+    def _kernel_spec(self) -> tuple[int, FloatArray] | None:
+        """Return ``(kind, parameters)`` of the planner's compiled ``F`` (None: no kernel)."""
+        return None
 
     @property
     @abc.abstractmethod
@@ -342,6 +347,13 @@ class _RollingPendulum(BaseFibreSystem):
         F_th = -(ml * c * q + k * s * uu + F * k * s) * inv
         F_thd = (-2.0 * ml * self._R) * s * thd * inv
         return F, F_th, F_thd, gain
+
+    def _kernel_spec(self) -> tuple[int, FloatArray] | None:
+        # Only when fibre_jet is this class's closed form (a subclass may redefine it).
+        if type(self).fibre_jet is not _RollingPendulum.fibre_jet:
+            return None
+        return _kernels.KIND_ROLLING, np.array([self._J_c, self._J_p, self._m_p, self._lam,
+                                                self._R, self._g])
 
     @property
     def a(self) -> float:
@@ -571,6 +583,12 @@ class CartPole(BaseFibreSystem):
         F = gain * uu - self.gravity * s * inv_c
         F_th = -(self.gravity + r * uu * s) * inv_c * inv_c
         return F, F_th, 0.0 * F, gain
+
+    def _kernel_spec(self) -> tuple[int, FloatArray] | None:
+        if type(self).fibre_jet is not CartPole.fibre_jet:
+            return None
+        return _kernels.KIND_CART, np.array([
+            self.pole_inertia / (self.pole_mass * self.pole_com), self.gravity])
 
     @property
     def a(self) -> float:
