@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.adapters.paths import ns_to_stamp, stamp_to_ns, xy_to_path
+from ros_sphere_robot.adapters.state import JOINT_NAMES
 from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.reference import ReferenceArrays, SampledTrajectory
 
@@ -59,7 +60,6 @@ __all__ = ['JOINT_NAMES', 'SHELL_JOINT', 'PATH_MARKER_NS', 'sample_times',
            'trajectory_to_joint_trajectory', 'trajectory_to_shell_trajectory',
            'messages_to_trajectory', 'trajectory_to_path', 'path_marker']
 
-JOINT_NAMES = ('pendulum_q1', 'pendulum_q2')
 SHELL_JOINT = 'shell'
 PATH_MARKER_NS = 'planned_path'
 _NS = 1_000_000_000
