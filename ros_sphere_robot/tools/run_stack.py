@@ -434,7 +434,7 @@ class Monitor:
         Measure the run since ``since`` (monotonic time of sending the goal).
 
         Rates are per second of the stack's clock: odom from its stamps, effort_cmd from its
-        arrival times divided by ``real_time_factor``.
+        arrival times mapped onto that clock through the odom arrivals.
         """
         odom = [o for o in self.odom if o[0] >= since]
         s = RunSummary(plans=len(self.plans))
@@ -452,9 +452,15 @@ class Monitor:
         effort = [e for e in self.effort if e[0] >= since]
         if effort:
             s.peak_torque_nm = max(max(abs(e[1]), abs(e[2])) for e in effort)
-        if len(effort) > 1:
-            s.effort_rate_hz = ((len(effort) - 1) / (effort[-1][0] - effort[0][0])
-                                / real_time_factor)
+        if len(effort) > 1 and len(self.odom) > 1:
+            # effort_cmd has no stamp: map its arrival times onto the stack's clock through the
+            # odom arrivals and stamps (a machine that runs the simulated clock slower than
+            # real_time_factor would otherwise show as a low command rate).
+            import numpy as np
+            clock = np.interp([e[0] for e in effort], [o[0] for o in self.odom],
+                              self.odom_stamps)
+            if clock[-1] > clock[0]:
+                s.effort_rate_hz = (len(effort) - 1) / float(clock[-1] - clock[0])
         s.diagnostics = {name: (int.from_bytes(st.level, 'little'), st.message)
                          for name, st in self.diagnostics.items()}
         return s
