@@ -166,6 +166,10 @@ class FatControllerNode(Node):
                                  self._on_shell_traj, LATCHED_QOS)
         if not cfg.trigger_on_state:
             self.create_timer(self._period_s, self._on_tick)
+        else:
+            # Event-triggered: no state, no tick. A slow timer still notices a stale state
+            # (zero torque, ERROR diagnostic), as the periodic timer does.
+            self.create_timer(cfg.state_timeout_s, self._on_watchdog)
         self._diagnostics = NodeDiagnostics(self, 'controller', self._status,
                                             rate_hz=cfg.diagnostics_rate_hz)
         self.get_logger().info(
@@ -202,6 +206,11 @@ class FatControllerNode(Node):
         self._joints_ns = self.get_clock().now().nanoseconds
         self._joints_dog.feed(self._joints_ns)
         if self._cfg.value.trigger_on_state:
+            self._on_tick()
+
+    def _on_watchdog(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        if self._odom_dog.is_stale(now_ns) or self._joints_dog.is_stale(now_ns):
             self._on_tick()
 
     def _on_joint_traj(self, msg: JointTrajectory) -> None:

@@ -167,6 +167,20 @@ def test_holds_at_rest_then_drops_to_zero_when_the_state_goes_stale(rig):
     assert vals['reference'] == 'none', 'the hold is dropped with the state: re-captured later'
 
 
+def test_state_triggered_mode_still_zeroes_torque_when_the_state_goes_stale(rig):
+    r = rig([Parameter('trigger_on_state', value=True), Parameter('state_timeout_s', value=0.1)])
+    r.state = SphereState(position=[0.3, -0.2], q=[0.2, 0.0])
+    r.spin(0.3)
+    assert r.cmds and abs(r.cmds[-1][0]) > 1e-3, 'one command per state while it arrives'
+    n = len(r.cmds)
+    r.state = None                   # the plant goes silent: no more triggers
+    r.spin(0.4)
+    assert len(r.cmds) > n and np.all(r.cmds[-1] == 0.0), (
+        'without a periodic timer the watchdog must still command zero torque')
+    st = r.status()
+    assert st.level == DiagnosticStatus.ERROR and 'stale' in st.message, st.message
+
+
 def test_follows_a_planned_trajectory_and_refuses_a_broken_one(rig):
     r = rig()
     r.state = SphereState.at_rest(0.0, 0.0)
