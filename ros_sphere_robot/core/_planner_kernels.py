@@ -88,17 +88,41 @@ def phase_many(kind: int, p: FloatArray, ms: FloatArray, T: float, h0: FloatArra
 
 
 @njit(cache=True)
-def dense_grid(kind: int, p: FloatArray, m: float, T: float, n_panels: int, px: FloatArray,
-               pw: FloatArray, qx: FloatArray, qw: FloatArray,
+def _swing(rc: FloatArray, x: float) -> tuple[float, float, float, float]:  # pragma: no cover
+    """
+    Return ``theta`` and its first three ``x``-derivatives of ``theta = y^2 R(x)``.
+
+    ``y = x (1 - x)``; ``R`` is the polynomial with monomial coefficients ``rc`` (ascending).
+    """
+    r = 0.0
+    r1 = 0.0
+    r2 = 0.0
+    r3 = 0.0
+    for j in range(rc.shape[0] - 1, -1, -1):
+        r3 = r3 * x + 3.0 * r2
+        r2 = r2 * x + 2.0 * r1
+        r1 = r1 * x + r
+        r = r * x + rc[j]
+    y = x * (1.0 - x)
+    z = 1.0 - 2.0 * x
+    w = z * z - 2.0 * y
+    return (y * y * r, 2.0 * y * z * r + y * y * r1,
+            2.0 * w * r + 4.0 * y * z * r1 + y * y * r2,
+            -12.0 * z * r + 6.0 * w * r1 + 6.0 * y * z * r2 + y * y * r3)
+
+
+@njit(cache=True)
+def dense_grid(kind: int, p: FloatArray, rc: FloatArray, T: float, n_panels: int,
+               px: FloatArray, pw: FloatArray, qx: FloatArray, qw: FloatArray,
                hermite: FloatArray) -> tuple[float, float, FloatArray]:  # pragma: no cover
     """
     Return ``phi(T)``, ``phi_dot(T)`` and the septic Hermite coefficients of ``phi``.
 
-    Same construction as ``planner._dense_grid``: cumulative Gauss-Legendre sums over the
-    panels give ``phi`` and ``phi_dot`` at the knots, ``F`` and ``dF/dt`` are exact there,
-    the full symmetric node set gives the reference values at ``T``.
+    The swing is ``theta = y^2 R(t / T)`` (:func:`_swing`, ``R`` from ``rc``). Same
+    construction as ``planner._dense_grid``: cumulative Gauss-Legendre sums over the panels
+    give ``phi`` and ``phi_dot`` at the knots, ``F`` and ``dF/dt`` are exact there, the full
+    symmetric node set gives the reference values at ``T``.
     """
-    c5 = 25.0 * math.sqrt(5.0)
     inv_t = 1.0 / T
     inv_t2 = inv_t * inv_t
     inv_t3 = inv_t2 * inv_t
@@ -107,11 +131,8 @@ def dense_grid(kind: int, p: FloatArray, m: float, T: float, n_panels: int, px: 
     phi_dot_end = 0.0
     for i in range(qx.shape[0]):
         x = qx[i]
-        y = x * (1.0 - x)
-        z = 1.0 - 2.0 * x
-        z2 = z * z
-        F = _jet(kind, p, m * c5 * y * y * z, m * c5 * y * (2.0 * z2 - 2.0 * y) * inv_t,
-                 m * c5 * z * (2.0 * z2 - 12.0 * y) * inv_t2)[0]
+        b0, b1, b2, _ = _swing(rc, x)
+        F = _jet(kind, p, b0, b1 * inv_t, b2 * inv_t2)[0]
         phi_end += F * qw[i] * (1.0 - x)
         phi_dot_end += F * qw[i]
     phi_end *= T * T
@@ -124,27 +145,20 @@ def dense_grid(kind: int, p: FloatArray, m: float, T: float, n_panels: int, px: 
     phi_dd = np.empty(n + 1)
     phi_ddd = np.empty(n + 1)
     for k in range(n + 1):
-        x = k / n
-        y = x * (1.0 - x)
-        z = 1.0 - 2.0 * x
-        z2 = z * z
-        thd = m * c5 * y * (2.0 * z2 - 2.0 * y) * inv_t
-        u = m * c5 * z * (2.0 * z2 - 12.0 * y) * inv_t2
-        F, F_th, F_thd, F_u = _jet(kind, p, m * c5 * y * y * z, thd, u)
+        b0, b1, b2, b3 = _swing(rc, k / n)
+        thd = b1 * inv_t
+        u = b2 * inv_t2
+        F, F_th, F_thd, F_u = _jet(kind, p, b0, thd, u)
         phi_dd[k] = F
-        phi_ddd[k] = F_th * thd + F_thd * u + F_u * (m * c5 * (24.0 * y - 24.0 * z2) * inv_t3)
+        phi_ddd[k] = F_th * thd + F_thd * u + F_u * (b3 * inv_t3)
     pd = 0.0
     ph = 0.0
     for k in range(n):
         dphi = 0.0
         dmom = 0.0
         for i in range(nq):
-            x = (k + px[i]) / n
-            y = x * (1.0 - x)
-            z = 1.0 - 2.0 * x
-            z2 = z * z
-            F = _jet(kind, p, m * c5 * y * y * z, m * c5 * y * (2.0 * z2 - 2.0 * y) * inv_t,
-                     m * c5 * z * (2.0 * z2 - 12.0 * y) * inv_t2)[0]
+            b0, b1, b2, _ = _swing(rc, (k + px[i]) / n)
+            F = _jet(kind, p, b0, b1 * inv_t, b2 * inv_t2)[0]
             dphi += F * pw[i]
             dmom += F * pw[i] * (1.0 - px[i])
         ph += pd * h + h * h * dmom
@@ -202,3 +216,199 @@ def scan_bracket(kind: int, p: FloatArray, sign: float, cap: float, n_scan: int,
             return 0, m_prev, m, g_prev, g, d_prev, d
         m_prev, g_prev, d_prev = m, g, d
     return 2, m_prev, m_prev, g_prev, g_prev, d_prev, d_prev
+
+
+@njit(cache=True)
+def _jet2(kind: int, p: FloatArray, th: float, thd: float,
+          u: float) -> tuple[float, float, float, float, float, float, float,
+                             float]:  # pragma: no cover
+    """
+    Return ``F``, its gradient and its nonzero second derivatives at one point.
+
+    ``(F, F_th, F_thd, F_u, F_th_th, F_th_thd, F_th_u, F_thd_thd)``; ``F`` is affine in ``u``
+    and ``F_thd_u = 0`` for both kinds.
+    """
+    if kind == KIND_ROLLING:
+        # F = N / D, N = (k c - J_p) u - ml s q, D = J_c - k c, q = g + R thd^2.
+        J_c, J_p, m_p, lam, R, g = p[0], p[1], p[2], p[3], p[4], p[5]
+        k = m_p * R * lam
+        ml = m_p * lam
+        c = math.cos(th)
+        s = math.sin(th)
+        inv = 1.0 / (J_c - k * c)
+        q = g + R * thd * thd
+        gain = (k * c - J_p) * inv
+        F = gain * u - ml * s * q * inv
+        d_th = k * s                                    # D_theta
+        F_th = (-k * s * u - ml * c * q - F * d_th) * inv
+        F_thd = (-2.0 * ml * R) * s * thd * inv
+        F_th_th = ((-k * c * u + ml * s * q) - 2.0 * F_th * d_th - F * k * c) * inv
+        F_th_thd = ((-2.0 * ml * R) * c * thd - F_thd * d_th) * inv
+        F_th_u = (-k * s - gain * d_th) * inv
+        F_thd_thd = (-2.0 * ml * R) * s * inv
+        return F, F_th, F_thd, gain, F_th_th, F_th_thd, F_th_u, F_thd_thd
+    # Cart-pole: F = -(r u + g s) / c.
+    r, g = p[0], p[1]
+    c = math.cos(th)
+    s = math.sin(th)
+    inv_c = 1.0 / c
+    gain = -r * inv_c
+    F = gain * u - g * s * inv_c
+    F_th = -(g + r * u * s) * inv_c * inv_c
+    F_th_th = -(r * u * c * c + 2.0 * s * (g + r * u * s)) * inv_c * inv_c * inv_c
+    F_th_u = -r * s * inv_c * inv_c
+    return F, F_th, 0.0, gain, F_th_th, 0.0, F_th_u, 0.0
+
+
+@njit(cache=True)
+def phase_jet(kind: int, p: FloatArray, c: FloatArray, T: float, basis: FloatArray,
+              hw: FloatArray, grad: FloatArray, hess: FloatArray) -> float:  # pragma: no cover
+    """
+    Return ``phi(T)`` of the swing ``theta = sum_j c_j b_j``; fill its gradient and Hessian.
+
+    ``basis[j, d, i]`` is the ``d``-th ``x``-derivative (``d = 0, 1, 2``) of the odd basis
+    swing ``b_j`` at the half node ``i``; ``hw`` are the half-node weights of
+    ``phi(T) = T^2 int_0^1 (1 - x) F dx`` (odd ``F``).
+    """
+    nb = c.shape[0]
+    inv_t = 1.0 / T
+    inv_t2 = inv_t * inv_t
+    T2 = T * T
+    acc = 0.0
+    v0 = np.empty(nb)
+    v1 = np.empty(nb)
+    v2 = np.empty(nb)
+    for j in range(nb):
+        grad[j] = 0.0
+        for k in range(nb):
+            hess[j, k] = 0.0
+    for i in range(hw.shape[0]):
+        th = 0.0
+        thd = 0.0
+        u = 0.0
+        for j in range(nb):
+            v0[j] = basis[j, 0, i]
+            v1[j] = basis[j, 1, i] * inv_t
+            v2[j] = basis[j, 2, i] * inv_t2
+            th += c[j] * v0[j]
+            thd += c[j] * v1[j]
+            u += c[j] * v2[j]
+        F, F_th, F_thd, F_u, F_tt, F_td, F_tu, F_dd = _jet2(kind, p, th, thd, u)
+        w = hw[i] * T2
+        acc += w * F
+        for j in range(nb):
+            grad[j] += w * (F_th * v0[j] + F_thd * v1[j] + F_u * v2[j])
+            a0 = F_tt * v0[j] + F_td * v1[j] + F_tu * v2[j]
+            a1 = F_td * v0[j] + F_dd * v1[j]
+            a2 = F_tu * v0[j]
+            for k in range(j + 1):
+                hess[j, k] += w * (a0 * v0[k] + a1 * v1[k] + a2 * v2[k])
+    for j in range(nb):
+        for k in range(j):
+            hess[k, j] = hess[j, k]
+    return acc
+
+
+@njit(cache=True)
+def _merit(Qc: FloatArray, grad: FloatArray, lam: float, g: float, phi: float,
+           scale_phi: float) -> float:  # pragma: no cover
+    """Scaled KKT residual: relative stationarity plus relative constraint error."""
+    r1 = Qc - lam * grad
+    return math.sqrt(r1 @ r1) / math.sqrt(Qc @ Qc) + abs(g - phi) / scale_phi
+
+
+@njit(cache=True)
+def optimise_swing(kind: int, p: FloatArray, c0: FloatArray, T: float, basis: FloatArray,
+                   hw: FloatArray, gram: FloatArray, phi: float, ftol: float,
+                   max_iter: int) -> tuple[int, FloatArray, float, int]:  # pragma: no cover
+    """
+    Minimise ``J = 1/2 c^T Q c`` over the odd swings ``sum_j c_j b_j`` with ``phi(T) = phi``.
+
+    Newton's method on the KKT conditions ``Q c = lam grad phi(T)``, ``phi(T) = phi`` from
+    the feasible start ``c0`` (the B(4, 4) swing), with the exact Hessian of ``phi(T)`` and a
+    backtracking line search on the scaled KKT residual.
+    ``gram[j, k] = int_0^1 b_j'' b_k'' dx`` (``Q = gram / T^3``). Returns ``(status, c, lam, iterations)``: status 0 converged
+    (constraint to ``ftol``, stationarity to 1e-10 relative), 1 not converged, 2 singular.
+    """
+    nb = c0.shape[0]
+    Q = gram / (T * T * T)
+    c = c0.copy()
+    grad = np.empty(nb)
+    hess = np.empty((nb, nb))
+    g = phase_jet(kind, p, c, T, basis, hw, grad, hess)
+    Qc = Q @ c
+    lam = (grad @ Qc) / (grad @ grad)
+    kkt = np.zeros((nb + 1, nb + 1))
+    rhs = np.empty(nb + 1)
+    scale_phi = max(1.0, abs(phi))
+
+    m_now = _merit(Qc, grad, lam, g, phi, scale_phi)
+    for it in range(max_iter):
+        r1 = Qc - lam * grad
+        if (abs(g - phi) <= ftol and math.sqrt(r1 @ r1) <= 1e-10 * math.sqrt(Qc @ Qc)):
+            return 0, c, lam, it
+        for j in range(nb):
+            for k in range(nb):
+                kkt[j, k] = Q[j, k] - lam * hess[j, k]
+            kkt[j, nb] = -grad[j]
+            kkt[nb, j] = grad[j]
+            rhs[j] = -r1[j]
+        kkt[nb, nb] = 0.0
+        rhs[nb] = phi - g
+        step = np.linalg.solve(kkt, rhs)
+        if not np.all(np.isfinite(step)):
+            return 2, c, lam, it
+        alpha = 1.0
+        accepted = False
+        for _ in range(12):
+            c_try = c + alpha * step[:nb]
+            lam_try = lam + alpha * step[nb]
+            g_try = phase_jet(kind, p, c_try, T, basis, hw, grad, hess)
+            Qc_try = Q @ c_try
+            m_try = _merit(Qc_try, grad, lam_try, g_try, phi, scale_phi)
+            if math.isfinite(m_try) and m_try < m_now:
+                accepted = True
+                break
+            alpha *= 0.5
+        if not accepted:
+            break
+        c, lam, g, Qc, m_now = c_try, lam_try, g_try, Qc_try, m_try
+    # Not converged: recompute the jet at the last accepted point (grad/hess were overwritten).
+    g = phase_jet(kind, p, c, T, basis, hw, grad, hess)
+    r1 = Q @ c - lam * grad
+    if abs(g - phi) <= ftol and math.sqrt(r1 @ r1) <= 1e-10 * math.sqrt((Q @ c) @ (Q @ c)):
+        return 0, c, lam, max_iter
+    return 1, c, lam, max_iter
+
+
+@njit(cache=True)
+def swing_peak(rc: FloatArray, n: int) -> float:  # pragma: no cover
+    """
+    Return the signed ``theta`` of largest ``|theta|`` of the odd swing ``y^2 R(x)``.
+
+    A scan of ``n`` points over ``[0, 1/2]`` (odd swing: the other half mirrors it), then
+    bracketed Newton steps on ``theta' = 0`` about the best point.
+    """
+    best_x = 0.0
+    best = 0.0
+    for i in range(1, n + 1):
+        x = 0.5 * i / n
+        v = _swing(rc, x)[0]
+        if abs(v) > abs(best):
+            best, best_x = v, x
+    lo = max(0.0, best_x - 0.5 / n)
+    hi = min(0.5, best_x + 0.5 / n)
+    x = best_x
+    for _ in range(30):
+        _, d1, d2, _ = _swing(rc, x)
+        if d2 == 0.0:
+            break
+        x_new = x - d1 / d2
+        if not (lo <= x_new <= hi):
+            break
+        done = abs(x_new - x) < 1e-15
+        x = x_new
+        if done:
+            break
+    v = _swing(rc, x)[0]
+    return v if abs(v) > abs(best) else best

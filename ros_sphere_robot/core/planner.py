@@ -33,6 +33,26 @@ as it brackets the root, one phase evaluation costs ~1 us, the dense sampling gr
 other :class:`~ros_sphere_robot.core.reduced.BaseFibreSystem` uses the vectorised NumPy
 ``fibre_jet`` with the same nodes and formulas.
 
+The optimised swing (``shape='optimised'``, our extension)
+--------------------------------------------------------
+The B(4, 4) swing is the minimum-effort solution of the *linearised* system; far from it
+(70 % of the reach and more) it costs up to ~6 % more effort than the nonlinear optimum
+(docs/tables.md). The optimised swing widens the family to the odd rest-to-rest swings of
+degree 11::
+
+    theta(t) = sum_{j=0}^{3} c_j b_j(x),   b_j(x) = 25 sqrt(5) x^2 (1 - x)^2 L_{2j+1}(1 - 2 x)
+
+(``L_n`` Legendre polynomials; ``b_0 = s``, so the B(4, 4) swing is ``c = (theta_m, 0, 0, 0)``).
+Every member is odd about ``T/2``, so ``phi_dot(T) = 0`` still holds identically and
+``phi(T)`` is the same half-node quadrature. ``c`` minimises ``J = 1/2 c^T Q c`` subject to
+``phi(T) = phi_des``: Newton's method on the KKT conditions with the exact Hessian of
+``phi(T)``, compiled, started from the B(4, 4) root (so it continues the first branch). The
+result is accepted only when it converged, costs less than the B(4, 4) swing and stays within
+the amplitude cap; otherwise the plan is the B(4, 4) swing (``RestToRestPlan.shape`` says
+which). The reach and the shortest duration stay those of the B(4, 4) swing. With limits, the
+duration is chosen for the B(4, 4) swing and the optimised swing is used at that duration when
+it respects the limits too. Needs the compiled ``F`` (the closed-form systems).
+
 Amplitudes are capped at ``pi`` for the hoop-pendulum (pendulum upright) and at 80 % of the
 admissible base range for the cart-pole and the ballbot (``|theta| < pi/2``), our choice.
 
@@ -65,7 +85,7 @@ from ros_sphere_robot.core.reduced import BaseFibreSystem
 from scipy.optimize import brentq
 
 __all__ = ['GeometricPhasePlanner', 'RestToRestPlan', 'PlanSample', 'PlanLimits', 'Reach',
-           'swing_shape', 'LINEAR_GAIN', 'SWING_PEAK']
+           'swing_shape', 'swing_basis', 'LINEAR_GAIN', 'SWING_PEAK', 'SWING_SHAPES']
 
 FloatArray = NDArray[np.float64]
 
@@ -75,6 +95,10 @@ _SHAPE_SCALE = 25.0 * math.sqrt(5.0)
 LINEAR_GAIN = 420.0 / _SHAPE_SCALE
 #: Normalised time of the swing's peak ``s = 1``.
 SWING_PEAK = 0.5 * (1.0 - 1.0 / math.sqrt(5.0))
+#: Swing shapes of :class:`GeometricPhasePlanner`: the thesis's B(4, 4) swing, the optimised one.
+SWING_SHAPES = ('beta44', 'optimised')
+#: Number of basis swings ``b_j`` of the optimised shape.
+N_BASIS = 4
 
 _S = _SHAPE_SCALE * npoly.polymul(npoly.polymul([0.0, 0.0, 1.0], [1.0, -2.0, 1.0]),
                                   [1.0, -2.0])
@@ -85,6 +109,8 @@ _N_QUAD = 96          # Gauss-Legendre nodes on [0, 1] for phi(T) (converged to 
 _N_SCAN = 17          # amplitudes in the branch scan
 _N_PANELS = 96        # panels of the dense grid used by RestToRestPlan.sample
 _N_PANEL_QUAD = 6     # Gauss-Legendre nodes per panel
+_MAX_NEWTON = 40      # KKT Newton iterations of the optimised swing (6-10 are typical)
+_N_PEAK_SCAN = 64     # scan points of the optimised swing's peak over [0, T/2]
 _HOOP_CAP = math.pi
 _RESTRICTED_CAP_FRACTION = 0.8
 
@@ -115,6 +141,58 @@ def swing_shape(x: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, Float
             c * (24.0 * y - 24.0 * z2))
 
 
+def _basis_factors() -> FloatArray:
+    """Return the ascending monomial coefficients in ``x`` of ``R_j = 25 sqrt(5) L_{2j+1}(1-2x)``."""
+    z = npoly.Polynomial([1.0, -2.0])
+    out = np.zeros((N_BASIS, 2 * N_BASIS))
+    for j in range(N_BASIS):
+        leg = np.polynomial.Legendre.basis(2 * j + 1).convert(kind=npoly.Polynomial)
+        coef = (_SHAPE_SCALE * leg(z)).coef
+        out[j, :coef.size] = coef
+    return out
+
+
+#: ``theta = x^2 (1 - x)^2 R(x)`` with ``R = c @ _BASIS_R`` (monomial coefficients in ``x``).
+_BASIS_R = _basis_factors()
+
+
+def _odd_swing(rc: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray,
+                                                       FloatArray]:
+    """Return ``theta = y^2 R(x)`` and its first three ``x``-derivatives (``y = x (1 - x)``)."""
+    r = npoly.polyval(x, rc)
+    r1 = npoly.polyval(x, npoly.polyder(rc, 1))
+    r2 = npoly.polyval(x, npoly.polyder(rc, 2))
+    r3 = npoly.polyval(x, npoly.polyder(rc, 3))
+    y = x * (1.0 - x)
+    z = 1.0 - 2.0 * x
+    w = z * z - 2.0 * y
+    return (y * y * r, 2.0 * y * z * r + y * y * r1, 2.0 * w * r + 4.0 * y * z * r1 + y * y * r2,
+            -12.0 * z * r + 6.0 * w * r1 + 6.0 * y * z * r2 + y * y * r3)
+
+
+def swing_basis(x: ArrayLike) -> FloatArray:
+    """
+    Return the basis swings ``b_j(x)`` of the optimised shape and their ``x``-derivatives.
+
+    ``b_j(x) = 25 sqrt(5) x^2 (1 - x)^2 L_{2j+1}(1 - 2 x)``, ``j = 0 .. N_BASIS - 1``
+    (``L_n`` the Legendre polynomials): odd about ``x = 1/2``, zero with zero slope at both
+    ends; ``b_0`` is the B(4, 4) swing ``s`` of :func:`swing_shape`.
+
+    Parameters
+    ----------
+    x : array_like
+        Normalised time ``t / T``.
+
+    Returns
+    -------
+    ndarray, shape (N_BASIS, 4) + shape of x
+        ``out[j, d]`` is the ``d``-th derivative of ``b_j`` in ``x`` (``d = 0 .. 3``).
+
+    """
+    xx = np.asarray(x, dtype=float)
+    return np.stack([np.stack(_odd_swing(_BASIS_R[j], xx)) for j in range(N_BASIS)])
+
+
 def _gauss(n: int) -> tuple[FloatArray, FloatArray]:
     x, w = np.polynomial.legendre.leggauss(n)
     return 0.5 * (x + 1.0), 0.5 * w
@@ -127,6 +205,12 @@ _HALF = _QX < 0.5
 _HX = _QX[_HALF]
 _HW_PHI = _QW[_HALF] * (1.0 - 2.0 * _HX)
 _H0, _H1, _H2, _H3 = swing_shape(_HX)
+_HB = np.ascontiguousarray(swing_basis(_HX)[:, :3, :])     # (N_BASIS, 3, half nodes)
+# Gram matrix int_0^1 b_j'' b_k'' dx (exact, polynomial): J = c^T _GRAM c / (2 T^3).
+_B2_POLYS = [npoly.polyder(npoly.polymul([0.0, 0.0, 1.0, -2.0, 1.0], _BASIS_R[j]), 2)
+             for j in range(N_BASIS)]
+_GRAM = np.array([[float(npoly.polyval(1.0, npoly.polyint(npoly.polymul(a, b))))
+                   for b in _B2_POLYS] for a in _B2_POLYS])
 
 # Septic Hermite interpolation on a panel: p(s) = sum c_j s^j with p, p', p'', p''' given at
 # s = 0 and s = 1 (derivatives in s). _HERMITE maps [y0, y0', y0'', y0''', y1, ...] to c.
@@ -200,13 +284,19 @@ class RestToRestPlan:
     duration : float
         Swing duration T [s].
     theta_m : float
-        Signed amplitude of ``theta(t) = theta_m s(t/T)`` [rad].
+        Signed amplitude [rad]: the value of ``theta`` at its largest ``|theta|``. For the
+        B(4, 4) swing ``theta(t) = theta_m s(t/T)``.
     cost : float
         ``J = 1/2 int_0^T u^2 dt`` with ``u = theta_ddot`` (eq. (2.30)) [rad^2/s^3].
     phi_end : float
         ``phi(T)`` by quadrature (equals ``phi_des`` to the solver tolerance).
     phi_dot_end : float
         ``phi_dot(T)`` by full-interval quadrature (zero by symmetry; a check).
+    shape : str
+        ``'beta44'`` (the thesis's swing) or ``'optimised'`` (module docstring).
+    coefficients : tuple of float
+        ``c`` of ``theta(t) = sum_j c_j b_j(t/T)`` (:func:`swing_basis`) [rad];
+        ``(theta_m, 0, 0, 0)`` for the B(4, 4) swing.
 
     """
 
@@ -217,6 +307,9 @@ class RestToRestPlan:
     cost: float
     phi_end: float
     phi_dot_end: float
+    shape: str
+    coefficients: tuple[float, ...]
+    _rc: FloatArray = field(repr=False, compare=False)
     _knots: FloatArray = field(repr=False, compare=False)
     _coeffs: FloatArray = field(repr=False, compare=False)
 
@@ -241,11 +334,15 @@ class RestToRestPlan:
         T = self.duration
         inside = (tt >= 0.0) & (tt <= T)
         x = np.where(inside, tt / T, 0.0)
-        s0, s1, s2, _ = swing_shape(x)
-        m = self.theta_m
+        if self.shape == 'beta44':
+            m = self.theta_m
+            s0, s1, s2, _ = swing_shape(x)
+            b0, b1, b2 = m * s0, m * s1, m * s2
+        else:
+            b0, b1, b2, _ = _odd_swing(self._rc, x)
         zero = np.zeros_like(x)
-        return (np.where(inside, m * s0, zero), np.where(inside, m * s1 / T, zero),
-                np.where(inside, m * s2 / T ** 2, zero), inside)
+        return (np.where(inside, b0, zero), np.where(inside, b1 / T, zero),
+                np.where(inside, b2 / T ** 2, zero), inside)
 
     def sample(self, t: ArrayLike) -> PlanSample:
         """
@@ -376,12 +473,25 @@ class GeometricPhasePlanner:
     amplitude_cap : float, optional
         Largest ``|theta_m|`` considered [rad]. Default: ``pi`` for an unrestricted base, else
         80 % of ``system.base_limit``.
+    shape : str
+        ``'beta44'`` (default: the thesis's B(4, 4) swing) or ``'optimised'`` (the
+        minimum-effort odd swing of degree 11; module docstring).
+
+    Raises
+    ------
+    InvalidInputError
+        ``system`` is not a :class:`BaseFibreSystem`, or the cap is out of range.
+    ParameterError
+        Unknown ``shape``, or ``'optimised'`` for a system without the compiled ``F``.
 
     """
 
-    def __init__(self, system: BaseFibreSystem, amplitude_cap: float | None = None) -> None:
+    def __init__(self, system: BaseFibreSystem, amplitude_cap: float | None = None,
+                 shape: str = 'beta44') -> None:
         if not isinstance(system, BaseFibreSystem):
             raise InvalidInputError(f'system must be a BaseFibreSystem, got {type(system)}')
+        if shape not in SWING_SHAPES:
+            raise ParameterError(f'shape = {shape!r} is not one of {", ".join(SWING_SHAPES)}')
         default = (_HOOP_CAP if not math.isfinite(system.base_limit)
                    else _RESTRICTED_CAP_FRACTION * system.base_limit)
         cap = default if amplitude_cap is None else float(amplitude_cap)
@@ -394,6 +504,11 @@ class GeometricPhasePlanner:
         self._reach_cache: dict[float, Reach] = {}
         # Compiled F of the closed-form systems (None: the vectorised NumPy fibre_jet).
         self._kernel = system._kernel_spec()
+        if shape == 'optimised' and self._kernel is None:
+            raise ParameterError(f"{system.name}: shape = 'optimised' needs the compiled "
+                                 f'fibre acceleration of the closed-form systems (hoop-'
+                                 f'pendulum, planar ballbot, cart-pole)')
+        self.shape = shape
 
     # -- the scalar map theta_m -> phi(T) -------------------------------------------------
     def _phase(self, m: FloatArray, T: float) -> tuple[FloatArray, FloatArray]:
@@ -621,7 +736,7 @@ class GeometricPhasePlanner:
             f'T = {T:.6g} s; the shortest feasible duration is T = {t_min:.6g} s (or split '
             f'the move into several swings)')
 
-    def plan(self, phi_des: float, duration: float) -> RestToRestPlan:
+    def plan(self, phi_des: float, duration: float, shape: str | None = None) -> RestToRestPlan:
         """
         Plan one rest-to-rest swing ``phi: 0 -> phi_des`` in ``duration`` seconds.
 
@@ -632,6 +747,10 @@ class GeometricPhasePlanner:
             travel is ``R phi_des`` (THESIS_NOTES Sec. 1.5).
         duration : float
             Swing duration T [s].
+        shape : str, optional
+            ``'beta44'`` or ``'optimised'``; default: the planner's ``shape``. An optimised
+            swing that does not converge, costs more or passes the amplitude cap is replaced
+            by the B(4, 4) swing (the plan's ``shape`` says which).
 
         Returns
         -------
@@ -645,19 +764,58 @@ class GeometricPhasePlanner:
         InvalidInputError
             Non-finite ``phi_des`` or a non-positive duration.
         ParameterError
-            The system lacks the parity of ``F`` (the swing would not end at rest).
+            The system lacks the parity of ``F`` (the swing would not end at rest), or an
+            unknown or unavailable ``shape``.
 
         """
         T = _check_duration(duration)
         phi_des = _check_finite('phi_des', phi_des)
+        shape = self.shape if shape is None else shape
+        if shape != self.shape and shape not in SWING_SHAPES:
+            raise ParameterError(f'shape = {shape!r} is not one of {", ".join(SWING_SHAPES)}')
+        if shape == 'optimised' and self._kernel is None:
+            raise ParameterError(f"{self.system.name}: shape = 'optimised' needs the compiled "
+                                 f'fibre acceleration')
         m = self.solve_amplitude(phi_des, T)
+        if shape == 'optimised' and m != 0.0:
+            plan = self._build_optimised(phi_des, T, m)
+            if plan is not None:
+                return plan
         return self._build(phi_des, T, m)
 
     def _build(self, phi_des: float, T: float, m: float) -> RestToRestPlan:
+        """Return the B(4, 4) swing of amplitude ``m``."""
+        rc = m * _BASIS_R[0]
+        cost = 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
+        coefficients = (m,) + (0.0,) * (N_BASIS - 1)
+        return self._finish(phi_des, T, m, cost, 'beta44', coefficients, rc)
+
+    def _build_optimised(self, phi_des: float, T: float, m: float) -> RestToRestPlan | None:
+        """Return the optimised swing started from the B(4, 4) root ``m`` (None: rejected)."""
+        kind, par = self._kernel
+        c0 = np.zeros(N_BASIS)
+        c0[0] = m
+        status, c, _, _ = _kernels.optimise_swing(kind, par, c0, T, _HB, _HW_PHI, _GRAM,
+                                                  phi_des, 1e-12 * max(1.0, abs(phi_des)),
+                                                  _MAX_NEWTON)
+        if status != 0:
+            return None
+        cost = 0.5 * float(c @ _GRAM @ c) / T ** 3
+        if not cost < 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3:
+            return None
+        rc = c @ _BASIS_R
+        peak = _kernels.swing_peak(rc, _N_PEAK_SCAN)
+        if abs(peak) > self.amplitude_cap:
+            return None
+        return self._finish(phi_des, T, peak, cost, 'optimised', tuple(float(v) for v in c), rc)
+
+    def _finish(self, phi_des: float, T: float, m: float, cost: float, shape: str,
+                coefficients: tuple[float, ...], rc: FloatArray) -> RestToRestPlan:
         if self._kernel is not None:
             kind, par = self._kernel
             phi_end, phi_dot_end, coeffs = _kernels.dense_grid(
-                kind, par, m, T, _N_PANELS, _PX, _PW, _QX, _QW, _HERMITE)
+                kind, par, np.ascontiguousarray(rc), T, _N_PANELS, _PX, _PW, _QX, _QW,
+                _HERMITE)
             knots = np.linspace(0.0, T, _N_PANELS + 1)
         else:
             phi_end, phi_dot_end, knots, coeffs = _dense_grid(self.system, m, T)
@@ -665,10 +823,10 @@ class GeometricPhasePlanner:
             raise ParameterError(
                 f'{self.system.name}: phi_dot(T) = {phi_dot_end:.3g} after a swing; the fibre '
                 f'acceleration F must be odd in (theta, u) and even in theta_dot')
-        cost = 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
         return RestToRestPlan(system=self.system, phi_des=phi_des, duration=T, theta_m=m,
                               cost=cost, phi_end=phi_end, phi_dot_end=phi_dot_end,
-                              _knots=knots, _coeffs=coeffs)
+                              shape=shape, coefficients=coefficients, _rc=rc, _knots=knots,
+                              _coeffs=coeffs)
 
     def linear_plan_amplitude(self, phi_des: float, duration: float) -> float:
         """Return the linear closed-form amplitude ``7.5132 phi_des / (a T^2)`` (2.34) [rad]."""
@@ -677,19 +835,21 @@ class GeometricPhasePlanner:
 
     # -- durations from limits -----------------------------------------------------------
     def _feasible(self, phi: float, T: float, limits: PlanLimits) -> RestToRestPlan | None:
+        """Return the plan at ``T`` when it respects the limits (None: infeasible).
+
+        Feasibility is that of the B(4, 4) swing, so the chosen durations do not depend on
+        the shape; with the optimised shape its swing is returned when it fits too.
+        """
         try:
-            plan = self.plan(phi, T)
+            m = self.solve_amplitude(phi, T)
         except UnreachableError:
             return None
-        if plan.peak_swing > limits.max_swing_rad:
-            return None
-        if limits.max_torque_nm > 0.0 or limits.max_speed_mps > 0.0:
-            peak_input, peak_speed = plan.peaks()
-            if limits.max_torque_nm > 0.0 and peak_input > limits.max_torque_nm:
-                return None
-            if limits.max_speed_mps > 0.0 and peak_speed > limits.max_speed_mps:
-                return None
-        return plan
+        if self.shape == 'optimised' and m != 0.0:
+            plan = self._build_optimised(phi, T, m)
+            if plan is not None and _within(plan, limits):
+                return plan
+        plan = self._build(phi, T, m)
+        return plan if _within(plan, limits) else None
 
     def _swing_bound(self, y: float, max_swing: float, t_lo: float) -> float | None:
         """Shortest T >= t_lo at which |theta_m| = max_swing reaches y (None: not bounding)."""
@@ -870,6 +1030,19 @@ def _dense_grid(system: BaseFibreSystem, m: float,
     y = np.stack([phi[:-1], h * phi_dot[:-1], h ** 2 * phi_dd[:-1], h ** 3 * phi_ddd[:-1],
                   phi[1:], h * phi_dot[1:], h ** 2 * phi_dd[1:], h ** 3 * phi_ddd[1:]], axis=1)
     return phi_end, phi_dot_end, np.linspace(0.0, T, n + 1), y @ _HERMITE.T
+
+
+def _within(plan: RestToRestPlan, limits: PlanLimits) -> bool:
+    """Whether a plan respects the swing, input and speed limits."""
+    if plan.peak_swing > limits.max_swing_rad:
+        return False
+    if limits.max_torque_nm > 0.0 or limits.max_speed_mps > 0.0:
+        peak_input, peak_speed = plan.peaks()
+        if limits.max_torque_nm > 0.0 and peak_input > limits.max_torque_nm:
+            return False
+        if limits.max_speed_mps > 0.0 and peak_speed > limits.max_speed_mps:
+            return False
+    return True
 
 
 def _check_duration(duration: float) -> float:

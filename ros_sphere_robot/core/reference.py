@@ -62,7 +62,8 @@ from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import pose_goal_candidates, PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import polyline_segments
-from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, RestToRestPlan
+from ros_sphere_robot.core.planner import (GeometricPhasePlanner, PlanLimits, RestToRestPlan,
+                                           SWING_SHAPES)
 from ros_sphere_robot.core.reduced import HoopPendulum
 from scipy.optimize import brentq
 
@@ -105,6 +106,11 @@ class ReferenceOptions:
         stays within the limits), so that every swing starts and ends on the sample grid of
         a fixed-rate consumer (200 Hz messages, 1 kHz control) and no torque jump falls
         inside a sample or hold interval [s]; 0 keeps the planner's durations.
+    swing_shape : str
+        Swing of the hoop-pendulum plans when no planner is given: ``'optimised'`` (default,
+        the minimum-effort odd swing, within 0.2 % of the optimal control's effort up to 70 %
+        of the reach) or ``'beta44'`` (the thesis's B(4, 4) swing); see
+        :mod:`ros_sphere_robot.core.planner` [-].
 
     """
 
@@ -129,6 +135,9 @@ class ReferenceOptions:
                                   description='Swing durations are rounded up to a multiple '
                                               'of this (aligns swing ends with fixed-rate '
                                               'sampling); 0: off.')
+    swing_shape: str = param('optimised', unit='-', choices=SWING_SHAPES,
+                             description="Swing of the plans: 'optimised' (minimum-effort odd "
+                                         "swing) or 'beta44' (the thesis's B(4,4) swing).")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -701,6 +710,10 @@ def _fastest_swing(planner: GeometricPhasePlanner, phi: float, limits: PlanLimit
         plan = planner.plan(phi, T)
     except UnreachableError:
         return None
+    if plan.peak_swing > limits.max_swing_rad * (1.0 + 1e-9) and plan.shape != 'beta44':
+        # An optimised swing may peak above the B(4, 4) one: the duration is the B(4, 4)
+        # swing's (as in plan_with_limits), with its swing when the optimised one does not fit.
+        plan = planner.plan(phi, T, shape='beta44')
     if plan.peak_swing > limits.max_swing_rad * (1.0 + 1e-9):
         return None
     return plan
@@ -755,7 +768,8 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
     options : ReferenceOptions
         Gimbal margin, dwell at the vertices.
     planner : GeometricPhasePlanner, optional
-        Reuse a planner built for ``HoopPendulum.from_sphere(params)`` (its caches).
+        Reuse a planner built for ``HoopPendulum.from_sphere(params)`` (its caches; its
+        ``shape`` then overrides ``options.swing_shape``).
 
     Returns
     -------
@@ -787,7 +801,8 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
                         f'validate the path first')
     R = params.shell_radius
     if planner is None:
-        planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
+        planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params),
+                                        shape=options.swing_shape)
     q_start, branch, q2_offset = _start_gimbal(start_state)
     if len(poly) > 1 and abs(math.cos(float(q_start[1]))) < options.min_gimbal_cos:
         raise UnreachableError(
@@ -970,7 +985,8 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
     if not isinstance(start_state, SphereState):
         raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
     if planner is None:
-        planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
+        planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params),
+                                        shape=options.swing_shape)
     goal_q = np.asarray(goal_quaternion, dtype=float)
     if goal_q.shape != (4,) or not np.all(np.isfinite(goal_q)) or not 0.5 < float(
             np.linalg.norm(goal_q)) < 1.5:
