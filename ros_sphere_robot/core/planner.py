@@ -206,11 +206,11 @@ _HX = _QX[_HALF]
 _HW_PHI = _QW[_HALF] * (1.0 - 2.0 * _HX)
 _H0, _H1, _H2, _H3 = swing_shape(_HX)
 _HB = np.ascontiguousarray(swing_basis(_HX)[:, :3, :])     # (N_BASIS, 3, half nodes)
-# Gram matrix int_0^1 b_j'' b_k'' dx (exact, polynomial): J = c^T _GRAM c / (2 T^3).
-_B2_POLYS = [npoly.polyder(npoly.polymul([0.0, 0.0, 1.0, -2.0, 1.0], _BASIS_R[j]), 2)
-             for j in range(N_BASIS)]
-_GRAM = np.array([[float(npoly.polyval(1.0, npoly.polyint(npoly.polymul(a, b))))
-                   for b in _B2_POLYS] for a in _B2_POLYS])
+# Gram matrix int_0^1 b_j'' b_k'' dx: J = c^T _GRAM c / (2 T^3). Gauss-Legendre with 32 nodes
+# is exact for these degree-18 integrands (the monomial form would lose digits to cancellation).
+_GX, _GW = _gauss(32)
+_GB2 = swing_basis(_GX)[:, 2, :]
+_GRAM = (_GB2 * _GW) @ _GB2.T
 
 # Septic Hermite interpolation on a panel: p(s) = sum c_j s^j with p, p', p'', p''' given at
 # s = 0 and s = 1 (derivatives in s). _HERMITE maps [y0, y0', y0'', y0''', y1, ...] to c.
@@ -844,12 +844,14 @@ class GeometricPhasePlanner:
             m = self.solve_amplitude(phi, T)
         except UnreachableError:
             return None
-        if self.shape == 'optimised' and m != 0.0:
-            plan = self._build_optimised(phi, T, m)
-            if plan is not None and _within(plan, limits):
-                return plan
         plan = self._build(phi, T, m)
-        return plan if _within(plan, limits) else None
+        if not _within(plan, limits):
+            return None
+        if self.shape == 'optimised' and m != 0.0:
+            better = self._build_optimised(phi, T, m)
+            if better is not None and _within(better, limits):
+                return better
+        return plan
 
     def _swing_bound(self, y: float, max_swing: float, t_lo: float) -> float | None:
         """Shortest T >= t_lo at which |theta_m| = max_swing reaches y (None: not bounding)."""

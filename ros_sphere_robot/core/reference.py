@@ -418,6 +418,11 @@ class Trajectory:
         """Return the number of rest-to-rest swings (a segment may be split into several)."""
         return len(self._swings)
 
+    @property
+    def plans(self) -> tuple[RestToRestPlan, ...]:
+        """Return the hoop-pendulum plan of every swing, in order (shape, cost, duration)."""
+        return tuple(sw.plan for sw in self._swings)
+
     def _static_torque(self, xy: FloatArray, quat: FloatArray,
                        q: FloatArray) -> tuple[FloatArray, FloatArray]:
         x = np.concatenate([xy, quat, np.zeros(3), q, np.zeros(2)])

@@ -15,10 +15,11 @@ CART = CartPole()
 BOT = PlanarBallbot()
 
 
-def _ratio(system, T, frac):
-    planner = GeometricPhasePlanner(system)
+def _ratio(system, T, frac, shape='beta44'):
+    planner = GeometricPhasePlanner(system, shape=shape)
     phi = frac * planner.reach(T).phi_max
     gp = planner.plan(phi, T)
+    assert gp.shape == shape
     # Seeded by the planner's swing (a feasible point): the fastest start; the linear seed
     # reaches the same optimum (docs/tables.md) but needs more iterations near the reach.
     opt = solve_minimum_effort(system, phi, T, seed='planner')
@@ -37,10 +38,25 @@ def test_planner_cost_is_never_below_the_optimum(system, T):
         assert opt.phi_error < 1e-9
 
 
-# Bounds at 70 % of the reach (measured J_gp/J_opt in brackets, docs/tables.md). The brief's
-# "<= 1.01 up to 70 %" holds for the hoop with T >= 1 s and for the cart-pole; the short
-# hoop swing (T = 0.5 s: pendulum past 65 deg) and the unstable ballbot are less optimal,
-# as THESIS_NOTES Sec. 3 also reports (1.004-1.024 at 70 %; ballbot <= 1.06).
+@pytest.mark.parametrize('system', [HOOP, CART, BOT], ids=['hoop', 'cart-pole', 'ballbot'])
+@pytest.mark.parametrize('T', [0.5, 1.0, 2.0])
+def test_optimised_swing_is_within_one_percent_up_to_70_percent_of_the_reach(system, T):
+    """The brief's bound J_gp / J_opt <= 1.01 up to 70 % of the reach: the optimised swing."""
+    for frac in (0.05, 0.3, 0.5, 0.7):
+        ratio, gp, opt = _ratio(system, T, frac, 'optimised')
+        assert 1.0 - 1e-9 <= ratio <= 1.01, (
+            f'{system.name} T={T} {frac:.0%}: J_gp/J_opt = {ratio:.6f}')
+        # never above the B(4, 4) swing of the same move
+        assert gp.cost <= GeometricPhasePlanner(system).plan(gp.phi_des, T).cost
+    ratio, _, _ = _ratio(system, T, 0.9, 'optimised')
+    assert ratio >= 1.0 - 1e-9, 'J_gp >= J_opt near the reach too'
+
+
+# The B(4, 4) swing alone: bounds at 70 % of the reach (measured J_gp/J_opt in brackets,
+# docs/tables.md). "<= 1.01 up to 70 %" holds for the hoop with T >= 1 s and for the
+# cart-pole; the short hoop swing (T = 0.5 s: pendulum past 65 deg) and the unstable ballbot
+# are less optimal, as THESIS_NOTES Sec. 3 also reports (1.004-1.024 at 70 %; ballbot
+# <= 1.06). The optimised swing (above) meets 1.01 everywhere.
 @pytest.mark.parametrize('system, T, bound', [
     (HOOP, 1.0, 1.01),    # [1.0055]
     (HOOP, 2.0, 1.01),    # [1.0046]

@@ -7,8 +7,10 @@ import pytest
 
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, UnreachableError
 from ros_sphere_robot.core.model import SphereParams
-from ros_sphere_robot.core.planner import (GeometricPhasePlanner, LINEAR_GAIN, PlanLimits,
-                                           SWING_PEAK, swing_shape)
+from ros_sphere_robot.core import _planner_kernels as _kernels
+from ros_sphere_robot.core.planner import (_GRAM, _HB, _HW_PHI, GeometricPhasePlanner,
+                                           LINEAR_GAIN, N_BASIS, PlanLimits, SWING_PEAK,
+                                           swing_basis, swing_shape)
 from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
 from scipy.integrate import solve_ivp
 
@@ -290,3 +292,144 @@ class _NoParity(HoopPendulum):
 def test_a_system_without_the_parity_is_refused():
     with pytest.raises(ParameterError, match='odd in'):
         GeometricPhasePlanner(_NoParity()).plan(0.5, 1.0)
+
+
+# -- the optimised swing -----------------------------------------------------------------------
+def test_swing_basis_is_odd_rest_to_rest_and_starts_with_s():
+    x = np.linspace(0.0, 1.0, 1001)
+    b = swing_basis(x)
+    assert b.shape == (N_BASIS, 4, x.size)
+    np.testing.assert_allclose(b[0], np.stack(swing_shape(x)), atol=1e-12,
+                               err_msg='b_0 is the B(4, 4) swing s and its derivatives')
+    for j in range(N_BASIS):
+        np.testing.assert_allclose(b[j, 0], -b[j, 0, ::-1], atol=1e-12, err_msg='odd about 1/2')
+        assert b[j, 0, 0] == b[j, 1, 0] == 0.0 and abs(b[j, 0, -1]) < 1e-12, 'rest at the ends'
+        # independently: -25 sqrt(5) x^2 (1-x)^2 L_{2j+1}(2x - 1) as a numpy Legendre series
+        bump = np.polynomial.Polynomial([0.0, 0.0, 1.0, -2.0, 1.0])
+        ref = -25 * math.sqrt(5) * bump * np.polynomial.Legendre.basis(
+            2 * j + 1, domain=[0.0, 1.0]).convert(kind=np.polynomial.Polynomial)
+        for d in range(4):
+            np.testing.assert_allclose(b[j, d], ref.deriv(d)(x) if d else ref(x),
+                                       atol=1e-9 * np.abs(b[j, d]).max())
+
+
+def test_second_derivatives_of_the_compiled_fibre_acceleration():
+    """_jet2's Hessian terms equal central differences of the gradient of the jet."""
+    rng = np.random.default_rng(3)
+    for system in SYSTEMS:
+        kind, par = system._kernel_spec()
+        for _ in range(20):
+            z = np.array([rng.uniform(-1.2, 1.2), rng.uniform(-3, 3), rng.uniform(-30, 30)])
+            full = _kernels._jet2(kind, par, *z)
+            np.testing.assert_allclose(full[:4], _kernels._jet(kind, par, *z), rtol=1e-14,
+                                       atol=1e-14)
+            F, F_th, F_thd, F_u = system.fibre_jet(*z)
+            np.testing.assert_allclose(full[:4], [F, F_th, F_thd, F_u], rtol=1e-12, atol=1e-12)
+            hess = np.empty((3, 3))
+            for k in range(3):
+                e = np.zeros(3)
+                e[k] = 1e-5 * max(1.0, abs(z[k]))
+                hess[:, k] = (np.array(_kernels._jet(kind, par, *(z + e))[1:])
+                              - np.array(_kernels._jet(kind, par, *(z - e))[1:])) / (2 * e[k])
+            F_tt, F_td, F_tu, F_dd = full[4:]
+            expect = np.array([[F_tt, F_td, F_tu], [F_td, F_dd, 0.0], [F_tu, 0.0, 0.0]])
+            np.testing.assert_allclose(hess, expect, rtol=1e-6,
+                                       atol=1e-6 * np.abs(expect).max(), err_msg=system.name)
+
+
+@pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
+@pytest.mark.parametrize('duration', [0.5, 1.0, 2.0])
+def test_optimised_swing_is_exact_at_rest_and_cheaper(system, duration):
+    beta = GeometricPhasePlanner(system)
+    opt = GeometricPhasePlanner(system, shape='optimised')
+    reach = beta.reach(duration).phi_max
+    for frac in (-0.9, -0.3, 0.05, 0.5, 0.7, 0.95):
+        phi_des = frac * reach
+        plan = opt.plan(phi_des, duration)
+        ref = beta.plan(phi_des, duration)
+        assert plan.shape == 'optimised', f'{system.name} {frac}: fell back to B(4, 4)'
+        assert abs(plan.phi_end - phi_des) <= 1e-9 * max(1.0, abs(phi_des))
+        assert abs(plan.phi_dot_end) <= 1e-9 * max(1.0, abs(phi_des))
+        phi, phi_dot = _integrate(plan, [duration])
+        assert abs(phi[-1] - phi_des) <= 1e-9 * max(1.0, abs(phi_des)), 'independent ODE'
+        assert abs(phi_dot[-1]) <= 1e-9 * max(1.0, abs(phi_des)), 'ends at rest'
+        assert plan.cost <= ref.cost, 'never more effort than the B(4, 4) swing'
+        x, w = np.polynomial.legendre.leggauss(40)
+        u = plan.sample(0.5 * duration * (x + 1.0)).theta_ddot
+        assert plan.cost == pytest.approx(0.25 * duration * np.sum(w * u**2), rel=1e-12)
+        theta = plan.sample(np.linspace(0.0, duration, 4001)).theta
+        assert plan.peak_swing == pytest.approx(np.abs(theta).max(), rel=1e-6)
+        first = theta[:2001]  # the first half: the second mirrors it with the opposite sign
+        assert abs(first[np.argmax(np.abs(first))] - plan.theta_m) < 1e-6, 'signed peak'
+        assert plan.peak_swing <= opt.amplitude_cap
+
+
+def test_optimised_swing_is_stationary_on_the_constraint():
+    """Moving along the constraint (phi(T) fixed) cannot lower J to first order: a KKT point."""
+    opt = GeometricPhasePlanner(HOOP, shape='optimised')
+    T = 0.5
+    phi_des = 0.7 * opt.reach(T).phi_max
+    plan = opt.plan(phi_des, T)
+    c = np.array(plan.coefficients)
+    grad = np.empty(N_BASIS)
+    hess = np.empty((N_BASIS, N_BASIS))
+    kind, par = HOOP._kernel_spec()
+    g = _kernels.phase_jet(kind, par, c, T, _HB, _HW_PHI, grad, hess)
+    assert g == pytest.approx(phi_des, abs=1e-12)
+    # phase_jet's gradient against central differences of phi(T) itself
+    for j in range(N_BASIS):
+        e = np.zeros(N_BASIS)
+        e[j] = 1e-6
+        fd = (_kernels.phase_jet(kind, par, c + e, T, _HB, _HW_PHI, np.empty(N_BASIS), hess)
+              - _kernels.phase_jet(kind, par, c - e, T, _HB, _HW_PHI, np.empty(N_BASIS),
+                                   hess)) / 2e-6
+        assert fd == pytest.approx(grad[j], rel=1e-6)
+    dJ = _GRAM @ c / T**3
+    tangent = dJ - (dJ @ grad) / (grad @ grad) * grad
+    assert np.linalg.norm(tangent) <= 1e-8 * np.linalg.norm(dJ)
+
+
+def test_durations_with_limits_are_those_of_the_b44_swing():
+    """Same durations whatever the shape; the optimised swing is used where it fits."""
+    shapes_seen = set()
+    for system, phi, limits in [
+            (HOOP, 12.0, PlanLimits()), (HOOP, 12.0, PlanLimits(max_torque_nm=0.3)),
+            (HOOP, 20.0, PlanLimits(max_duration_s=1.0)),
+            (PlanarBallbot(), 1.0, PlanLimits(max_swing_rad=0.5)),
+            (CartPole(), 1.0, PlanLimits(max_swing_rad=0.5, max_torque_nm=5.0))]:
+        beta = GeometricPhasePlanner(system).plan_with_limits(phi, limits)
+        opt = GeometricPhasePlanner(system, shape='optimised').plan_with_limits(phi, limits)
+        assert [p.duration for p in opt] == [p.duration for p in beta]
+        _check_respects(opt, limits, phi)
+        for p, b in zip(opt, beta):
+            assert p.cost <= b.cost
+            shapes_seen.add(p.shape)
+    # the ballbot's optimised swing peaks above the B(4, 4) one: at its swing limit it is
+    # replaced; the hoop's peaks lower and is kept
+    assert shapes_seen == {'optimised', 'beta44'}
+
+
+def test_optimised_swing_falls_back_when_the_solver_fails(monkeypatch):
+    opt = GeometricPhasePlanner(HOOP, shape='optimised')
+    phi = 0.7 * opt.reach(1.0).phi_max
+    assert opt.plan(phi, 1.0).shape == 'optimised'
+
+    def failing(kind, par, c0, *args):
+        return 1, c0, 0.0, 40
+
+    monkeypatch.setattr(_kernels, 'optimise_swing', failing)
+    plan = opt.plan(phi, 1.0)
+    assert plan.shape == 'beta44' and plan.coefficients[1:] == (0.0,) * (N_BASIS - 1)
+    assert abs(plan.phi_end - phi) < 1e-9
+
+
+def test_shape_validation():
+    with pytest.raises(ParameterError, match='shape'):
+        GeometricPhasePlanner(HOOP, shape='spline')
+    with pytest.raises(ParameterError, match='shape'):
+        GeometricPhasePlanner(HOOP).plan(1.0, 1.0, shape='spline')
+    with pytest.raises(ParameterError, match='compiled'):
+        GeometricPhasePlanner(_NoParity(), shape='optimised')
+    beta = GeometricPhasePlanner(HOOP).plan(1.0, 1.0, shape='optimised')
+    assert beta.shape == 'optimised', 'a per-call shape overrides the planner default'
+    assert GeometricPhasePlanner(HOOP, shape='optimised').plan(0.0, 1.0).cost == 0.0

@@ -9,7 +9,7 @@ from ros_sphere_robot.core.dynamics import accelerations, CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import orientation_error
-from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
+from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, SWING_SHAPES
 from ros_sphere_robot.core.reduced import HoopPendulum
 from ros_sphere_robot.core.reference import (_fastest_swing, plan_polyline, plan_smooth,
                                              plan_to_pose, ReferenceOptions, SampledTrajectory,
@@ -136,9 +136,11 @@ def test_rest_is_held_before_start_and_after_end(polyline_traj):
     assert traj.sample(traj.duration + 1.0).segment == traj.n_segments - 1
 
 
-def test_open_loop_polyline_reaches_every_vertex():
+@pytest.mark.parametrize('shape', SWING_SHAPES)
+def test_open_loop_polyline_reaches_every_vertex(shape):
     """Feedforward torques applied open loop (fine fixed step) reach each vertex to 1e-5 m."""
-    traj = plan_polyline(START, POLYLINE, PARAMS)
+    traj = plan_polyline(START, POLYLINE, PARAMS, options=ReferenceOptions(swing_shape=shape))
+    assert {p.shape for p in traj.plans} == {shape}, 'every swing has the requested shape'
     dt = 2.5e-4
     ts, xs = _rk4_open_loop(traj, START.to_array(), dt)
     idx = np.rint(traj.segment_boundaries / dt).astype(int)
@@ -159,13 +161,15 @@ def test_open_loop_single_segment_on_the_zoh_plant():
     assert np.linalg.norm(xs[-1, :2] - [0.3, 0.2]) <= 1e-5
 
 
-@pytest.mark.parametrize('seed', [5, 11])
-def test_open_loop_orientation_goal(seed, planner):
+@pytest.mark.parametrize('seed, shape', [(5, 'beta44'), (11, 'beta44'), (5, 'optimised')])
+def test_open_loop_orientation_goal(seed, shape):
     """Position + orientation goal: open loop to <= 1e-5 m and <= 1e-4 rad."""
     rng = np.random.default_rng(seed)
     goal_xy = rng.uniform(-0.8, 0.8, 2)
     goal_q = Rotation.random(random_state=int(rng.integers(1e9))).as_quat()
-    traj = plan_to_pose(START, goal_xy, goal_q, PARAMS, planner=planner)
+    traj = plan_to_pose(START, goal_xy, goal_q, PARAMS,
+                        options=ReferenceOptions(swing_shape=shape))
+    assert {p.shape for p in traj.plans} == {shape}
     end = traj.sample(traj.duration + 1.0)
     assert orientation_error(end.quaternion, goal_q) < 1e-9, 'the plan itself ends at the goal'
     ts, xs = _rk4_open_loop(traj, START.to_array(), 2.5e-4)
