@@ -6,8 +6,10 @@ pass/fail test. Both methods run on the same problems in the same process: for e
 system (hoop-pendulum of the example robot, cart-pole, planar ballbot), durations
 0.5 / 1 / 2 s and moves of 10 / 50 / 90 % of the reach. Reported per case: the median time of
 the theta_m root-find, of the full plan (root-find plus the dense grid behind sample(t)), of
-one sample(t) call on a 200 Hz grid, and of the direct (pseudospectral) optimal solve; the
-speed-up t_opt / t_plan; with ``--bvp`` also the Pontryagin ``solve_bvp`` baseline. Times are
+one sample(t) call on a 200 Hz grid, of the full plan with the optimised swing
+(``shape='optimised'``: root-find, KKT Newton, dense grid) and of the direct (pseudospectral)
+optimal solve; the speed-ups t_opt / t_plan and t_opt / t_plan*; with ``--bvp`` also the
+Pontryagin ``solve_bvp`` baseline. Times are
 process CPU time (``time.process_time``) with single-threaded BLAS (the script re-executes
 itself with ``OPENBLAS_NUM_THREADS=1``): on shared cores wall-clock time penalises the longer
 optimal solves, which get descheduled, far more than the sub-millisecond plans.
@@ -53,14 +55,15 @@ def main(argv=None):
         os.execv(sys.executable, [sys.executable] + sys.argv)
 
     systems = [HoopPendulum.from_sphere(SphereParams()), CartPole(), PlanarBallbot()]
-    solve_times, ratios, solve_ratios, bvp_ratios = [], [], [], []
+    solve_times, ratios, solve_ratios, bvp_ratios, star_ratios = [], [], [], [], []
     print(f'{"system":15s} {"T":>4s} {"reach":>6s} {"theta_m":>9s} {"plan":>9s} '
-          f'{"sample200":>9s} {"opt":>9s} {"speed-up":>9s}'
+          f'{"sample200":>9s} {"plan*":>9s} {"opt":>9s} {"speed-up":>9s} {"speed-up*":>9s}'
           + (f' {"bvp":>9s} {"speed-up":>9s}' if args.bvp else ''))
     print(f'{"":15s} {"[s]":>4s} {"[%]":>6s} {"[ms]":>9s} {"[ms]":>9s} {"[ms]":>9s} '
-          f'{"[ms]":>9s} {"[x]":>9s}')
+          f'{"[ms]":>9s} {"[ms]":>9s} {"[x]":>9s} {"[x]":>9s}')
     for system in systems:
         planner = GeometricPhasePlanner(system)
+        optimised = GeometricPhasePlanner(system, shape='optimised')
         for T in (0.5, 1.0, 2.0):
             reach = planner.reach(T).phi_max
             t_grid = np.arange(0.0, T, 1.0 / 200.0)
@@ -71,13 +74,16 @@ def main(argv=None):
                 t_plan = _median(lambda: planner.plan(phi, T), args.repeat)
                 plan = planner.plan(phi, T)
                 t_sample = _median(lambda: plan.sample(t_grid), args.repeat)
+                optimised.plan(phi, T)  # warm up
+                t_star = _median(lambda: optimised.plan(phi, T), args.repeat)
                 t_opt = _median(lambda: solve_minimum_effort(system, phi, T), args.repeat_opt)
                 solve_times.append(t_solve)
                 ratios.append(t_opt / t_plan)
+                star_ratios.append(t_opt / t_star)
                 solve_ratios.append(t_opt / t_solve)
                 line = (f'{system.name:15s} {T:4.1f} {100 * frac:6.0f} {1e3 * t_solve:9.3f} '
-                        f'{1e3 * t_plan:9.3f} {1e3 * t_sample:9.3f} {1e3 * t_opt:9.1f} '
-                        f'{t_opt / t_plan:9.0f}')
+                        f'{1e3 * t_plan:9.3f} {1e3 * t_sample:9.3f} {1e3 * t_star:9.3f} '
+                        f'{1e3 * t_opt:9.1f} {t_opt / t_plan:9.0f} {t_opt / t_star:9.0f}')
                 if args.bvp:
                     try:
                         t_bvp = _median(lambda: solve_minimum_effort(
@@ -92,6 +98,9 @@ def main(argv=None):
           f'over {len(solve_times)} cases (target <= 0.2 ms median)')
     print(f'speed-up t_opt / t_plan (direct baseline): min {min(ratios):.0f}x, median '
           f'{statistics.median(ratios):.0f}x (target >= 50x on every case)')
+    print(f'speed-up t_opt / t_plan* (optimised swing, direct baseline): min '
+          f'{min(star_ratios):.0f}x, median {statistics.median(star_ratios):.0f}x '
+          f'(target >= 50x on every case)')
     print(f'speed-up t_opt / t_theta_m (direct baseline): min {min(solve_ratios):.0f}x, '
           f'median {statistics.median(solve_ratios):.0f}x')
     if bvp_ratios:

@@ -112,6 +112,22 @@ def _swing(rc: FloatArray, x: float) -> tuple[float, float, float, float]:  # pr
 
 
 @njit(cache=True)
+def _swing2(rc: FloatArray, x: float) -> tuple[float, float, float]:  # pragma: no cover
+    """Return ``theta = y^2 R(x)`` and its first two ``x``-derivatives (see :func:`_swing`)."""
+    r = 0.0
+    r1 = 0.0
+    r2 = 0.0
+    for j in range(rc.shape[0] - 1, -1, -1):
+        r2 = r2 * x + 2.0 * r1
+        r1 = r1 * x + r
+        r = r * x + rc[j]
+    y = x * (1.0 - x)
+    z = 1.0 - 2.0 * x
+    return (y * y * r, 2.0 * y * z * r + y * y * r1,
+            2.0 * (z * z - 2.0 * y) * r + 4.0 * y * z * r1 + y * y * r2)
+
+
+@njit(cache=True)
 def dense_grid(kind: int, p: FloatArray, rc: FloatArray, T: float, n_panels: int,
                px: FloatArray, pw: FloatArray, qx: FloatArray, qw: FloatArray,
                hermite: FloatArray) -> tuple[float, float, FloatArray]:  # pragma: no cover
@@ -131,7 +147,7 @@ def dense_grid(kind: int, p: FloatArray, rc: FloatArray, T: float, n_panels: int
     phi_dot_end = 0.0
     for i in range(qx.shape[0]):
         x = qx[i]
-        b0, b1, b2, _ = _swing(rc, x)
+        b0, b1, b2 = _swing2(rc, x)
         F = _jet(kind, p, b0, b1 * inv_t, b2 * inv_t2)[0]
         phi_end += F * qw[i] * (1.0 - x)
         phi_dot_end += F * qw[i]
@@ -157,7 +173,7 @@ def dense_grid(kind: int, p: FloatArray, rc: FloatArray, T: float, n_panels: int
         dphi = 0.0
         dmom = 0.0
         for i in range(nq):
-            b0, b1, b2, _ = _swing(rc, (k + px[i]) / n)
+            b0, b1, b2 = _swing2(rc, (k + px[i]) / n)
             F = _jet(kind, p, b0, b1 * inv_t, b2 * inv_t2)[0]
             dphi += F * pw[i]
             dmom += F * pw[i] * (1.0 - px[i])
@@ -327,8 +343,9 @@ def optimise_swing(kind: int, p: FloatArray, c0: FloatArray, T: float, basis: Fl
     Newton's method on the KKT conditions ``Q c = lam grad phi(T)``, ``phi(T) = phi`` from
     the feasible start ``c0`` (the B(4, 4) swing), with the exact Hessian of ``phi(T)`` and a
     backtracking line search on the scaled KKT residual.
-    ``gram[j, k] = int_0^1 b_j'' b_k'' dx`` (``Q = gram / T^3``). Returns ``(status, c, lam, iterations)``: status 0 converged
-    (constraint to ``ftol``, stationarity to 1e-10 relative), 1 not converged, 2 singular.
+    ``gram[j, k] = int_0^1 b_j'' b_k'' dx`` (``Q = gram / T^3``). Returns
+    ``(status, c, lam, iterations)``: status 0 converged (constraint to ``ftol``, stationarity
+    to 1e-10 relative), 1 not converged, 2 singular.
     """
     nb = c0.shape[0]
     Q = gram / (T * T * T)
@@ -393,7 +410,7 @@ def swing_peak(rc: FloatArray, n: int) -> float:  # pragma: no cover
     best = 0.0
     for i in range(1, n + 1):
         x = 0.5 * i / n
-        v = _swing(rc, x)[0]
+        v = _swing2(rc, x)[0]
         if abs(v) > abs(best):
             best, best_x = v, x
     lo = max(0.0, best_x - 0.5 / n)

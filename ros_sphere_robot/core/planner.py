@@ -142,7 +142,7 @@ def swing_shape(x: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, Float
 
 
 def _basis_factors() -> FloatArray:
-    """Return the ascending monomial coefficients in ``x`` of ``R_j = 25 sqrt(5) L_{2j+1}(1-2x)``."""
+    """Return the monomial coefficients in ``x`` of ``R_j = 25 sqrt(5) L_{2j+1}(1 - 2 x)``."""
     z = npoly.Polynomial([1.0, -2.0])
     out = np.zeros((N_BASIS, 2 * N_BASIS))
     for j in range(N_BASIS):
@@ -785,7 +785,7 @@ class GeometricPhasePlanner:
 
     def _build(self, phi_des: float, T: float, m: float) -> RestToRestPlan:
         """Return the B(4, 4) swing of amplitude ``m``."""
-        rc = m * _BASIS_R[0]
+        rc = m * _BASIS_R[0, :2]  # R = 25 sqrt(5) m (1 - 2 x)
         cost = 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
         coefficients = (m,) + (0.0,) * (N_BASIS - 1)
         return self._finish(phi_des, T, m, cost, 'beta44', coefficients, rc)
@@ -835,7 +835,8 @@ class GeometricPhasePlanner:
 
     # -- durations from limits -----------------------------------------------------------
     def _feasible(self, phi: float, T: float, limits: PlanLimits) -> RestToRestPlan | None:
-        """Return the plan at ``T`` when it respects the limits (None: infeasible).
+        """
+        Return the plan at ``T`` when it respects the limits (None: infeasible).
 
         Feasibility is that of the B(4, 4) swing, so the chosen durations do not depend on
         the shape; with the optimised shape its swing is returned when it fits too.

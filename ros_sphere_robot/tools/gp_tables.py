@@ -8,8 +8,9 @@ and solves the minimum-effort optimal-control problem with the same boundary con
 (:mod:`ros_sphere_robot.core.optimal`), in the same run, and writes a Markdown document with
 
 * the reach ``phi_max(T)`` of one swing per system and duration;
-* per system: ``J_gp``, ``J_opt``, the ratio, the planning times (median of repeats) and the
-  speed-up, plus the degree-convergence of ``J_opt``.
+* per system: ``J_gp`` of the thesis's B(4, 4) swing and of the optimised swing
+  (``shape='optimised'``), ``J_opt``, the ratios, the planning times (median of repeats) and
+  the speed-ups, plus the degree-convergence of ``J_opt``.
 
 Usage::
 
@@ -68,10 +69,11 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
     label, factory = SYSTEMS[key]
     system = factory()
     planner = GeometricPhasePlanner(system)
+    optimised = GeometricPhasePlanner(system, shape='optimised')
     unit = system.fibre_unit
     head = ['T [s]', '% reach', f'phi_des [{unit}]', 'theta_m [rad]', 'J_gp', 'J_opt',
-            'J_gp/J_opt', 'conv J_opt', 'seed', 't theta_m [ms]', 't plan [ms]', 't opt [ms]',
-            'speed-up']
+            'J_gp/J_opt', 'J_gp*/J_opt', 'conv J_opt', 'seed', 't theta_m [ms]', 't plan [ms]',
+            't plan* [ms]', 't opt [ms]', 'speed-up', 'speed-up*']
     if with_bvp:
         head += ['J_bvp/J_opt - 1', 't bvp [ms]']
     lines = [f'### {label}', '',
@@ -80,13 +82,15 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
              f'{planner.amplitude_cap:.4g} rad.', '',
              '| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     worst: dict[float, float] = {}
-    speedups: list[tuple[float, float]] = []
+    worst_opt: dict[float, float] = {}
+    speedups: list[tuple[float, float, float]] = []
     for T in durations:
         reach = planner.reach(T).phi_max
         for frac in fractions:
             phi = frac * reach
             t_solve, _ = _median_time(lambda: planner.solve_amplitude(phi, T), repeat_gp)
             t_plan, plan = _median_time(lambda: planner.plan(phi, T), repeat_gp)
+            t_star, star = _median_time(lambda: optimised.plan(phi, T), repeat_gp)
             try:
                 t_opt, opt = _median_time(
                     lambda: solve_minimum_effort(system, phi, T, degree=degree), repeat_opt)
@@ -96,12 +100,16 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
                              f'{exc} |')
                 continue
             ratio = plan.cost / opt.cost
+            ratio_star = star.cost / opt.cost
             worst[frac] = max(worst.get(frac, 0.0), ratio)
-            speedups.append((t_opt / t_plan, t_opt / t_solve))
+            worst_opt[frac] = max(worst_opt.get(frac, 0.0), ratio_star)
+            speedups.append((t_opt / t_plan, t_opt / t_solve, t_opt / t_star))
             row = [f'{T:g}', f'{100 * frac:g}', f'{phi:.5g}', f'{plan.theta_m:+.4f}',
                    f'{plan.cost:.6g}', f'{opt.cost:.6g}', f'{ratio:.5f}',
+                   f'{ratio_star:.5f}' + ('' if star.shape == 'optimised' else ' (B44)'),
                    f'{abs(opt.cost / richer.cost - 1.0):.1e}', opt.seed, f'{1e3 * t_solve:.3f}',
-                   f'{1e3 * t_plan:.3f}', f'{1e3 * t_opt:.1f}', f'{t_opt / t_plan:.0f}x']
+                   f'{1e3 * t_plan:.3f}', f'{1e3 * t_star:.3f}', f'{1e3 * t_opt:.1f}',
+                   f'{t_opt / t_plan:.0f}x', f'{t_opt / t_star:.0f}x']
             if with_bvp:
                 try:
                     t_bvp, bvp = _median_time(lambda: solve_minimum_effort(
@@ -110,13 +118,18 @@ def _system_table(key: str, durations: Sequence[float], fractions: Sequence[floa
                 except (RuntimeError, ValueError) as exc:
                     row += [f'failed ({type(exc).__name__})', '-']
             lines.append('| ' + ' | '.join(row) + ' |')
-    lines += ['', 'Worst J_gp/J_opt over the durations: ' + ', '.join(
-        f'{100 * f:g} %: {r:.4f}' for f, r in sorted(worst.items())) + '.', '']
+    lines += ['', 'Worst J_gp/J_opt over the durations, B(4, 4) swing: ' + ', '.join(
+        f'{100 * f:g} %: {r:.4f}' for f, r in sorted(worst.items())) + '.', '',
+        'Worst J_gp*/J_opt over the durations, optimised swing: ' + ', '.join(
+        f'{100 * f:g} %: {r:.4f}' for f, r in sorted(worst_opt.items())) + '.', '']
     if speedups:
-        plan_x = sorted(x for x, _ in speedups)
-        solve_x = sorted(x for _, x in speedups)
+        plan_x = sorted(x for x, _, _ in speedups)
+        solve_x = sorted(x for _, x, _ in speedups)
+        star_x = sorted(x for _, _, x in speedups)
         lines += [f'Speed-up over the direct optimal solve: t opt / t plan min '
                   f'{plan_x[0]:.0f}x, median {statistics.median(plan_x):.0f}x; '
+                  f't opt / t plan* (optimised swing) min {star_x[0]:.0f}x, median '
+                  f'{statistics.median(star_x):.0f}x; '
                   f't opt / t theta_m min {solve_x[0]:.0f}x, median '
                   f'{statistics.median(solve_x):.0f}x.', '']
     return lines
@@ -180,7 +193,9 @@ def make_tables(keys: Sequence[str], fractions: Sequence[float],
              'J = 1/2 int u^2 dt, u = theta_ddot (thesis eq. (2.30)). `% reach` is phi_des '
              'as a fraction of phi_max(T), the largest phase of one swing. '
              '`t theta_m`: the amplitude root-find alone; `t plan`: the full plan (root-find, '
-             'checks and the dense grid used by sample(t)); `t opt`: the direct '
+             'checks and the dense grid used by sample(t)); `J_gp*`, `t plan*`, `speed-up*`: '
+             'the same for the optimised swing (shape=\'optimised\', "(B44)" where it fell '
+             'back to the B(4, 4) swing); `t opt`: the direct '
              '(pseudospectral, SLSQP) minimum-effort solve seeded by the linear solution '
              '(2.34), falling back to the planner swing when that fails (column `seed`); '
              '`conv J_opt`: |J_opt(degree) / J_opt(degree + 8) - 1|, the transcription '

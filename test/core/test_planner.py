@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
+from ros_sphere_robot.core import _planner_kernels as _kernels
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, UnreachableError
 from ros_sphere_robot.core.model import SphereParams
-from ros_sphere_robot.core import _planner_kernels as _kernels
 from ros_sphere_robot.core.planner import (_GRAM, _HB, _HW_PHI, GeometricPhasePlanner,
-                                           LINEAR_GAIN, N_BASIS, PlanLimits, SWING_PEAK,
-                                           swing_basis, swing_shape)
+                                           LINEAR_GAIN, N_BASIS, PlanLimits, swing_basis,
+                                           SWING_PEAK, swing_shape)
 from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
 from scipy.integrate import solve_ivp
 
