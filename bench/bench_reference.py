@@ -25,10 +25,10 @@ import numpy as np
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import solve_pose_goal
-from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
+from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, SWING_SHAPES
 from ros_sphere_robot.core.reduced import HoopPendulum
 from ros_sphere_robot.core.reference import (plan_polyline, plan_smooth, plan_to_pose,
-                                             SampledTrajectory)
+                                             ReferenceOptions, SampledTrajectory)
 from scipy.spatial.transform import Rotation
 
 POLYLINE = np.array([[0.3, 0.1], [0.6, -0.1], [0.9, 0.15], [1.2, 0.0]])
@@ -74,11 +74,15 @@ def main(argv=None):
     parser.add_argument('--repeat', type=int, default=20, help='repeats per figure (20)')
     parser.add_argument('--goals', type=int, default=50, help='random pose goals (50)')
     parser.add_argument('--rate', type=float, default=200.0, help='reference rate [Hz] (200)')
+    parser.add_argument('--shape', choices=SWING_SHAPES, default=ReferenceOptions().swing_shape,
+                        help='swing shape of the planner (default: the stack default, '
+                             f'{ReferenceOptions().swing_shape})')
     args = parser.parse_args(argv)
 
     params = SphereParams()
     start = SphereState.at_rest()
-    planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
+    planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params), shape=args.shape)
+    print(f'swing shape: {args.shape}')
     traj = plan_polyline(start, POLYLINE, params, planner=planner)  # warm-up (numba, caches)
     traj.sample_rate(args.rate)
 

@@ -835,24 +835,19 @@ class GeometricPhasePlanner:
 
     # -- durations from limits -----------------------------------------------------------
     def _feasible(self, phi: float, T: float, limits: PlanLimits) -> RestToRestPlan | None:
-        """
-        Return the plan at ``T`` when it respects the limits (None: infeasible).
-
-        Feasibility is that of the B(4, 4) swing, so the chosen durations do not depend on
-        the shape; with the optimised shape its swing is returned when it fits too.
-        """
+        """Return the B(4, 4) swing at ``T`` when it respects the limits (None: infeasible)."""
         try:
-            m = self.solve_amplitude(phi, T)
+            plan = self._build(phi, T, self.solve_amplitude(phi, T))
         except UnreachableError:
             return None
-        plan = self._build(phi, T, m)
-        if not _within(plan, limits):
-            return None
-        if self.shape == 'optimised' and m != 0.0:
-            better = self._build_optimised(phi, T, m)
-            if better is not None and _within(better, limits):
-                return better
-        return plan
+        return plan if _within(plan, limits) else None
+
+    def _upgrade(self, plan: RestToRestPlan, limits: PlanLimits) -> RestToRestPlan:
+        """Return the optimised swing of a chosen B(4, 4) swing when it respects the limits."""
+        if self.shape != 'optimised' or plan.theta_m == 0.0:
+            return plan
+        better = self._build_optimised(plan.phi_des, plan.duration, plan.theta_m)
+        return better if better is not None and _within(better, limits) else plan
 
     def _swing_bound(self, y: float, max_swing: float, t_lo: float) -> float | None:
         """Shortest T >= t_lo at which |theta_m| = max_swing reaches y (None: not bounding)."""
@@ -950,7 +945,7 @@ class GeometricPhasePlanner:
         if fixed <= 0.0 and not math.isfinite(t_max):
             plan = self._shortest_feasible(phi_des, limits, t_max)
             if plan is not None:
-                return [plan]
+                return [self._upgrade(plan, limits)]
         else:
             # Smallest swing count n whose swings phi_des / n fit at the longest admissible
             # duration (feasibility is monotone in n), by doubling then bisection.
@@ -980,7 +975,7 @@ class GeometricPhasePlanner:
                 plan = (self._feasible(phi, fixed, limits) if fixed > 0.0
                         else self._shortest_feasible(phi, limits, t_max))
                 if plan is not None:
-                    return [plan] * n_ok
+                    return [self._upgrade(plan, limits)] * n_ok
         what = (f'fixed duration {fixed:.6g} s' if fixed > 0.0
                 else f'maximum duration {t_max:.6g} s' if math.isfinite(t_max)
                 else 'any duration')

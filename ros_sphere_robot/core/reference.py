@@ -739,12 +739,13 @@ def _quantised(planner: GeometricPhasePlanner, plans: list[RestToRestPlan],
     if quantum <= 0.0:
         return plans
     out = []
-    cache: dict[tuple[float, float], RestToRestPlan] = {}
+    cache: dict[tuple[float, float, str], RestToRestPlan] = {}
     for plan in plans:
         T = quantum * math.ceil(plan.duration / quantum - 1e-9)
-        key = (plan.phi_des, T)
+        key = (plan.phi_des, T, plan.shape)
         if key not in cache:
-            cache[key] = plan if T == plan.duration else planner.plan(plan.phi_des, T)
+            cache[key] = (plan if T == plan.duration
+                          else planner.plan(plan.phi_des, T, shape=plan.shape))
         out.append(cache[key])
     return out
 
