@@ -243,3 +243,31 @@ def test_stamp_is_node_time(rig):
     traj, start_ns = rig.send([[0.0, 0.0], [0.3, 0.0]])
     assert abs(start_ns - rig.node.get_clock().now().nanoseconds) < 5e9
     assert stamp_to_ns(rig.paths[-1].header.stamp) == start_ns
+
+
+def test_swing_shape_parameter_selects_the_swing(ros_context):
+    """reference.swing_shape: both shapes roll to the goal; they differ; a bad name is refused."""
+    points = [[0.0, 0.0], [0.6, 0.0]]
+    trajs = {}
+    for shape in ('optimised', 'beta44'):
+        r = Rig(ros_context, overrides=[Parameter('reference.swing_shape', value=shape)])
+        try:
+            assert r.node._options.value.swing_shape == shape
+            assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
+            traj, _ = r.send(points)
+            np.testing.assert_allclose(traj.sample(traj.duration).position, [0.6, 0.0],
+                                       atol=1e-6)
+            trajs[shape] = traj
+            if shape == 'beta44':
+                res = r.node.set_parameters([Parameter('reference.swing_shape',
+                                                       value='spline')])[0]
+                assert not res.successful and 'swing_shape' in res.reason
+                assert r.node._options.value.swing_shape == 'beta44', 'last good value kept'
+        finally:
+            r.close()
+    opt, beta = trajs['optimised'], trajs['beta44']
+    assert opt.duration == pytest.approx(beta.duration, abs=1e-9), 'same durations'
+    t = np.linspace(0.0, opt.duration, 400)
+    q_opt = np.array([opt.sample(tt).q for tt in t])
+    q_beta = np.array([beta.sample(tt).q for tt in t])
+    assert np.abs(q_opt - q_beta).max() > 1e-3, 'the two shapes give different pendulum paths'
