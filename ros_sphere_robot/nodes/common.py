@@ -163,6 +163,13 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception as exc:  # noqa: B902 - any error, but only the shutdown race is benign
+        if rclpy.ok():
+            raise
+        # Ctrl-C / SIGTERM shut the context down while the executor was taking a message
+        # (rclpy then raises from take_message): the node is stopping, not failing.
+        print(f'{parser.prog}: stopped during shutdown ({type(exc).__name__}: {exc})',
+              file=sys.stderr)
     finally:
         if node is not None:
             node.destroy_node()

@@ -20,7 +20,8 @@ clock (the trajectory's header stamp is its start time ``t = 0``), rebuilds the 
 from the latest ``odom`` and ``joint_states``, calls ``FatTrackingController.update`` once and
 publishes the torques. Without a trajectory the reference holds the robot at rest where it was
 when the state (re)appeared. With ``trigger_on_state`` the update runs on every
-``joint_states`` message instead (the plant's rate; lowest state-to-command latency).
+``joint_states`` message instead (the plant's rate; lowest state-to-command latency), once its
+``odom`` of the same stamp is in (whichever of the two arrives second triggers it).
 
 Topics (relative names: one namespace per robot)
 ------------------------------------------------
@@ -88,8 +89,9 @@ class FatControllerParams:
                                    description='odom or joint_states older than this -> zero '
                                                'torque and an ERROR diagnostic.')
     trigger_on_state: bool = param(False, unit='-', read_only=True,
-                                   description='Compute on every joint_states message instead '
-                                               'of the timer (latency-optimal, plant rate).')
+                                   description='Compute on every joint_states message (with '
+                                               'its odom) instead of the timer (latency-'
+                                               'optimal, plant rate).')
     diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=50.0, read_only=True,
                                        description='Rate of the diagnostics topic.')
 
@@ -156,6 +158,7 @@ class FatControllerNode(Node):
         self._errors = 0
         self._stale = True
         self._trajectory_error = ''
+        self._pending_joints = False           # trigger_on_state: joint_states awaiting odom
 
         self._cmd_pub = self.create_publisher(Float64MultiArray, 'effort_cmd', COMMAND_QOS)
         self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
@@ -200,13 +203,25 @@ class FatControllerNode(Node):
     def _on_odom(self, msg: Odometry) -> None:
         self._odom = msg
         self._odom_dog.feed(self.get_clock().now().nanoseconds)
+        if self._pending_joints:
+            # joint_states of this step came first: the pair is complete now.
+            self._pending_joints = False
+            self._on_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
         self._joints = msg
         self._joints_ns = self.get_clock().now().nanoseconds
         self._joints_dog.feed(self._joints_ns)
         if self._cfg.value.trigger_on_state:
-            self._on_tick()
+            # One update per state, on its odom and joint_states together: the two topics
+            # may arrive in either order, and odometry one step old would make the closed
+            # loop depend on delivery timing. A source that stamps the two differently still
+            # gets one update per joint_states, on the next odom.
+            if self._odom is not None and self._odom.header.stamp == msg.header.stamp:
+                self._pending_joints = False
+                self._on_tick()
+            else:
+                self._pending_joints = True
 
     def _on_watchdog(self) -> None:
         now_ns = self.get_clock().now().nanoseconds

@@ -181,6 +181,35 @@ def test_state_triggered_mode_still_zeroes_torque_when_the_state_goes_stale(rig)
     assert st.level == DiagnosticStatus.ERROR and 'stale' in st.message, st.message
 
 
+def test_state_triggered_mode_updates_once_per_state_on_its_odom_and_joint_states(rig):
+    """Either arrival order: one command per state, computed when both halves are in."""
+    r = rig([Parameter('trigger_on_state', value=True), Parameter('state_timeout_s', value=30.0)])
+    state = SphereState(position=[0.3, -0.2], q=[0.2, 0.0])
+
+    def spin_for(seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            r.executor.spin_once(timeout_sec=0.002)
+
+    def updates():  # the watchdog's zero commands (no state yet) are not updates
+        return sum(1 for c in r.cmds if abs(c[0]) > 1e-3)
+
+    spin_for(0.3)
+    for k in range(4):
+        stamp = ns_to_stamp(1_000_000_000 + k * 5_000_000)
+        odom = odometry_from_state(state, stamp, R)
+        joints = joint_state_from_state(state, [0.0, 0.0], stamp)
+        n = updates()
+        first, second = ((r.joints, joints), (r.odom, odom)) if k % 2 == 0 else \
+            ((r.odom, odom), (r.joints, joints))
+        first[0].publish(first[1])
+        spin_for(0.15)
+        assert updates() == n, 'half a state (either half): no update yet'
+        second[0].publish(second[1])
+        spin_for(0.15)
+        assert updates() == n + 1, f'state {k}: exactly one update for the pair'
+
+
 def test_follows_a_planned_trajectory_and_refuses_a_broken_one(rig):
     r = rig()
     r.state = SphereState.at_rest(0.0, 0.0)
