@@ -260,7 +260,7 @@ class FatControllerNode(Node):
     # -- control -------------------------------------------------------------------------
     def _on_tick(self) -> None:
         start = time.perf_counter()
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = self._tick_time_ns()
         self._rate.tick(now_ns)
         if self._t0_ns is None or now_ns < self._t0_ns:
             self._t0_ns = now_ns
@@ -286,6 +286,23 @@ class FatControllerNode(Node):
             self._receipt_age.add((sent_ns - self._joints_ns) / _NS)
         self._compute.add(time.perf_counter() - start)
 
+    def _tick_time_ns(self) -> int:
+        """
+        Return the time of this update on the node clock [ns].
+
+        The node clock, except in state-triggered mode when the state's stamp is ahead of it
+        by at most two periods: the torque cannot act before the state it answers was
+        measured, and on simulated time ``/clock`` may reach us after the state it stamps (a
+        lagging clock would make the update see a period of 0 or 10 ms instead of 5 ms, and
+        sample the reference one step late).
+        """
+        now_ns = self.get_clock().now().nanoseconds
+        if self._cfg.value.trigger_on_state and self._joints is not None:
+            ahead = stamp_to_ns(self._joints.header.stamp) - now_ns
+            if 0 < ahead <= 2 * self._period_s * _NS:
+                return now_ns + ahead
+        return now_ns
+
     def _hold_interval(self, now_ns: int) -> float:
         """
         Return the time [s] the torque of this tick is held: whole nominal periods.
@@ -306,7 +323,7 @@ class FatControllerNode(Node):
         The reference is sampled at ``now``, when the torque starts to act, not at the stamp of
         the (older) state: in the wall-clock stack on loaded cores, sampling at the stamp
         overshot a 0.5 m move by 1-3 m where sampling at ``now`` settled on it (with
-        ``lockstep`` both are the same instant).
+        ``lockstep`` both are the same instant, see :meth:`_tick_time_ns`).
         """
         try:
             state = state_from_messages(self._odom, self._joints)

@@ -291,6 +291,29 @@ def test_timer_follows_simulated_time(rig):
         f'{len(r.cmds)} commands for 0.2 s of simulated time at 200 Hz')
 
 
+def test_state_triggered_update_takes_the_state_time_when_the_clock_lags(rig):
+    """/clock arriving a step after the state it stamps must not bend the 5 ms period."""
+    r = rig([Parameter('use_sim_time', value=True), Parameter('trigger_on_state', value=True),
+             Parameter('state_timeout_s', value=30.0)])
+    state = SphereState(position=[0.3, -0.2], q=[0.2, 0.0])
+    for k in range(1, 81):
+        t_ns = 1_000_000_000 + k * 5_000_000
+        lag = 5_000_000 if k % 2 else 0          # every other state: the clock one step behind
+        r.clock.publish(Clock(clock=ns_to_stamp(t_ns - lag)))
+        r.executor.spin_once(timeout_sec=0.01)
+        stamp = ns_to_stamp(t_ns)
+        n = len(r.cmds)
+        r.odom.publish(odometry_from_state(state, stamp, R))
+        r.joints.publish(joint_state_from_state(state, [0.0, 0.0], stamp))
+        end = time.monotonic() + 1.0
+        while len(r.cmds) == n and time.monotonic() < end:
+            r.executor.spin_once(timeout_sec=0.002)
+    values = values_from_status(r.status())
+    assert float(values['control_rate_hz']) == pytest.approx(200.0, rel=1e-6)
+    assert float(values['control_period_error_max_ms']) < 1e-6, values
+    assert float(values['control_max_gap_periods']) == pytest.approx(1.0)
+
+
 @pytest.fixture
 def processes():
     procs = []
