@@ -23,9 +23,9 @@ file                         content (thesis figure it mirrors)
 Metrics: final error (centre to the goal, and to the end of the reference), RMS and maximum
 tracking error, peak torque per axis, control effort (integral of tau^2), achieved rate per
 topic, dropped messages of the 200 Hz streams (odom, joint_states, effort_cmd: gaps of whole
-periods in the header stamps, or in the receive times for effort_cmd, which has no header; a
-stream that stopped counts its silence as dropped), message counts, and whether the bag was
-finished cleanly.
+periods in the header stamps; effort_cmd has no header: the net count of its receive times,
+span over period minus messages, so that receipt jitter is no loss; a stream that stopped
+counts its silence as dropped), message counts, and whether the bag was finished cleanly.
 
 A bag whose recorder was killed (no summary) is read up to its last flushed chunk;
 ``--recover`` also rewrites it into a finished bag first.
@@ -309,6 +309,24 @@ def tracking_error(s: RunSeries) -> np.ndarray:
     return np.full(len(xy), np.nan)
 
 
+def _net_missing(times: np.ndarray) -> int:
+    """
+    Return the messages missing from a periodic stream timed by receipt: span vs count.
+
+    Receive times jitter (on simulated time the recorder's clock moves in whole /clock steps,
+    so a message lands a step early or late): a long gap next to a short one is no loss. The
+    net count ``round(span / period) + 1 - n`` is; it may be off by one at the two ends.
+    """
+    if times.size < 3:
+        return 0
+    t = np.sort(times.astype(np.int64))
+    dt = np.diff(t).astype(float)
+    if not np.any(dt > 0):
+        return 0
+    period = float(np.median(dt[dt > 0]))
+    return max(0, int(round((t[-1] - t[0]) / period)) + 1 - int(t.size))
+
+
 def _rate_and_drops(times: np.ndarray) -> tuple[float, int]:
     if times.size < 3:
         return math.nan, 0
@@ -368,8 +386,10 @@ def compute_metrics(s: RunSeries) -> dict[str, Any]:
             rates[topic], missing = _rate_and_drops(base)
             # Gaps only mean lost messages on a single-publisher periodic stream; diagnostics
             # and markers come from several nodes at several rates.
-            if topic in ('odom', 'joint_states', 'effort_cmd'):
+            if topic in ('odom', 'joint_states'):
                 drops[topic] = missing
+            elif topic == 'effort_cmd':
+                drops[topic] = _net_missing(base)
     out['rates_hz'] = {k: (None if math.isnan(v) else v) for k, v in rates.items()}
     out['dropped'] = drops
     return out

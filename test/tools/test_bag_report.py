@@ -136,6 +136,24 @@ def test_metrics_match_the_closed_form_run(tmp_path):
     assert m['complete'] is True
 
 
+def test_command_drops_are_net_of_receipt_jitter():
+    """effort_cmd (no header): a receipt a step late next to one a step early is no loss."""
+    n = 400
+    stamps = 1_000_000_000 + np.arange(n, dtype=np.int64) * 5_000_000
+    rng = np.random.default_rng(1)
+    # the recorder's simulated clock moves in whole 5 ms steps: receipts land a step off
+    cmd = stamps + rng.choice([-1, 0, 0, 1], n) * 5_000_000
+    cmd[0], cmd[-1] = stamps[0], stamps[-1]
+    series = bag_report.RunSeries(odom_t=stamps, odom_p=np.zeros((n, 3)),
+                                  odom_q=np.tile([0, 0, 0, 1.0], (n, 1)),
+                                  odom_v=np.zeros((n, 3)), odom_w=np.zeros((n, 3)),
+                                  log_times={'odom': stamps, 'effort_cmd': cmd},
+                                  stamps={'odom': stamps})
+    assert bag_report.compute_metrics(series)['dropped'] == {'odom': 0, 'effort_cmd': 0}
+    series.log_times['effort_cmd'] = np.delete(cmd, [100, 250, 251])
+    assert bag_report.compute_metrics(series)['dropped']['effort_cmd'] == 3, 'three lost'
+
+
 def test_report_writes_its_figures_and_metrics(tmp_path):
     bag = _write_run(tmp_path / 'run')
     out = tmp_path / 'report'
