@@ -33,6 +33,8 @@ from ros_sphere_robot.core.errors import InvalidInputError
 
 __all__ = ['rot_x', 'rot_y', 'rot_z', 'quat_to_matrix', 'matrix_to_quat', 'quat_multiply',
            'quat_conjugate', 'quat_from_rotvec', 'quat_to_rotvec', 'quat_derivative',
+           'quats_to_matrices', 'quats_multiply', 'quats_conjugate', 'quats_from_rotvecs',
+           'quats_to_rotvecs', 'matrix_to_quat_unchecked',
            'pendulum_direction_shell', 'pendulum_axis', 'gimbal_axes', 'gimbal_from_direction',
            'contact_coordinates', 'contact_to_pose', 'montana_rates', 'centre_velocity',
            'thesis_state', 'state_from_thesis']
@@ -80,15 +82,11 @@ def quat_to_matrix(quat: ArrayLike) -> NDArray[np.float64]:
         ``R`` with ``v_floor = R @ v_shell``.
 
     """
-    x, y, z, w = _array('quat', quat, (4,))
-    n2 = x * x + y * y + z * z + w * w
+    q = _array('quat', quat, (4,))
+    n2 = float(q @ q)
     if n2 < 1e-12:
         raise InvalidInputError('quat must be non-zero')
-    s = 2.0 / n2
-    return np.array([
-        [1.0 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
-        [s * (x * y + z * w), 1.0 - s * (x * x + z * z), s * (y * z - x * w)],
-        [s * (x * z - y * w), s * (y * z + x * w), 1.0 - s * (x * x + y * y)]])
+    return quats_to_matrices(q / math.sqrt(n2))
 
 
 def matrix_to_quat(rot: ArrayLike) -> NDArray[np.float64]:
@@ -105,7 +103,110 @@ def matrix_to_quat(rot: ArrayLike) -> NDArray[np.float64]:
     ndarray, shape (4,)
 
     """
-    m = _array('rot', rot, (3, 3))
+    return matrix_to_quat_unchecked(_array('rot', rot, (3, 3)))
+
+
+def quat_multiply(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+    """Return the Hamilton product ``a * b`` of scalar-last quaternions (rotate by b, then a)."""
+    return quats_multiply(_array('a', a, (4,)), _array('b', b, (4,)))
+
+
+def quat_conjugate(quat: ArrayLike) -> NDArray[np.float64]:
+    """Return the conjugate (inverse rotation for a unit quaternion) of (x, y, z, w)."""
+    return quats_conjugate(_array('quat', quat, (4,)))
+
+
+def quat_from_rotvec(rotvec: ArrayLike) -> NDArray[np.float64]:
+    """Return the unit quaternion of a rotation vector (axis * angle [rad])."""
+    return quats_from_rotvecs(_array('rotvec', rotvec, (3,)))
+
+
+def quat_to_rotvec(quat: ArrayLike) -> NDArray[np.float64]:
+    """Return the rotation vector (axis * angle, angle in [0, pi]) of a quaternion."""
+    q = _array('quat', quat, (4,))
+    return quats_to_rotvecs(q / np.linalg.norm(q))
+
+
+# -- unchecked, vectorised versions (hot loops of the planner and the reference) -----------
+def quats_to_matrices(quat: NDArray[np.float64]) -> NDArray[np.float64]:
+    """
+    Return the rotation matrices of unit quaternions, broadcasting over leading axes.
+
+    No validation (the caller guarantees finite unit quaternions); :func:`quat_to_matrix` is
+    the checked version.
+
+    Parameters
+    ----------
+    quat : ndarray, shape (..., 4)
+        Unit quaternions (x, y, z, w).
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+
+    """
+    if quat.ndim == 1:  # one quaternion: scalar arithmetic is several times faster
+        x, y, z, w = (float(v) for v in quat)
+        return np.array([
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    x, y, z, w = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)],
+        axis=-2)
+
+
+def quats_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return Hamilton products ``a * b`` (shape (..., 4), broadcasting; no validation)."""
+    if a.ndim == 1 and b.ndim == 1:
+        ax, ay, az, aw = (float(v) for v in a)
+        bx, by, bz, bw = (float(v) for v in b)
+        return np.array([aw * bx + bw * ax + ay * bz - az * by,
+                         aw * by + bw * ay + az * bx - ax * bz,
+                         aw * bz + bw * az + ax * by - ay * bx,
+                         aw * bw - ax * bx - ay * by - az * bz])
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack([aw * bx + bw * ax + ay * bz - az * by,
+                     aw * by + bw * ay + az * bx - ax * bz,
+                     aw * bz + bw * az + ax * by - ay * bx,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def quats_conjugate(quat: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the conjugates of quaternions (shape (..., 4); no validation)."""
+    return quat * np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+def quats_from_rotvecs(rotvec: NDArray[np.float64]) -> NDArray[np.float64]:
+    """
+    Return the unit quaternions of rotation vectors (shape (..., 3) -> (..., 4)).
+
+    A Taylor series of ``sin(angle / 2) / angle`` keeps tiny angles exact (to 1e-24).
+    """
+    v = np.asarray(rotvec, dtype=float)
+    angle = np.linalg.norm(v, axis=-1)
+    tiny = angle < 1e-8
+    k = np.where(tiny, 0.5 - angle * angle / 48.0,
+                 np.sin(0.5 * angle) / np.where(tiny, 1.0, angle))
+    return np.concatenate([v * k[..., None], np.cos(0.5 * angle)[..., None]], axis=-1)
+
+
+def quats_to_rotvecs(quat: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the rotation vectors (angle in [0, pi]) of unit quaternions (..., 4)."""
+    q = np.where(quat[..., 3:4] < 0.0, -quat, quat)
+    v = q[..., :3]
+    s = np.linalg.norm(v, axis=-1)
+    small = s < 1e-12
+    scale = np.where(small, 2.0, 2.0 * np.arctan2(s, q[..., 3]) / np.where(small, 1.0, s))
+    return v * scale[..., None]
+
+
+def matrix_to_quat_unchecked(m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the unit quaternion, w >= 0, of a rotation matrix (Shepperd; no validation)."""
     tr = m[0, 0] + m[1, 1] + m[2, 2]
     if tr > max(m[0, 0], m[1, 1], m[2, 2]):
         w = 0.5 * math.sqrt(max(1.0 + tr, 0.0))
@@ -129,47 +230,6 @@ def matrix_to_quat(rot: ArrayLike) -> NDArray[np.float64]:
                       (m[1, 0] - m[0, 1]) * f])
     q /= np.linalg.norm(q)
     return -q if q[3] < 0.0 else q
-
-
-def quat_multiply(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
-    """Return the Hamilton product ``a * b`` of scalar-last quaternions (rotate by b, then a)."""
-    ax, ay, az, aw = _array('a', a, (4,))
-    bx, by, bz, bw = _array('b', b, (4,))
-    return np.array([aw * bx + bw * ax + ay * bz - az * by,
-                     aw * by + bw * ay + az * bx - ax * bz,
-                     aw * bz + bw * az + ax * by - ay * bx,
-                     aw * bw - ax * bx - ay * by - az * bz])
-
-
-def quat_conjugate(quat: ArrayLike) -> NDArray[np.float64]:
-    """Return the conjugate (inverse rotation for a unit quaternion) of (x, y, z, w)."""
-    x, y, z, w = _array('quat', quat, (4,))
-    return np.array([-x, -y, -z, w])
-
-
-def quat_from_rotvec(rotvec: ArrayLike) -> NDArray[np.float64]:
-    """Return the unit quaternion of a rotation vector (axis * angle [rad])."""
-    v = _array('rotvec', rotvec, (3,))
-    angle = float(np.linalg.norm(v))
-    if angle < 1e-8:
-        # Taylor series of sin(angle / 2) / angle keeps the tiny-angle case exact to 1e-24.
-        k = 0.5 - angle * angle / 48.0
-    else:
-        k = math.sin(0.5 * angle) / angle
-    return np.array([k * v[0], k * v[1], k * v[2], math.cos(0.5 * angle)])
-
-
-def quat_to_rotvec(quat: ArrayLike) -> NDArray[np.float64]:
-    """Return the rotation vector (axis * angle, angle in [0, pi]) of a quaternion."""
-    q = _array('quat', quat, (4,))
-    q = q / np.linalg.norm(q)
-    if q[3] < 0.0:
-        q = -q
-    s = float(np.linalg.norm(q[:3]))
-    angle = 2.0 * math.atan2(s, q[3])
-    if s < 1e-12:
-        return 2.0 * q[:3]
-    return q[:3] * (angle / s)
 
 
 def quat_derivative(quat: ArrayLike, omega: ArrayLike) -> NDArray[np.float64]:

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
+from ros_sphere_robot.core.kinematics import matrix_to_quat_unchecked, quats_to_matrices
 from ros_sphere_robot.core.parameters import check_fields, param
 
 __all__ = ['PoseGoalOptions', 'PoseSolution', 'solve_pose_goal', 'pose_goal_candidates',
@@ -122,38 +123,15 @@ class PoseSolution:
         return float(np.sum(self.lengths))
 
 
-# --- small rotation helpers (scalar code: the solver evaluates them thousands of times) ---
+# --- small rotation helpers (unchecked: the solver evaluates them thousands of times) ---
 
 def _quat_to_matrix(quat: NDArray[np.float64]) -> NDArray[np.float64]:
-    x, y, z, w = quat / np.linalg.norm(quat)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def _matrix_to_quat(m: NDArray[np.float64]) -> NDArray[np.float64]:
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
-    out = np.array(q)
-    out /= np.linalg.norm(out)
-    return out if out[3] >= 0.0 else -out
+    return quats_to_matrices(quat / np.linalg.norm(quat))
 
 
 def _log(m: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rotation vector of a rotation matrix (angle in [0, pi])."""
-    q = _matrix_to_quat(m)
+    q = matrix_to_quat_unchecked(m)
     v = q[:3]
     s = float(np.linalg.norm(v))
     if s < 1e-300:
@@ -203,12 +181,12 @@ def roll_segments(start_xy: ArrayLike, start_quaternion: ArrayLike, headings: Ar
     p = np.asarray(start_xy, dtype=float).reshape(2).copy()
     rot = _quat_to_matrix(np.asarray(start_quaternion, dtype=float).reshape(4))
     verts = [p.copy()]
-    quats = [_matrix_to_quat(rot)]
+    quats = [matrix_to_quat_unchecked(rot)]
     for ak, lk in zip(a, L):
         p = p + lk * np.array([math.cos(ak), math.sin(ak)])
         rot = _roll_matrix(float(ak), float(lk) / radius) @ rot
         verts.append(p.copy())
-        quats.append(_matrix_to_quat(rot))
+        quats.append(matrix_to_quat_unchecked(rot))
     return np.array(verts), np.array(quats)
 
 

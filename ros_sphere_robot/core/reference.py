@@ -58,6 +58,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
+from ros_sphere_robot.core.kinematics import (quats_conjugate, quats_from_rotvecs,
+                                              quats_multiply, quats_to_matrices,
+                                              quats_to_rotvecs)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import pose_goal_candidates, PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -259,31 +262,13 @@ class ReferenceSource(Protocol):
 
 
 # ----------------------------------------------------------------------------- helpers
-def _quat_to_matrix(quat: FloatArray) -> FloatArray:
-    x, y, z, w = quat
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def _quat_mul(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Hamilton product of scalar-last quaternions, broadcasting over leading axes."""
-    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
-
-
 def _wrap(angle: FloatArray) -> FloatArray:
     return (angle + math.pi) % _TWO_PI - math.pi
 
 
 def _hanging_direction(quat: FloatArray) -> FloatArray:
     """Shell-frame direction of the downward vertical, R^T (-z)."""
-    return -_quat_to_matrix(quat)[2]
+    return -quats_to_matrices(quat)[2]
 
 
 @dataclass(frozen=True)
@@ -343,7 +328,7 @@ def _swing_kinematics(sw: _Swing, tl: FloatArray,
     pos = sw.start_xy[None, :] + (radius * phi)[:, None] * sw.t_vec[None, :2]
     half = 0.5 * phi
     qn = np.column_stack([np.sin(half)[:, None] * sw.n_vec[None, :], np.cos(half)])
-    quat = _quat_mul(qn, sw.quat0[None, :])
+    quat = quats_multiply(qn, sw.quat0[None, :])
     omega = smp.phi_dot[:, None] * sw.n_vec[None, :]
     omega_dot = smp.phi_ddot[:, None] * sw.n_vec[None, :]
     sp, cp = np.sin(psi)[:, None], np.cos(psi)[:, None]
@@ -640,7 +625,7 @@ def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy:
                  length: float) -> _Swing:
     t_vec = np.array([math.cos(heading), math.sin(heading), 0.0])
     n_vec = np.array([-t_vec[1], t_vec[0], 0.0])  # z x t
-    rot_t = _quat_to_matrix(quat0).T
+    rot_t = quats_to_matrices(quat0).T
 
     def make(grid_t: FloatArray, grid_q1: FloatArray) -> _Swing:
         return _Swing(t0=t0, plan=plan, segment=segment, phi0=phi0, start_xy=xy, quat0=quat0,
@@ -896,7 +881,7 @@ def _plan_leg(planner: GeometricPhasePlanner, xy0: FloatArray, xy1: FloatArray,
     half = 0.5 * L / R
     qn = np.array([-math.sin(a) * math.sin(half), math.cos(a) * math.sin(half), 0.0,
                    math.cos(half)])
-    quat1 = _quat_mul(qn, quat0)
+    quat1 = quats_multiply(qn, quat0)
     return _Leg(swings=swings, end_xy=np.asarray(xy1, dtype=float).copy(),
                 end_quat=quat1 / np.linalg.norm(quat1), end_q1=q1, t_end=t)
 
@@ -1105,8 +1090,8 @@ class SampledTrajectory:
         flip[flip == 0.0] = 1.0
         self._quat = quat * np.cumprod(flip)[:, None]
         if n > 1:
-            rel = _quat_mul(self._quat[1:], _quat_conj(self._quat[:-1]))
-            self._delta = _quat_log(rel)
+            rel = quats_multiply(self._quat[1:], quats_conjugate(self._quat[:-1]))
+            self._delta = quats_to_rotvecs(rel)
         else:
             self._delta = np.zeros((0, 3))
         self._end_values(t)
@@ -1209,7 +1194,7 @@ class SampledTrajectory:
             delta = self._delta[i]
             w1 = A.omega[j] - 0.5 * np.cross(delta, A.omega[j])
             r, _ = _cubic(np.zeros_like(delta), A.omega[i], delta, w1, ss, hh)
-            quat = _quat_mul(_quat_exp(r), self._quat[i])
+            quat = quats_multiply(quats_from_rotvecs(r), self._quat[i])
         else:
             quat = self._quat[i].copy()
 
@@ -1283,7 +1268,7 @@ class SampledTrajectory:
         rate1 = w1 - 0.5 * np.array([d[1] * w1[2] - d[2] * w1[1], d[2] * w1[0] - d[0] * w1[2],
                                      d[0] * w1[1] - d[1] * w1[0]])
         r, _ = _cubic(np.zeros(3), w0, delta, rate1, s, h)
-        quat = _quat_mul(_quat_exp(r[None, :]), self._quat[i][None, :])[0]
+        quat = quats_multiply(quats_from_rotvecs(r[None, :]), self._quat[i][None, :])[0]
         quat /= math.sqrt(float(quat @ quat))
         return ReferenceSample(
             t=t, position=pos, quaternion=quat, omega=omega, omega_dot=omega_dot, q=q,
@@ -1344,29 +1329,6 @@ def _cubic(y0: FloatArray, v0: FloatArray, y1: FloatArray, v1: FloatArray, s: Fl
     der = ((6 * s2 - 6 * s) * (y0 - y1) / h + (3 * s2 - 4 * s + 1) * v0
            + (3 * s2 - 2 * s) * v1)
     return val, der
-
-
-def _quat_conj(q: FloatArray) -> FloatArray:
-    return q * np.array([-1.0, -1.0, -1.0, 1.0])
-
-
-def _quat_log(q: FloatArray) -> FloatArray:
-    """Return the rotation vectors of unit quaternions (n, 4) (shortest rotation)."""
-    sign = np.where(q[:, 3] < 0.0, -1.0, 1.0)[:, None]
-    qq = q * sign
-    v = qq[:, :3]
-    s = np.linalg.norm(v, axis=1)
-    angle = 2.0 * np.arctan2(s, qq[:, 3])
-    scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
-    return v * scale[:, None]
-
-
-def _quat_exp(r: FloatArray) -> FloatArray:
-    """Return the unit quaternions (n, 4) of rotation vectors (n, 3)."""
-    angle = np.linalg.norm(r, axis=1)
-    half = 0.5 * angle
-    scale = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
-    return np.column_stack([r * scale[:, None], np.cos(half)])
 
 
 # ----------------------------------------------------------------------------- smooth mode
@@ -1558,9 +1520,9 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
     quat = np.empty((n, 4))
     quat[0] = start_state.quaternion
     w_mid = 0.5 * (omega[1:] + omega[:-1]) + dt / 8.0 * (omega_dot[:-1] - omega_dot[1:])
-    steps = _quat_exp(w_mid * dt)
+    steps = quats_from_rotvecs(w_mid * dt)
     for k in range(n - 1):
-        qk = _quat_mul(steps[k], quat[k])
+        qk = quats_multiply(steps[k], quat[k])
         quat[k + 1] = qk / math.sqrt(float(qk @ qk))
     model = CompiledDynamics(params)
     q_start, branch, q2_offset = _start_gimbal(start_state)
@@ -1568,7 +1530,7 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
 
     def gimbal() -> FloatArray:
         e_p = -np.cos(theta)[:, None] * z - np.sin(theta)[:, None] * tv
-        d = np.einsum('nji,nj->ni', _quats_to_matrices(quat), e_p)
+        d = np.einsum('nji,nj->ni', quats_to_matrices(quat), e_p)
         dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
         q1 = np.unwrap(np.arctan2(-branch * dx, -branch * dz))
         q1 += _TWO_PI * round((q_start[0] - q1[0]) / _TWO_PI)
@@ -1604,13 +1566,3 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
                              omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot, tau_ff=tau,
                              residual=res, segment=seg)
     return SampledTrajectory(arrays, R, bounds)
-
-
-def _quats_to_matrices(quat: FloatArray) -> FloatArray:
-    """Return the rotation matrices (n, 3, 3) of unit quaternions (n, 4), x y z w."""
-    x, y, z, w = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)],
-        axis=1)

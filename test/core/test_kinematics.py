@@ -124,3 +124,30 @@ def test_bad_inputs_raise():
         kin.quat_to_matrix([0, 0, 0, 0])
     with pytest.raises(InvalidInputError, match='finite'):
         kin.quat_derivative([0, 0, 0, 1], [np.nan, 0, 0])
+
+
+def test_unchecked_batch_helpers_match_scipy_and_the_checked_ones():
+    rng = np.random.default_rng(7)
+    rot = Rotation.random(50, random_state=3)
+    q = rot.as_quat()
+    np.testing.assert_allclose(kin.quats_to_matrices(q), rot.as_matrix(), atol=1e-14)
+    np.testing.assert_allclose(kin.quats_to_matrices(q[4]), kin.quat_to_matrix(q[4]),
+                               atol=1e-15)
+    other = Rotation.random(50, random_state=4)
+    np.testing.assert_allclose(kin.quats_to_matrices(kin.quats_multiply(q, other.as_quat())),
+                               (rot * other).as_matrix(), atol=1e-14)
+    np.testing.assert_allclose(kin.quats_multiply(q[0], q[1]), kin.quat_multiply(q[0], q[1]),
+                               atol=1e-15)
+    rv = rot.as_rotvec()
+    np.testing.assert_allclose(kin.quats_to_rotvecs(q), rv, atol=1e-12)
+    back = kin.quats_from_rotvecs(rv)
+    np.testing.assert_allclose(np.abs(np.sum(back * q, axis=1)), 1.0, atol=1e-13)
+    tiny = rng.normal(size=(5, 3)) * 1e-10
+    np.testing.assert_allclose(kin.quats_from_rotvecs(tiny),
+                               Rotation.from_rotvec(tiny).as_quat(), atol=1e-20)
+    np.testing.assert_allclose(kin.quats_to_matrices(kin.quats_multiply(
+        q, kin.quats_conjugate(q))), np.broadcast_to(np.eye(3), (50, 3, 3)), atol=1e-14)
+    for m, qq in zip(rot.as_matrix(), q):
+        out = kin.matrix_to_quat_unchecked(m)
+        assert out[3] >= 0.0
+        np.testing.assert_allclose(out, qq * np.sign(qq[3]), atol=1e-14)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from ros_sphere_robot.core import orientation
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.orientation import (orientation_error, PoseGoalOptions,
                                                roll_polyline, roll_segments, solve_pose_goal)
@@ -97,14 +98,16 @@ def test_spin_in_place_needs_a_loop():
     assert sol.total_length_m > 0.1, 'a pure yaw needs a closed loop of finite length'
 
 
-def test_failures_are_clear():
+def test_failures_are_clear(monkeypatch):
     qg = Rotation.from_euler('xyz', [1, 2, 3]).as_quat()
     with pytest.raises(UnreachableError, match='max_length_m'):
         solve_pose_goal([0, 0], [0, 0, 0, 1], [5.0, 0.0], qg, 0.1,
                         PoseGoalOptions(max_length_m=1.0, max_starts=8))
-    with pytest.raises(ConvergenceError, match='no polyline'):
-        solve_pose_goal([0, 0], [0, 0, 0, 1], [0.5, 0.0], qg, 0.1,
-                        PoseGoalOptions(max_starts=2, tolerance=1e-15, n_segments=3))
+    with monkeypatch.context() as patch:  # no start converges
+        patch.setattr(orientation, '_levenberg_marquardt', lambda fun, x0, tol, **kw: (x0, 1.0))
+        with pytest.raises(ConvergenceError, match='no polyline'):
+            solve_pose_goal([0, 0], [0, 0, 0, 1], [0.5, 0.0], qg, 0.1,
+                            PoseGoalOptions(max_starts=2, n_segments=3))
     with pytest.raises(InvalidInputError, match='goal_quaternion'):
         solve_pose_goal([0, 0], [0, 0, 0, 1], [0.5, 0.0], [0, 0, 0, 0], 0.1)
     with pytest.raises(InvalidInputError, match='goal_xy'):
