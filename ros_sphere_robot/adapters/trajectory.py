@@ -50,6 +50,7 @@ from ros_sphere_robot.adapters.paths import ns_to_stamp, stamp_to_ns, xy_to_path
 from ros_sphere_robot.adapters.state import JOINT_NAMES
 from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.reference import ReferenceArrays, SampledTrajectory
+from ros_sphere_robot.core.schedule import sample_times  # re-exported: part of this API
 
 from std_msgs.msg import ColorRGBA, Header
 from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
@@ -63,34 +64,6 @@ __all__ = ['JOINT_NAMES', 'SHELL_JOINT', 'PATH_MARKER_NS', 'sample_times',
 SHELL_JOINT = 'shell'
 PATH_MARKER_NS = 'planned_path'
 _NS = 1_000_000_000
-
-
-def sample_times(duration: float, rate_hz: float) -> NDArray[np.float64]:
-    """
-    Return sample times ``0, 1/rate, ...`` up to and including ``duration`` [s].
-
-    Parameters
-    ----------
-    duration : float
-        Trajectory duration [s], >= 0.
-    rate_hz : float
-        Sampling rate [Hz], > 0.
-
-    Returns
-    -------
-    ndarray, shape (K,)
-        Increasing times; the last one is exactly ``duration`` (the rest at the end).
-
-    """
-    if not (np.isfinite(duration) and duration >= 0.0):
-        raise InvalidInputError(f'duration must be finite and >= 0, got {duration!r}')
-    if not (np.isfinite(rate_hz) and rate_hz > 0.0):
-        raise InvalidInputError(f'rate_hz must be positive, got {rate_hz!r}')
-    n = int(np.floor(duration * rate_hz + 1e-9))
-    ts = np.arange(n + 1) / rate_hz
-    if duration - ts[-1] > 1e-9:
-        ts = np.append(ts, duration)
-    return ts
 
 
 def _duration(t: float) -> Duration:

@@ -47,7 +47,7 @@ diagnostic; the last good plan keeps running.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 import math
 import time
 from typing import Any
@@ -59,7 +59,7 @@ from rclpy.node import Node
 
 from ros_sphere_robot.adapters.paths import path_to_poses
 from ros_sphere_robot.adapters.state import state_from_messages
-from ros_sphere_robot.adapters.trajectory import (path_marker, sample_times,
+from ros_sphere_robot.adapters.trajectory import (path_marker,
                                                   trajectory_to_joint_trajectory,
                                                   trajectory_to_path,
                                                   trajectory_to_shell_trajectory)
@@ -68,8 +68,8 @@ from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
-                                             ReferenceSample, Trajectory)
+from ros_sphere_robot.core.reference import plan_polyline, ReferenceArrays, ReferenceOptions
+from ros_sphere_robot.core.schedule import TrajectorySchedule
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, NodeDiagnostics,
                                            OK, StalenessWatchdog, STATE_QOS, Status,
                                            WARN)
@@ -81,7 +81,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-__all__ = ['GeneratorParams', 'Schedule', 'TrajectoryGeneratorNode', 'main']
+__all__ = ['GeneratorParams', 'TrajectoryGeneratorNode', 'main']
 
 _NS = 1_000_000_000
 # Rest points tried when planning outlasts the time to the chosen one.
@@ -146,94 +146,6 @@ class GeneratorParams:
         check_fields(self)
 
 
-class Schedule:
-    """
-    The plans the robot follows, as pieces on the node clock (time bookkeeping, no physics).
-
-    Piece ``i`` is a core :class:`~ros_sphere_robot.core.reference.Trajectory` started at
-    ``starts_ns[i]``; it runs until the next piece starts (each cut falls on a rest point of
-    the previous piece). Before the first start the first piece holds its initial rest.
-    """
-
-    def __init__(self) -> None:
-        self.pieces: list[tuple[int, Trajectory]] = []
-
-    def __bool__(self) -> bool:
-        """Return whether there is any plan."""
-        return bool(self.pieces)
-
-    @property
-    def end_ns(self) -> int:
-        """Time the last piece ends (at rest) [ns]."""
-        start, traj = self.pieces[-1]
-        return start + int(round(traj.duration * _NS))
-
-    def rest_points_ns(self) -> NDArray[np.int64]:
-        """Return the absolute times of every rest point: piece starts and segment ends [ns]."""
-        out: list[int] = []
-        for i, (start, traj) in enumerate(self.pieces):
-            stop = self.pieces[i + 1][0] if i + 1 < len(self.pieces) else None
-            for tb in np.asarray(traj.segment_boundaries, dtype=float):
-                t_ns = start + int(round(float(tb) * _NS))
-                if stop is None or t_ns <= stop:
-                    out.append(t_ns)
-        return np.unique(np.asarray(out, dtype=np.int64))
-
-    def cut_time_ns(self, earliest_ns: int) -> int:
-        """Return the first rest point at or after ``earliest_ns`` (the end if none) [ns]."""
-        rest = self.rest_points_ns()
-        later = rest[rest >= earliest_ns]
-        return int(later[0]) if later.size else self.end_ns
-
-    def sample_at(self, t_ns: int) -> ReferenceSample:
-        """Return the reference at absolute time ``t_ns``."""
-        i = self._piece_index(np.array([t_ns]))[0]
-        start, traj = self.pieces[i]
-        return traj.sample((t_ns - start) / _NS)  # before the start: rest, no torque
-
-    def _piece_index(self, t_ns: NDArray[np.int64]) -> NDArray[np.int64]:
-        starts = np.array([s for s, _ in self.pieces], dtype=np.int64)
-        return np.clip(np.searchsorted(starts, t_ns, side='right') - 1, 0, len(starts) - 1)
-
-    def replace_after(self, cut_ns: int, start_ns: int, traj: Trajectory) -> None:
-        """Drop every piece from ``cut_ns`` on and append ``traj`` starting at ``start_ns``."""
-        self.pieces = [(s, t) for s, t in self.pieces if s < cut_ns] + [(start_ns, traj)]
-
-    def sample(self, from_ns: int, rate_hz: float) -> ReferenceArrays:
-        """
-        Sample the schedule from ``from_ns`` to its end at ``rate_hz``.
-
-        Returns
-        -------
-        ReferenceArrays
-            ``t`` is relative to ``from_ns`` [s]; ``segment`` counts segments
-            across pieces.
-
-        """
-        ts = sample_times((self.end_ns - from_ns) / _NS, rate_hz)
-        abs_ns = from_ns + np.round(ts * _NS).astype(np.int64)
-        idx = self._piece_index(abs_ns)
-        parts: list[ReferenceArrays] = []
-        seg_offset = 0
-        for i, (start, traj) in enumerate(self.pieces):
-            mask = idx == i
-            if np.any(mask):
-                # Unclamped: before its start a piece holds rest with zero feedforward
-                # (t = 0 itself is the first swing's torque jump).
-                local = (abs_ns[mask] - start) / _NS
-                s = traj.sample_many(local)
-                parts.append(_with(s, segment=np.asarray(s.segment) + seg_offset))
-            seg_offset += traj.n_segments
-        merged = {f.name: np.concatenate([np.asarray(getattr(p, f.name)) for p in parts])
-                  for f in fields(ReferenceArrays)}
-        merged['t'] = ts
-        return ReferenceArrays(**merged)
-
-
-def _with(sample: ReferenceArrays, **changes: Any) -> ReferenceArrays:
-    return replace(sample, **changes)
-
-
 class TrajectoryGeneratorNode(ReportedParameters, Node):
     """Plan geometric-phase references along contact paths from the robot's current state."""
 
@@ -251,7 +163,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._odom_watch = StalenessWatchdog(cfg.state_timeout_s)
         self._joints_watch = StalenessWatchdog(cfg.state_timeout_s)
         self._pending: Path | None = None
-        self._schedule = Schedule()
+        self._schedule = TrajectorySchedule()
         self._status = Status(OK, 'waiting for a contact path', {})
         self._counts = {'contact_paths': 0, 'plans': 0, 'rejected': 0, 'replans': 0}
         self._last_error = ''
@@ -363,8 +275,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 break
             # Planning outlasted the margin and the rest point has passed: use the next one.
             earliest = from_ns + int(round(cfg.replan_margin_s * _NS))
-        candidate = Schedule()
-        candidate.pieces = list(self._schedule.pieces) if moving else []
+        candidate = self._schedule.copy() if moving else TrajectorySchedule()
         candidate.replace_after(cut_ns, max(start_ns, from_ns), traj)
         samples = candidate.sample(from_ns, cfg.sample_rate_hz)
         if len(samples.t) > cfg.max_points:

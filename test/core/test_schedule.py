@@ -1,0 +1,66 @@
+"""TrajectorySchedule: splicing plans in time at rest points (core/schedule.py)."""
+
+import numpy as np
+import pytest
+
+from ros_sphere_robot.core.errors import InvalidInputError
+from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.reference import plan_polyline
+from ros_sphere_robot.core.schedule import sample_times, TrajectorySchedule
+
+NS = 1_000_000_000
+PARAMS = SphereParams()
+
+
+@pytest.fixture(scope='module')
+def plans():
+    first = plan_polyline(SphereState.at_rest(), [[0.3, 0.0], [0.3, 0.3]], PARAMS)
+    end = first.sample(first.duration)
+    start2 = SphereState(position=end.position, quaternion=end.quaternion, q=end.q)
+    second = plan_polyline(start2, [[0.0, 0.3]], PARAMS)
+    return first, second
+
+
+def test_sample_times_cover_the_duration():
+    np.testing.assert_allclose(sample_times(0.02, 200.0), [0.0, 0.005, 0.01, 0.015, 0.02])
+    assert sample_times(0.0123, 200.0)[-1] == 0.0123, 'the end is always a sample'
+    with pytest.raises(InvalidInputError):
+        sample_times(-1.0, 200.0)
+    with pytest.raises(InvalidInputError):
+        sample_times(1.0, 0.0)
+
+
+def test_rest_points_cuts_and_splicing(plans):
+    first, second = plans
+    sched = TrajectorySchedule()
+    assert not sched
+    t0 = 5 * NS
+    sched.replace_after(0, t0, first)
+    assert sched and sched.end_ns == t0 + round(first.duration * NS)
+    rest = sched.rest_points_ns()
+    np.testing.assert_array_equal(rest, t0 + np.round(first.segment_boundaries * NS))
+    mid = t0 + round(0.5 * first.segment_boundaries[1] * NS)
+    cut = sched.cut_time_ns(mid)
+    assert cut == rest[1], 'the first rest point at or after the request'
+    assert sched.cut_time_ns(sched.end_ns + 1) == sched.end_ns, 'none later: the end'
+    # before the start: the first piece holds its initial rest with no torque
+    before = sched.sample_at(t0 - NS)
+    np.testing.assert_allclose(before.position, [0.0, 0.0], atol=1e-12)
+    assert np.all(before.tau_ff == 0.0)
+    # splice the second plan at the end of the first one: continuous at rest
+    spliced = sched.copy()
+    spliced.replace_after(sched.end_ns, sched.end_ns, second)
+    assert len(sched.pieces) == 1 and len(spliced.pieces) == 2, 'copy leaves the original'
+    at = spliced.sample_at(sched.end_ns)
+    np.testing.assert_allclose(at.position, first.sample(first.duration).position, atol=1e-9)
+    arrays = spliced.sample(t0, 200.0)
+    assert arrays.t[0] == 0.0 and arrays.t[-1] == pytest.approx(
+        (spliced.end_ns - t0) / NS, abs=1e-12)
+    np.testing.assert_allclose(arrays.position[-1], [0.0, 0.3], atol=1e-6)
+    assert arrays.segment.max() == first.n_segments + second.n_segments - 1, (
+        'segments are counted across pieces')
+    assert np.max(np.linalg.norm(np.diff(arrays.position, axis=0), axis=1)) < 0.01, (
+        'no jump at the splice')
+    # a cut inside the first piece drops what follows it
+    spliced.replace_after(cut, cut, second)
+    assert [s for s, _ in spliced.pieces] == [t0, cut]
