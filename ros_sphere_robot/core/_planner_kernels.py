@@ -244,20 +244,17 @@ def _jet2(kind: int, p: FloatArray, th: float, thd: float,
     ``(F, F_th, F_thd, F_u, F_th_th, F_th_thd, F_th_u, F_thd_thd)``; ``F`` is affine in ``u``
     and ``F_thd_u = 0`` for both kinds.
     """
+    F, F_th, F_thd, gain = _jet(kind, p, th, thd, u)
+    c = math.cos(th)
+    s = math.sin(th)
     if kind == KIND_ROLLING:
         # F = N / D, N = (k c - J_p) u - ml s q, D = J_c - k c, q = g + R thd^2.
-        J_c, J_p, m_p, lam, R, g = p[0], p[1], p[2], p[3], p[4], p[5]
+        J_c, m_p, lam, R, g = p[0], p[2], p[3], p[4], p[5]
         k = m_p * R * lam
         ml = m_p * lam
-        c = math.cos(th)
-        s = math.sin(th)
         inv = 1.0 / (J_c - k * c)
         q = g + R * thd * thd
-        gain = (k * c - J_p) * inv
-        F = gain * u - ml * s * q * inv
         d_th = k * s                                    # D_theta
-        F_th = (-k * s * u - ml * c * q - F * d_th) * inv
-        F_thd = (-2.0 * ml * R) * s * thd * inv
         F_th_th = ((-k * c * u + ml * s * q) - 2.0 * F_th * d_th - F * k * c) * inv
         F_th_thd = ((-2.0 * ml * R) * c * thd - F_thd * d_th) * inv
         F_th_u = (-k * s - gain * d_th) * inv
@@ -265,12 +262,7 @@ def _jet2(kind: int, p: FloatArray, th: float, thd: float,
         return F, F_th, F_thd, gain, F_th_th, F_th_thd, F_th_u, F_thd_thd
     # Cart-pole: F = -(r u + g s) / c.
     r, g = p[0], p[1]
-    c = math.cos(th)
-    s = math.sin(th)
     inv_c = 1.0 / c
-    gain = -r * inv_c
-    F = gain * u - g * s * inv_c
-    F_th = -(g + r * u * s) * inv_c * inv_c
     F_th_th = -(r * u * c * c + 2.0 * s * (g + r * u * s)) * inv_c * inv_c * inv_c
     F_th_u = -r * s * inv_c * inv_c
     return F, F_th, 0.0, gain, F_th_th, 0.0, F_th_u, 0.0
