@@ -2,6 +2,7 @@
 
 import math
 
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
@@ -433,3 +434,24 @@ def test_shape_validation():
     beta = GeometricPhasePlanner(HOOP).plan(1.0, 1.0, shape='optimised')
     assert beta.shape == 'optimised', 'a per-call shape overrides the planner default'
     assert GeometricPhasePlanner(HOOP, shape='optimised').plan(0.0, 1.0).cost == 0.0
+
+
+@settings(max_examples=80, deadline=None, derandomize=True, database=None)
+@given(system=st.sampled_from(range(len(SYSTEMS))), duration=st.floats(0.3, 3.0),
+       frac=st.floats(0.01, 0.97), sign=st.sampled_from([-1.0, 1.0]))
+def test_any_move_inside_the_reach_is_exact_for_both_shapes(system, duration, frac, sign):
+    """Property: either swing ends exactly at phi_des and at rest; optimised <= B(4, 4)."""
+    beta = _PLANNERS[system]
+    phi_des = sign * frac * beta.reach(duration).phi_max
+    plain = beta.plan(phi_des, duration)
+    best = _OPTIMISED[system].plan(phi_des, duration)
+    for plan in (plain, best):
+        assert abs(plan.phi_end - phi_des) <= 1e-9 * max(1.0, abs(phi_des))
+        assert abs(plan.phi_dot_end) <= 1e-9 * max(1.0, abs(phi_des))
+        assert plan.peak_swing <= beta.amplitude_cap + 1e-12
+    assert best.cost <= plain.cost * (1.0 + 1e-12)
+    assert best.shape in ('optimised', 'beta44')
+
+
+_PLANNERS = [GeometricPhasePlanner(s) for s in SYSTEMS]
+_OPTIMISED = [GeometricPhasePlanner(s, shape='optimised') for s in SYSTEMS]
