@@ -14,7 +14,7 @@ and solves the minimum-effort optimal-control problem with the same boundary con
 
 Usage::
 
-    gp_tables --out docs/tables.md            # the documented command (a few minutes)
+    gp_tables --out docs/tables.md            # the documented command (about 5 s here)
     gp_tables --quick                         # a small grid to stdout
     gp_tables --with-bvp --systems hoop       # adds the Pontryagin (solve_bvp) cross-check
 
