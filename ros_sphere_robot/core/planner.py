@@ -490,8 +490,6 @@ class GeometricPhasePlanner:
                  shape: str = 'beta44') -> None:
         if not isinstance(system, BaseFibreSystem):
             raise InvalidInputError(f'system must be a BaseFibreSystem, got {type(system)}')
-        if shape not in SWING_SHAPES:
-            raise ParameterError(f'shape = {shape!r} is not one of {", ".join(SWING_SHAPES)}')
         default = (_HOOP_CAP if not math.isfinite(system.base_limit)
                    else _RESTRICTED_CAP_FRACTION * system.base_limit)
         cap = default if amplitude_cap is None else float(amplitude_cap)
@@ -504,11 +502,7 @@ class GeometricPhasePlanner:
         self._reach_cache: dict[float, Reach] = {}
         # Compiled F of the closed-form systems (None: the vectorised NumPy fibre_jet).
         self._kernel = system._kernel_spec()
-        if shape == 'optimised' and self._kernel is None:
-            raise ParameterError(f"{system.name}: shape = 'optimised' needs the compiled "
-                                 f'fibre acceleration of the closed-form systems (hoop-'
-                                 f'pendulum, planar ballbot, cart-pole)')
-        self.shape = shape
+        self.shape = _check_shape(shape, self._kernel, system)
 
     # -- the scalar map theta_m -> phi(T) -------------------------------------------------
     def _phase(self, m: FloatArray, T: float) -> tuple[FloatArray, FloatArray]:
@@ -770,12 +764,7 @@ class GeometricPhasePlanner:
         """
         T = _check_duration(duration)
         phi_des = _check_finite('phi_des', phi_des)
-        shape = self.shape if shape is None else shape
-        if shape != self.shape and shape not in SWING_SHAPES:
-            raise ParameterError(f'shape = {shape!r} is not one of {", ".join(SWING_SHAPES)}')
-        if shape == 'optimised' and self._kernel is None:
-            raise ParameterError(f"{self.system.name}: shape = 'optimised' needs the compiled "
-                                 f'fibre acceleration')
+        shape = self.shape if shape is None else _check_shape(shape, self._kernel, self.system)
         m = self.solve_amplitude(phi_des, T)
         if shape == 'optimised' and m != 0.0:
             plan = self._build_optimised(phi_des, T, m)
@@ -1028,6 +1017,18 @@ def _dense_grid(system: BaseFibreSystem, m: float,
     y = np.stack([phi[:-1], h * phi_dot[:-1], h ** 2 * phi_dd[:-1], h ** 3 * phi_ddd[:-1],
                   phi[1:], h * phi_dot[1:], h ** 2 * phi_dd[1:], h ** 3 * phi_ddd[1:]], axis=1)
     return phi_end, phi_dot_end, np.linspace(0.0, T, n + 1), y @ _HERMITE.T
+
+
+def _check_shape(shape: str, kernel: tuple[int, FloatArray] | None,
+                 system: BaseFibreSystem) -> str:
+    """Return ``shape`` when it is known and available for ``system``."""
+    if shape not in SWING_SHAPES:
+        raise ParameterError(f'shape = {shape!r} is not one of {", ".join(SWING_SHAPES)}')
+    if shape == 'optimised' and kernel is None:
+        raise ParameterError(f"{system.name}: shape = 'optimised' needs the compiled fibre "
+                             f'acceleration of the closed-form systems (hoop-pendulum, planar '
+                             f'ballbot, cart-pole)')
+    return shape
 
 
 def _within(plan: RestToRestPlan, limits: PlanLimits) -> bool:
