@@ -326,18 +326,26 @@ def _merit(Qc: FloatArray, grad: FloatArray, lam: float, g: float, phi: float,
 
 
 @njit(cache=True)
+def _converged(Qc: FloatArray, grad: FloatArray, lam: float, g: float, phi: float,
+               ftol: float) -> bool:  # pragma: no cover
+    """KKT point: the constraint to ``ftol`` and stationarity to 1e-10 relative."""
+    r1 = Qc - lam * grad
+    return abs(g - phi) <= ftol and math.sqrt(r1 @ r1) <= 1e-10 * math.sqrt(Qc @ Qc)
+
+
+@njit(cache=True)
 def optimise_swing(kind: int, p: FloatArray, c0: FloatArray, T: float, basis: FloatArray,
                    hw: FloatArray, gram: FloatArray, phi: float, ftol: float,
-                   max_iter: int) -> tuple[int, FloatArray, float, int]:  # pragma: no cover
+                   max_iter: int) -> tuple[int, FloatArray]:  # pragma: no cover
     """
     Minimise ``J = 1/2 c^T Q c`` over the odd swings ``sum_j c_j b_j`` with ``phi(T) = phi``.
 
     Newton's method on the KKT conditions ``Q c = lam grad phi(T)``, ``phi(T) = phi`` from
     the feasible start ``c0`` (the B(4, 4) swing), with the exact Hessian of ``phi(T)`` and a
     backtracking line search on the scaled KKT residual.
-    ``gram[j, k] = int_0^1 b_j'' b_k'' dx`` (``Q = gram / T^3``). Returns
-    ``(status, c, lam, iterations)``: status 0 converged (constraint to ``ftol``, stationarity
-    to 1e-10 relative), 1 not converged, 2 singular.
+    ``gram[j, k] = int_0^1 b_j'' b_k'' dx`` (``Q = gram / T^3``). Returns ``(status, c)``:
+    status 0 converged (constraint to ``ftol``, stationarity to 1e-10 relative), 1 not
+    converged, 2 singular.
     """
     nb = c0.shape[0]
     Q = gram / (T * T * T)
@@ -352,21 +360,20 @@ def optimise_swing(kind: int, p: FloatArray, c0: FloatArray, T: float, basis: Fl
     scale_phi = max(1.0, abs(phi))
 
     m_now = _merit(Qc, grad, lam, g, phi, scale_phi)
-    for it in range(max_iter):
-        r1 = Qc - lam * grad
-        if (abs(g - phi) <= ftol and math.sqrt(r1 @ r1) <= 1e-10 * math.sqrt(Qc @ Qc)):
-            return 0, c, lam, it
+    for _ in range(max_iter):
+        if _converged(Qc, grad, lam, g, phi, ftol):
+            return 0, c
         for j in range(nb):
             for k in range(nb):
                 kkt[j, k] = Q[j, k] - lam * hess[j, k]
             kkt[j, nb] = -grad[j]
             kkt[nb, j] = grad[j]
-            rhs[j] = -r1[j]
+            rhs[j] = lam * grad[j] - Qc[j]
         kkt[nb, nb] = 0.0
         rhs[nb] = phi - g
-        step = np.linalg.solve(kkt, rhs)
+        step = np.linalg.solve(kkt, rhs)   # LinAlgError when singular (caught by the caller)
         if not np.all(np.isfinite(step)):
-            return 2, c, lam, it
+            return 2, c
         alpha = 1.0
         accepted = False
         for _ in range(12):
@@ -380,14 +387,11 @@ def optimise_swing(kind: int, p: FloatArray, c0: FloatArray, T: float, basis: Fl
                 break
             alpha *= 0.5
         if not accepted:
+            # grad / hess now hold the last rejected trial: re-evaluate at the accepted point.
+            g = phase_jet(kind, p, c, T, basis, hw, grad, hess)
             break
         c, lam, g, Qc, m_now = c_try, lam_try, g_try, Qc_try, m_try
-    # Not converged: recompute the jet at the last accepted point (grad/hess were overwritten).
-    g = phase_jet(kind, p, c, T, basis, hw, grad, hess)
-    r1 = Q @ c - lam * grad
-    if abs(g - phi) <= ftol and math.sqrt(r1 @ r1) <= 1e-10 * math.sqrt((Q @ c) @ (Q @ c)):
-        return 0, c, lam, max_iter
-    return 1, c, lam, max_iter
+    return (0 if _converged(Qc, grad, lam, g, phi, ftol) else 1), c
 
 
 @njit(cache=True)

@@ -100,16 +100,11 @@ SWING_SHAPES = ('beta44', 'optimised')
 #: Number of basis swings ``b_j`` of the optimised shape.
 N_BASIS = 4
 
-_S = _SHAPE_SCALE * npoly.polymul(npoly.polymul([0.0, 0.0, 1.0], [1.0, -2.0, 1.0]),
-                                  [1.0, -2.0])
-_S2 = npoly.polyder(_S, 2)
-_S2_SQUARED_INTEGRAL = float(npoly.polyval(1.0, npoly.polyint(npoly.polymul(_S2, _S2))))
-
 _N_QUAD = 96          # Gauss-Legendre nodes on [0, 1] for phi(T) (converged to ~1e-13)
 _N_SCAN = 17          # amplitudes in the branch scan
 _N_PANELS = 96        # panels of the dense grid used by RestToRestPlan.sample
 _N_PANEL_QUAD = 6     # Gauss-Legendre nodes per panel
-_MAX_NEWTON = 40      # KKT Newton iterations of the optimised swing (6-10 are typical)
+_MAX_NEWTON = 40      # KKT Newton iterations of the optimised swing (2-4 are typical)
 _N_PEAK_SCAN = 64     # scan points of the optimised swing's peak over [0, T/2]
 _HOOP_CAP = math.pi
 _RESTRICTED_CAP_FRACTION = 0.8
@@ -204,13 +199,14 @@ _QX, _QW = _gauss(_N_QUAD)
 _HALF = _QX < 0.5
 _HX = _QX[_HALF]
 _HW_PHI = _QW[_HALF] * (1.0 - 2.0 * _HX)
-_H0, _H1, _H2, _H3 = swing_shape(_HX)
 _HB = np.ascontiguousarray(swing_basis(_HX)[:, :3, :])     # (N_BASIS, 3, half nodes)
+_H0, _H1, _H2 = (np.ascontiguousarray(v) for v in _HB[0])  # the B(4, 4) swing s, s', s''
 # Gram matrix int_0^1 b_j'' b_k'' dx: J = c^T _GRAM c / (2 T^3). Gauss-Legendre with 32 nodes
 # is exact for these degree-18 integrands (the monomial form would lose digits to cancellation).
 _GX, _GW = _gauss(32)
 _GB2 = swing_basis(_GX)[:, 2, :]
 _GRAM = (_GB2 * _GW) @ _GB2.T
+_S2_SQUARED_INTEGRAL = float(_GRAM[0, 0])   # int_0^1 s''^2 dx = 12500 / 7
 
 # Septic Hermite interpolation on a panel: p(s) = sum c_j s^j with p, p', p'', p''' given at
 # s = 0 and s = 1 (derivatives in s). _HERMITE maps [y0, y0', y0'', y0''', y1, ...] to c.
@@ -310,7 +306,6 @@ class RestToRestPlan:
     shape: str
     coefficients: tuple[float, ...]
     _rc: FloatArray = field(repr=False, compare=False)
-    _knots: FloatArray = field(repr=False, compare=False)
     _coeffs: FloatArray = field(repr=False, compare=False)
 
     def base(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -334,12 +329,7 @@ class RestToRestPlan:
         T = self.duration
         inside = (tt >= 0.0) & (tt <= T)
         x = np.where(inside, tt / T, 0.0)
-        if self.shape == 'beta44':
-            m = self.theta_m
-            s0, s1, s2, _ = swing_shape(x)
-            b0, b1, b2 = m * s0, m * s1, m * s2
-        else:
-            b0, b1, b2, _ = _odd_swing(self._rc, x)
+        b0, b1, b2, _ = _odd_swing(self._rc, x)
         zero = np.zeros_like(x)
         return (np.where(inside, b0, zero), np.where(inside, b1 / T, zero),
                 np.where(inside, b2 / T ** 2, zero), inside)
@@ -775,7 +765,7 @@ class GeometricPhasePlanner:
     def _build(self, phi_des: float, T: float, m: float) -> RestToRestPlan:
         """Return the B(4, 4) swing of amplitude ``m``."""
         rc = m * _BASIS_R[0, :2]  # R = 25 sqrt(5) m (1 - 2 x)
-        cost = 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
+        cost = _beta_cost(m, T)
         coefficients = (m,) + (0.0,) * (N_BASIS - 1)
         return self._finish(phi_des, T, m, cost, 'beta44', coefficients, rc)
 
@@ -784,13 +774,15 @@ class GeometricPhasePlanner:
         kind, par = self._kernel
         c0 = np.zeros(N_BASIS)
         c0[0] = m
-        status, c, _, _ = _kernels.optimise_swing(kind, par, c0, T, _HB, _HW_PHI, _GRAM,
-                                                  phi_des, 1e-12 * max(1.0, abs(phi_des)),
-                                                  _MAX_NEWTON)
+        try:
+            status, c = _kernels.optimise_swing(kind, par, c0, T, _HB, _HW_PHI, _GRAM, phi_des,
+                                                1e-12 * max(1.0, abs(phi_des)), _MAX_NEWTON)
+        except np.linalg.LinAlgError:  # a singular KKT matrix
+            return None
         if status != 0:
             return None
         cost = 0.5 * float(c @ _GRAM @ c) / T ** 3
-        if not cost < 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3:
+        if not cost < _beta_cost(m, T):
             return None
         rc = c @ _BASIS_R
         peak = _kernels.swing_peak(rc, _N_PEAK_SCAN)
@@ -805,17 +797,15 @@ class GeometricPhasePlanner:
             phi_end, phi_dot_end, coeffs = _kernels.dense_grid(
                 kind, par, np.ascontiguousarray(rc), T, _N_PANELS, _PX, _PW, _QX, _QW,
                 _HERMITE)
-            knots = np.linspace(0.0, T, _N_PANELS + 1)
         else:
-            phi_end, phi_dot_end, knots, coeffs = _dense_grid(self.system, m, T)
+            phi_end, phi_dot_end, coeffs = _dense_grid(self.system, rc, T)
         if abs(phi_dot_end) * T > 1e-8 * max(1.0, abs(phi_end)):
             raise ParameterError(
                 f'{self.system.name}: phi_dot(T) = {phi_dot_end:.3g} after a swing; the fibre '
                 f'acceleration F must be odd in (theta, u) and even in theta_dot')
         return RestToRestPlan(system=self.system, phi_des=phi_des, duration=T, theta_m=m,
                               cost=cost, phi_end=phi_end, phi_dot_end=phi_dot_end,
-                              shape=shape, coefficients=coefficients, _rc=rc, _knots=knots,
-                              _coeffs=coeffs)
+                              shape=shape, coefficients=coefficients, _rc=rc, _coeffs=coeffs)
 
     def linear_plan_amplitude(self, phi_des: float, duration: float) -> float:
         """Return the linear closed-form amplitude ``7.5132 phi_des / (a T^2)`` (2.34) [rad]."""
@@ -982,22 +972,24 @@ _PX, _PW = _gauss(_N_PANEL_QUAD)
 _GRID_X = np.concatenate([
     ((np.arange(_N_PANELS)[:, None] + _PX[None, :]) / _N_PANELS).ravel(),
     np.linspace(0.0, 1.0, _N_PANELS + 1), _QX])
-_GRID_S = swing_shape(_GRID_X)
 _N_PQ = _N_PANELS * _N_PANEL_QUAD
 
 
-def _dense_grid(system: BaseFibreSystem, m: float,
-                T: float) -> tuple[float, float, FloatArray, FloatArray]:
+def _dense_grid(system: BaseFibreSystem, rc: FloatArray,
+                T: float) -> tuple[float, float, FloatArray]:
     """
-    Return ``phi(T)``, ``phi_dot(T)``, the knots and the septic Hermite coefficients of phi.
+    Return ``phi(T)``, ``phi_dot(T)`` and the septic Hermite coefficients of phi.
+
+    The NumPy twin of ``_planner_kernels.dense_grid``: the swing is ``theta = y^2 R(t / T)``
+    with ``R`` from ``rc`` (:func:`_odd_swing`).
 
     ``phi`` and ``phi_dot`` at the knots come from cumulative Gauss-Legendre sums over the
     panels; ``phi_ddot = F`` and ``phi_dddot = dF/dt`` are exact there.
     """
     n = _N_PANELS
     h = T / n
-    s0, s1, s2, s3 = _GRID_S
-    th, thd, u = m * s0, m * s1 / T, m * s2 / T ** 2
+    s0, s1, s2, s3 = _odd_swing(rc, _GRID_X)
+    th, thd, u = s0, s1 / T, s2 / T ** 2
     F, F_th, F_thd, F_u = system.fibre_jet(th, thd, u)
     Fp = F[:_N_PQ].reshape(n, _N_PANEL_QUAD)
     kn = slice(_N_PQ, _N_PQ + n + 1)
@@ -1010,13 +1002,18 @@ def _dense_grid(system: BaseFibreSystem, m: float,
     phi = np.zeros(n + 1)
     phi[1:] = np.cumsum(phi_dot[:-1] * h + dmom)
     phi_dd = F[kn]
-    phi_ddd = F_th[kn] * thd[kn] + F_thd[kn] * u[kn] + F_u[kn] * (m * s3[kn] / T ** 3)
+    phi_ddd = F_th[kn] * thd[kn] + F_thd[kn] * u[kn] + F_u[kn] * (s3[kn] / T ** 3)
     # The symmetric end quadratures are the reference values at T.
     phi[-1] = phi_end
     phi_dot[-1] = phi_dot_end
     y = np.stack([phi[:-1], h * phi_dot[:-1], h ** 2 * phi_dd[:-1], h ** 3 * phi_ddd[:-1],
                   phi[1:], h * phi_dot[1:], h ** 2 * phi_dd[1:], h ** 3 * phi_ddd[1:]], axis=1)
-    return phi_end, phi_dot_end, np.linspace(0.0, T, n + 1), y @ _HERMITE.T
+    return phi_end, phi_dot_end, y @ _HERMITE.T
+
+
+def _beta_cost(m: float, T: float) -> float:
+    """Return ``J = 1/2 int u^2 dt`` of the B(4, 4) swing of amplitude ``m`` and duration ``T``."""
+    return 0.5 * m * m * _S2_SQUARED_INTEGRAL / T ** 3
 
 
 def _check_shape(shape: str, kernel: tuple[int, FloatArray] | None,

@@ -416,7 +416,7 @@ def test_optimised_swing_falls_back_when_the_solver_fails(monkeypatch):
     assert opt.plan(phi, 1.0).shape == 'optimised'
 
     def failing(kind, par, c0, *args):
-        return 1, c0, 0.0, 40
+        return 1, c0
 
     monkeypatch.setattr(_kernels, 'optimise_swing', failing)
     plan = opt.plan(phi, 1.0)
@@ -450,8 +450,34 @@ def test_any_move_inside_the_reach_is_exact_for_both_shapes(system, duration, fr
         assert abs(plan.phi_dot_end) <= 1e-9 * max(1.0, abs(phi_des))
         assert plan.peak_swing <= beta.amplitude_cap + 1e-12
     assert best.cost <= plain.cost * (1.0 + 1e-12)
-    assert best.shape in ('optimised', 'beta44')
+    if best.shape == 'beta44':  # a refused optimisation falls back to exactly the B(4, 4) plan
+        assert best.coefficients == plain.coefficients and best.cost == plain.cost
 
 
 _PLANNERS = [GeometricPhasePlanner(s) for s in SYSTEMS]
 _OPTIMISED = [GeometricPhasePlanner(s, shape='optimised') for s in SYSTEMS]
+
+
+class _NumpyHoop(HoopPendulum):
+    """The same hoop, its fibre_jet redefined: the planner takes its NumPy path, no kernel."""
+
+    def fibre_jet(self, theta, theta_dot, u):
+        return super().fibre_jet(theta, theta_dot, u)
+
+
+def test_numpy_path_equals_the_compiled_one():
+    numpy_planner = GeometricPhasePlanner(_NumpyHoop.from_sphere(SphereParams()))
+    assert numpy_planner._kernel is None
+    compiled = GeometricPhasePlanner(HOOP)
+    for T in (0.5, 2.0):
+        assert numpy_planner.reach(T).phi_max == pytest.approx(compiled.reach(T).phi_max,
+                                                                rel=1e-12)
+        for frac in (-0.6, 0.2, 0.9):
+            phi = frac * compiled.reach(T).phi_max
+            a, b = numpy_planner.plan(phi, T), compiled.plan(phi, T)
+            assert a.theta_m == pytest.approx(b.theta_m, rel=1e-12)
+            t = np.linspace(0.0, T, 301)
+            sa, sb = a.sample(t), b.sample(t)
+            np.testing.assert_allclose(sa.phi, sb.phi, atol=1e-12 * max(1.0, abs(phi)))
+            np.testing.assert_allclose(sa.phi_dot, sb.phi_dot, atol=1e-9 * max(1.0, abs(phi)))
+            np.testing.assert_allclose(sa.theta, sb.theta, atol=1e-12)
