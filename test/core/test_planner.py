@@ -470,8 +470,8 @@ def test_numpy_path_equals_the_compiled_one():
     assert numpy_planner._kernel is None
     compiled = GeometricPhasePlanner(HOOP)
     for T in (0.5, 2.0):
-        assert numpy_planner.reach(T).phi_max == pytest.approx(compiled.reach(T).phi_max,
-                                                                rel=1e-12)
+        reach = compiled.reach(T).phi_max
+        assert numpy_planner.reach(T).phi_max == pytest.approx(reach, rel=1e-12)
         for frac in (-0.6, 0.2, 0.9):
             phi = frac * compiled.reach(T).phi_max
             a, b = numpy_planner.plan(phi, T), compiled.plan(phi, T)
