@@ -63,8 +63,8 @@ from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STAL
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'limit_blas_threads',
-           'StalenessWatchdog', 'RateStats', 'RateMonitor', 'DurationWindow', 'NodeDiagnostics',
-           'Status']
+           'StalenessWatchdog', 'StatePairing', 'RateStats', 'RateMonitor', 'DurationWindow',
+           'NodeDiagnostics', 'Status']
 
 
 def _reliable(depth: int, latched: bool = False) -> QoSProfile:
@@ -175,6 +175,38 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+class StatePairing:
+    """
+    When a state-triggered update runs: once per joint_states, with an odom at least as new.
+
+    The robot's state comes on two topics (``odom``, ``joint_states``) that may arrive in
+    either order; an update on odometry one step older than the joints would make the closed
+    loop depend on delivery timing. ``joints`` / ``odom`` take each arrival's stamp [ns] and
+    return whether to update now: at the joints when an odom of the same stamp (or newer: a
+    source that stamps the two differently) is already in, else at the first such odom. A
+    backlog of joints is answered once, for the newest.
+    """
+
+    def __init__(self) -> None:
+        self._odom_ns: int | None = None
+        self._joints_ns: int | None = None
+        self._waiting = False
+
+    def joints(self, stamp_ns: int) -> bool:
+        """Record a joint_states stamp; return whether the update runs now."""
+        self._joints_ns = stamp_ns
+        self._waiting = self._odom_ns is None or self._odom_ns < stamp_ns
+        return not self._waiting
+
+    def odom(self, stamp_ns: int) -> bool:
+        """Record an odom stamp; return whether it completes a waiting joint_states."""
+        self._odom_ns = stamp_ns
+        if self._waiting and self._joints_ns is not None and stamp_ns >= self._joints_ns:
+            self._waiting = False
+            return True
+        return False
 
 
 class StalenessWatchdog:

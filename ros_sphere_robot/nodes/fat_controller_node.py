@@ -66,7 +66,8 @@ from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.reference import SampledTrajectory
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, LATCHED_QOS,
                                            NodeDiagnostics, OK, RateMonitor, run_node,
-                                           StalenessWatchdog, STATE_QOS, Status, WARN)
+                                           StalenessWatchdog, STATE_QOS, StatePairing, Status,
+                                           WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 from sensor_msgs.msg import JointState
@@ -158,7 +159,8 @@ class FatControllerNode(Node):
         self._errors = 0
         self._stale = True
         self._trajectory_error = ''
-        self._pending_joints = False           # trigger_on_state: joint_states awaiting odom
+        self._pairing = StatePairing()         # trigger_on_state: odom + joint_states pairs
+        self._last_state_ns: int | None = None  # trigger_on_state: stamp of the last answered
 
         self._cmd_pub = self.create_publisher(Float64MultiArray, 'effort_cmd', COMMAND_QOS)
         self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
@@ -203,25 +205,17 @@ class FatControllerNode(Node):
     def _on_odom(self, msg: Odometry) -> None:
         self._odom = msg
         self._odom_dog.feed(self.get_clock().now().nanoseconds)
-        if self._pending_joints:
-            # joint_states of this step came first: the pair is complete now.
-            self._pending_joints = False
+        if self._cfg.value.trigger_on_state and self._pairing.odom(
+                stamp_to_ns(msg.header.stamp)):
             self._on_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
         self._joints = msg
         self._joints_ns = self.get_clock().now().nanoseconds
         self._joints_dog.feed(self._joints_ns)
-        if self._cfg.value.trigger_on_state:
-            # One update per state, on its odom and joint_states together: the two topics
-            # may arrive in either order, and odometry one step old would make the closed
-            # loop depend on delivery timing. A source that stamps the two differently still
-            # gets one update per joint_states, on the next odom.
-            if self._odom is not None and self._odom.header.stamp == msg.header.stamp:
-                self._pending_joints = False
-                self._on_tick()
-            else:
-                self._pending_joints = True
+        if self._cfg.value.trigger_on_state and self._pairing.joints(
+                stamp_to_ns(msg.header.stamp)):
+            self._on_tick()
 
     def _on_watchdog(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
@@ -264,9 +258,10 @@ class FatControllerNode(Node):
         self._rate.tick(now_ns)
         if self._t0_ns is None or now_ns < self._t0_ns:
             self._t0_ns = now_ns
-        dt = self._hold_interval(now_ns)
-        self._last_tick_ns = now_ns
         stale = self._odom_dog.is_stale(now_ns) or self._joints_dog.is_stale(now_ns)
+        dt = self._state_interval() if self._cfg.value.trigger_on_state and not stale \
+            else self._hold_interval(now_ns)
+        self._last_tick_ns = now_ns
         if stale != self._stale:
             self._stale = stale
             if stale:
@@ -302,6 +297,18 @@ class FatControllerNode(Node):
             if 0 < ahead <= 2 * self._period_s * _NS:
                 return now_ns + ahead
         return now_ns
+
+    def _state_interval(self) -> float:
+        """
+        Return the hold time [s] of a state-triggered update: from the last answered state.
+
+        The torque holds until the next state, so the interval is that of the state stamps
+        (exact on the plant's clock, whatever its rate), not of ``rate_hz``. The first update
+        adapts nothing (dt = 0).
+        """
+        stamp = stamp_to_ns(self._joints.header.stamp)
+        last, self._last_state_ns = self._last_state_ns, stamp
+        return (stamp - last) / _NS if last is not None and stamp > last else 0.0
 
     def _hold_interval(self, now_ns: int) -> float:
         """
