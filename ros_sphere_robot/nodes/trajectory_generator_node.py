@@ -32,8 +32,9 @@ ROS parameters
     :class:`GeneratorParams` (no prefix), :class:`~ros_sphere_robot.core.planner.PlanLimits`
     (``limits.``), :class:`~ros_sphere_robot.core.reference.ReferenceOptions`
     (``reference.``: gimbal margin, dwell at the vertices, tacking around segments that would
-    pass the gimbal singularity), :class:`~ros_sphere_robot.core.model.SphereParams`
-    (``robot.``).
+    pass the gimbal singularity, swing shape), :class:`~ros_sphere_robot.core.paths.PathLimits`
+    (``path.``: the contact paths accepted; keep it as wide as path_input's ``limits.``),
+    :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
 
 Replanning policy (docs/operation.md): a contact path received while the robot is idle is
 planned at once from the robot's measured pose at rest and starts ``start_delay_s`` later. A
@@ -155,6 +156,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._cfg = DataclassParameters(self, GeneratorParams)
         self._limits = DataclassParameters(self, PlanLimits, prefix='limits.')
         self._options = DataclassParameters(self, ReferenceOptions, prefix='reference.')
+        self._path_limits = DataclassParameters(self, PathLimits, prefix='path.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
         cfg = self._cfg.value
@@ -236,7 +238,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         if poses.frame_id != want:
             raise PathError(f"contact_path frame_id '{poses.frame_id}' is not the floor frame "
                             f"'{want}'")
-        points, _ = validate_path(poses.positions, PathLimits())
+        points, _ = validate_path(poses.positions, self._path_limits.value)
         return points
 
     def _plan(self, msg: Path, now_ns: int) -> None:
@@ -256,7 +258,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 start = SphereState.at_rest(float(state.position[0]),
                                             float(state.position[1]), state.quaternion)
             # Pose 0 of a contact path is where it was made; the robot rolls from `start`.
-            vertices, _ = contact_path(start.position, points[1:], PathLimits())
+            vertices, _ = contact_path(start.position, points[1:], self._path_limits.value)
             if len(vertices) < 2:
                 self.get_logger().info('the contact path ends where the robot will be at '
                                        'rest: nothing to plan')
@@ -275,6 +277,10 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 break
             # Planning outlasted the margin and the rest point has passed: use the next one.
             earliest = from_ns + int(round(cfg.replan_margin_s * _NS))
+        else:
+            raise PathError(f'planning outlasted replan_margin_s = {cfg.replan_margin_s:g} s '
+                            f'at {_MAX_CUT_TRIES} rest points in a row; the current plan '
+                            'continues (raise replan_margin_s)')
         candidate = self._schedule.copy() if moving else TrajectorySchedule()
         candidate.replace_after(cut_ns, max(start_ns, from_ns), traj)
         samples = candidate.sample(from_ns, cfg.sample_rate_hz)
