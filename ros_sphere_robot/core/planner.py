@@ -852,9 +852,22 @@ class GeometricPhasePlanner:
         # Only a bound when max_swing lies on the rising branch at that duration.
         return T if self._G(m, T)[1] > 0.0 else None
 
-    def _shortest_feasible(self, phi: float, limits: PlanLimits,
-                           t_max: float) -> RestToRestPlan | None:
-        """Shortest-duration feasible swing for ``phi`` with ``T <= t_max`` (inf: none)."""
+    def _shortest_feasible(self, phi: float, limits: PlanLimits, t_max: float,
+                           quantum: float) -> RestToRestPlan | None:
+        """
+        Shortest-duration feasible swing for ``phi`` with ``T <= t_max`` (inf: none).
+
+        With ``quantum > 0`` the duration is the next multiple of it (``t_max`` is one):
+        feasibility is monotone in ``T``, so the longer swing respects the limits too.
+        """
+        plan = self._shortest_unquantised(phi, limits, t_max)
+        if plan is None or quantum <= 0.0:
+            return plan
+        T = quantum * math.ceil(plan.duration / quantum - 1e-9)
+        return plan if T == plan.duration else self._feasible(phi, T, limits)
+
+    def _shortest_unquantised(self, phi: float, limits: PlanLimits,
+                              t_max: float) -> RestToRestPlan | None:
         lo = limits.min_duration_s
         # The swing limit alone gives the shortest duration in closed form (one scalar root):
         # the T at which the amplitude max_swing_rad produces exactly |phi|.
@@ -884,7 +897,8 @@ class GeometricPhasePlanner:
                 hi, plan_hi = mid, plan_mid
         return plan_hi
 
-    def plan_with_limits(self, phi_des: float, limits: PlanLimits) -> list[RestToRestPlan]:
+    def plan_with_limits(self, phi_des: float, limits: PlanLimits,
+                         quantum: float = 0.0) -> list[RestToRestPlan]:
         """
         Plan ``phi: 0 -> phi_des`` as the fewest, shortest rest-to-rest swings within limits.
 
@@ -899,6 +913,10 @@ class GeometricPhasePlanner:
             Fibre displacement [rad or m].
         limits : PlanLimits
             The limits.
+        quantum : float
+            Chosen durations are multiples of this [s] (0: any), so that swings start and end
+            on a fixed-rate consumer's sample grid; ``max_duration_s`` is rounded down to
+            one. A ``fixed_duration_s`` is kept as given.
 
         Returns
         -------
@@ -920,9 +938,14 @@ class GeometricPhasePlanner:
         if phi_des == 0.0:
             T0 = fixed if fixed > 0.0 else limits.min_duration_s
             return [self._build(0.0, T0, 0.0)]
+        quantum = float(quantum)
+        if not (math.isfinite(quantum) and quantum >= 0.0):
+            raise InvalidInputError(f'quantum must be finite and >= 0, got {quantum!r}')
         t_max = limits.max_duration_s if limits.max_duration_s > 0.0 else math.inf
+        if quantum > 0.0 and math.isfinite(t_max):
+            t_max = quantum * math.floor(t_max / quantum + 1e-9)
         if fixed <= 0.0 and not math.isfinite(t_max):
-            plan = self._shortest_feasible(phi_des, limits, t_max)
+            plan = self._shortest_feasible(phi_des, limits, t_max, quantum)
             if plan is not None:
                 return [self._upgrade(plan, limits)]
         else:
@@ -930,9 +953,13 @@ class GeometricPhasePlanner:
             # duration (feasibility is monotone in n), by doubling then bisection.
             t_check = fixed if fixed > 0.0 else t_max
             n_max = limits.max_swings
+            tried: dict[int, RestToRestPlan | None] = {}
 
             def fits(n: int) -> RestToRestPlan | None:
-                return self._feasible(phi_des / n, t_check, limits)
+                if n not in tried:
+                    tried[n] = (self._feasible(phi_des / n, t_check, limits)
+                                if fixed > 0.0 or t_check >= limits.min_duration_s else None)
+                return tried[n]
 
             first = fits(1)
             n_ok: int | None = 1 if first is not None else None
@@ -951,8 +978,8 @@ class GeometricPhasePlanner:
                     n_ok = hi_n
             if n_ok is not None:
                 phi = phi_des / n_ok
-                plan = (self._feasible(phi, fixed, limits) if fixed > 0.0
-                        else self._shortest_feasible(phi, limits, t_max))
+                plan = (fits(n_ok) if fixed > 0.0
+                        else self._shortest_feasible(phi, limits, t_max, quantum))
                 if plan is not None:
                     return [self._upgrade(plan, limits)] * n_ok
         what = (f'fixed duration {fixed:.6g} s' if fixed > 0.0

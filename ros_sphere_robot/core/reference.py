@@ -68,7 +68,6 @@ from ros_sphere_robot.core.paths import polyline_segments
 from ros_sphere_robot.core.planner import (GeometricPhasePlanner, PlanLimits, RestToRestPlan,
                                            SWING_SHAPES)
 from ros_sphere_robot.core.reduced import HoopPendulum
-from scipy.optimize import brentq
 
 __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceSource',
            'Trajectory', 'SampledTrajectory', 'plan_polyline', 'plan_to_pose', 'SmoothOptions',
@@ -654,87 +653,6 @@ def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy:
     return make(gt, q1)
 
 
-def _fastest_swing(planner: GeometricPhasePlanner, phi: float, limits: PlanLimits,
-                   quantum: float) -> RestToRestPlan | None:
-    """
-    Shortest single swing when only the swing amplitude limits it (else None).
-
-    With the default limits (no torque, speed or duration limit) the shortest feasible swing
-    is the one whose amplitude equals ``max_swing_rad`` (the amplitude falls as ``T`` grows),
-    so ``T`` solves the scalar equation ``phi(T; theta_m = max_swing) = phi_des``: one
-    bracketed root-find on the planner's quadrature instead of a bisection over full plans.
-    ``None`` (use ``plan_with_limits``) when the amplitude is past the first maximum of the
-    phase or the plan disagrees.
-    """
-    if (limits.max_torque_nm > 0.0 or limits.max_speed_mps > 0.0 or limits.fixed_duration_s > 0.0
-            or limits.max_duration_s > 0.0 or phi == 0.0):
-        return None
-    sign = math.copysign(1.0, phi / planner.system.a)
-    m = sign * limits.max_swing_rad
-    target = abs(phi)
-
-    def gap(T: float) -> float:
-        return abs(float(planner.phase(m, T))) - target
-
-    lo = limits.min_duration_s
-    g_lo = gap(lo)
-    if g_lo >= 0.0:
-        T = lo
-    else:
-        hi = lo
-        for _ in range(60):
-            hi *= 2.0
-            if gap(hi) >= 0.0:
-                break
-            lo = hi
-        else:
-            return None
-        # a hair longer than the root, so that the amplitude stays at or below the limit
-        T = float(brentq(gap, lo, hi, xtol=1e-7, rtol=1e-12)) + 1e-6
-    rising = abs(float(planner.phase(0.99 * m, T))) < abs(float(planner.phase(m, T)))
-    if not rising:
-        return None
-    if quantum > 0.0:
-        T = quantum * math.ceil(T / quantum - 1e-9)
-    try:
-        plan = planner.plan(phi, T)
-    except UnreachableError:
-        return None
-    if plan.peak_swing > limits.max_swing_rad * (1.0 + 1e-9) and plan.shape != 'beta44':
-        # An optimised swing may peak above the B(4, 4) one: the duration is the B(4, 4)
-        # swing's (as in plan_with_limits), with its swing when the optimised one does not fit.
-        plan = planner.plan(phi, T, shape='beta44')
-    if plan.peak_swing > limits.max_swing_rad * (1.0 + 1e-9):
-        return None
-    return plan
-
-
-def _segment_plans(planner: GeometricPhasePlanner, phi: float, limits: PlanLimits,
-                   quantum: float) -> list[RestToRestPlan]:
-    """Swings of one segment: the fast single-swing path, else ``plan_with_limits``."""
-    plan = _fastest_swing(planner, phi, limits, quantum)
-    if plan is not None:
-        return [plan]
-    return _quantised(planner, planner.plan_with_limits(phi, limits), quantum)
-
-
-def _quantised(planner: GeometricPhasePlanner, plans: list[RestToRestPlan],
-               quantum: float) -> list[RestToRestPlan]:
-    """Re-plan swings with durations rounded up to a multiple of ``quantum`` (0: as is)."""
-    if quantum <= 0.0:
-        return plans
-    out = []
-    cache: dict[tuple[float, float, str], RestToRestPlan] = {}
-    for plan in plans:
-        T = quantum * math.ceil(plan.duration / quantum - 1e-9)
-        key = (plan.phi_des, T, plan.shape)
-        if key not in cache:
-            cache[key] = (plan if T == plan.duration
-                          else planner.plan(plan.phi_des, T, shape=plan.shape))
-        out.append(cache[key])
-    return out
-
-
 def plan_polyline(start_state: SphereState, vertices: ArrayLike,
                   params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
                   options: ReferenceOptions = ReferenceOptions(),
@@ -866,7 +784,7 @@ def _plan_leg(planner: GeometricPhasePlanner, xy0: FloatArray, xy1: FloatArray,
     dx, dy = float(xy1[0] - xy0[0]), float(xy1[1] - xy0[1])
     L = math.hypot(dx, dy)
     a = math.atan2(dy, dx)
-    plans = _segment_plans(planner, L / R, limits, options.time_quantum_s)
+    plans = planner.plan_with_limits(L / R, limits, options.time_quantum_s)
     swings = []
     phi0 = 0.0
     for plan in plans:
@@ -1482,7 +1400,7 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
     ds = 5e-4
     s_tab, p_tab, psi_tab, kap_tab = _smooth_path(poly, options, ds)
     S = float(s_tab[-1])
-    plans = _segment_plans(planner, S / R, limits, 1.0 / options.sample_rate_hz)
+    plans = planner.plan_with_limits(S / R, limits, 1.0 / options.sample_rate_hz)
     dt = 1.0 / options.sample_rate_hz
     T = sum(pl.duration for pl in plans)
     n = int(round(T / dt)) + 1

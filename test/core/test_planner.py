@@ -251,6 +251,32 @@ def test_splitting_into_several_swings_when_a_maximum_duration_is_set():
         planner.plan_with_limits(20.0, fewer)
 
 
+@pytest.mark.parametrize('limits, phi', [
+    (PlanLimits(), 12.0), (PlanLimits(max_torque_nm=0.3), 12.0),
+    (PlanLimits(max_duration_s=0.997), 22.5), (PlanLimits(fixed_duration_s=1.503), 2.0)],
+    ids=['swing', 'torque', 'max-duration', 'fixed'])
+def test_quantised_durations_stay_within_the_limits(limits, phi):
+    """Durations on a 5 ms grid: still within every limit; a fixed duration is kept exactly."""
+    q = 0.005
+    planner = GeometricPhasePlanner(HOOP)
+    plans = planner.plan_with_limits(phi, limits, quantum=q)
+    _check_respects(plans, limits, phi)
+    T = plans[0].duration
+    if limits.fixed_duration_s:
+        assert T == limits.fixed_duration_s
+        return
+    assert T / q == pytest.approx(round(T / q), abs=1e-9), 'a multiple of the quantum'
+    free = planner.plan_with_limits(phi, limits)
+    if limits.max_duration_s:
+        # 8 swings fit in 0.997 s, not in the 0.995 s of the grid: one more swing
+        assert len(plans) == len(free) + 1 and T <= 0.995 + 1e-12
+    else:
+        assert len(plans) == len(free)
+        assert free[0].duration <= T < free[0].duration + q + 1e-9, 'the next multiple up'
+    with pytest.raises(InvalidInputError, match='quantum'):
+        planner.plan_with_limits(phi, limits, quantum=-1.0)
+
+
 def test_fixed_duration_stays_possible():
     planner = GeometricPhasePlanner(HOOP)
     plans = planner.plan_with_limits(-2.0, PlanLimits(fixed_duration_s=1.5))

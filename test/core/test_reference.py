@@ -11,7 +11,7 @@ from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import orientation_error
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, SWING_SHAPES
 from ros_sphere_robot.core.reduced import HoopPendulum
-from ros_sphere_robot.core.reference import (_fastest_swing, plan_polyline, plan_smooth,
+from ros_sphere_robot.core.reference import (plan_polyline, plan_smooth,
                                              plan_to_pose, ReferenceOptions, SampledTrajectory,
                                              SmoothOptions)
 from ros_sphere_robot.core.simulation import simulate
@@ -222,15 +222,6 @@ def test_sampled_trajectory_rejects_bad_arrays(polyline_traj):
 def test_swing_ends_on_the_time_quantum(polyline_traj):
     ends = polyline_traj.jump_times()
     np.testing.assert_allclose(ends / 0.005, np.rint(ends / 0.005), atol=1e-6)
-
-
-def test_fast_duration_path_agrees_with_planner_limits(planner):
-    for phi in (0.5, 3.0, -7.0, 20.0):
-        fast = _fastest_swing(planner, phi, PlanLimits(), 0.0)
-        ref = planner.plan_with_limits(phi, PlanLimits())
-        assert len(ref) == 1 and fast is not None
-        assert abs(fast.duration - ref[0].duration) <= 2 * PlanLimits().duration_resolution_s
-        assert abs(fast.theta_m) <= PlanLimits().max_swing_rad
 
 
 def test_q1_follows_start_state_turns(planner):
