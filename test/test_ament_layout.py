@@ -84,7 +84,7 @@ def _imported_ros_packages():
                 mods = [node.module]
             for m in mods:
                 top = m.split('.')[0]
-                if top in ('rclpy', 'ament_index_python', 'rcl_interfaces',
-                           'builtin_interfaces', 'rosgraph_msgs') or top.endswith('_msgs'):
+                if top in ('rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces',
+                           'rosgraph_msgs') or top.endswith(('_msgs', '_srvs')):
                     found.add(top)
     return found
