@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Create the project environment from nothing, or bring it up to date in seconds:
-#   1. .venv with exactly the pins of requirements.txt (skipped when the pins are unchanged);
+#   1. .venv with the packages of requirements.txt, every dependency held to constraints.txt
+#      (skipped when neither file changed);
 #   2. `colcon build --symlink-install` of this ament_python package into install/.
 # Source scripts/env.sh afterwards (the run and test scripts do) to use the result.
 set -euo pipefail
@@ -9,16 +10,17 @@ cd "$root"
 python="${PYTHON:-python3}"
 venv="$root/.venv"
 stamp="$venv/.requirements.sha256"
-want="$(sha256sum requirements.txt | cut -d' ' -f1)"
+want="$(cat requirements.txt constraints.txt | sha256sum | cut -d' ' -f1)"
 
 if [ ! -x "$venv/bin/python" ]; then
     echo "bootstrap: creating $venv with $("$python" --version)"
     "$python" -m venv "$venv"
 fi
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-    echo "bootstrap: installing pinned packages (requirements.txt)"
+    echo "bootstrap: installing pinned packages (requirements.txt, constraints.txt)"
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip==24.3.1
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r requirements.txt
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r requirements.txt \
+        -c constraints.txt
     echo "$want" > "$stamp"
 fi
 

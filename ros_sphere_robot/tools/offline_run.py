@@ -51,7 +51,7 @@ every time.
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 from pathlib import Path
 import sys
@@ -68,7 +68,6 @@ from ros_sphere_robot.adapters.recording import qos_from_rclpy
 from ros_sphere_robot.adapters.state import (effort_to_msg, joint_state_from_state,
                                              odometry_from_state)
 from ros_sphere_robot.adapters.trajectory import (messages_to_trajectory, path_marker,
-                                                  sample_times,
                                                   trajectory_to_joint_trajectory,
                                                   trajectory_to_path,
                                                   trajectory_to_shell_trajectory)
@@ -81,9 +80,11 @@ from ros_sphere_robot.core.paths import PathLimits, prepare_path
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.recording import BagInfo, BagWriter, new_bag_dir
-from ros_sphere_robot.core.reference import plan_polyline
+from ros_sphere_robot.core.reference import plan_polyline, ReferenceOptions
+from ros_sphere_robot.core.schedule import TrajectorySchedule
 from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS,
                                            LATCHED_QOS, MARKERS_QOS, STATE_QOS)
+from ros_sphere_robot.nodes.trajectory_generator_node import GeneratorParams
 
 from rosgraph_msgs.msg import Clock
 import yaml
@@ -161,6 +162,10 @@ class StackSettings:
         Gains and the controller's model (fat_controller ``controller.*``).
     limits : PlanLimits
         Planner limits (trajectory_generator ``limits.*``).
+    options : ReferenceOptions
+        Reference options, the swing shape among them (trajectory_generator ``reference.*``).
+    path : PathLimits
+        Goal-path limits (path_input ``limits.*``).
     start_delay_s, sample_rate_hz : float
         trajectory_generator ``start_delay_s`` and ``sample_rate_hz``.
 
@@ -171,8 +176,10 @@ class StackSettings:
     perturbations: Perturbations = Perturbations()
     controller: ControllerParams = ControllerParams()
     limits: PlanLimits = PlanLimits()
-    start_delay_s: float = 0.3
-    sample_rate_hz: float = 200.0
+    options: ReferenceOptions = ReferenceOptions()
+    path: PathLimits = PathLimits()
+    start_delay_s: float = GeneratorParams().start_delay_s
+    sample_rate_hz: float = GeneratorParams().sample_rate_hz
 
 
 def _flatten(data: Any, prefix: str = '') -> dict[str, Any]:
@@ -197,11 +204,6 @@ def _node_params(files: Sequence[Path], node: str) -> dict[str, Any]:
     return merged
 
 
-def _sub(cls: type, values: dict[str, Any], prefix: str) -> Any:
-    return from_flat(cls, {k[len(prefix):]: v for k, v in values.items()
-                           if k.startswith(prefix)})
-
-
 def load_settings(files: Sequence[str | Path] | None = None) -> StackSettings:
     """
     Read :class:`StackSettings` from parameter YAML files (default: the installed configs).
@@ -210,8 +212,8 @@ def load_settings(files: Sequence[str | Path] | None = None) -> StackSettings:
     ----------
     files : sequence of path, optional
         ``ros__parameters`` files, later ones overriding earlier ones. Default: the installed
-        ``share/ros_sphere_robot/config/{plant_sim,fat_controller,trajectory_generator}.yaml``,
-        the files the live stack starts with.
+        ``share/ros_sphere_robot/config/{plant_sim,fat_controller,trajectory_generator,
+        path_input}.yaml``, the files the live stack starts with.
 
     Returns
     -------
@@ -227,19 +229,23 @@ def load_settings(files: Sequence[str | Path] | None = None) -> StackSettings:
         from ament_index_python.packages import get_package_share_directory
         share = Path(get_package_share_directory('ros_sphere_robot')) / 'config'
         files = [share / f'{n}.yaml' for n in ('plant_sim', 'fat_controller',
-                                               'trajectory_generator')]
+                                               'trajectory_generator', 'path_input')]
         files = [f for f in files if f.is_file()]
     paths = [Path(f) for f in files]
     gen = _node_params(paths, 'trajectory_generator')
     plant = _node_params(paths, 'plant_sim')
     ctrl = _node_params(paths, 'fat_controller')
-    return StackSettings(robot=_sub(SphereParams, gen, 'robot.'),
-                         plant=_sub(SphereParams, plant, 'robot.'),
-                         perturbations=_sub(Perturbations, plant, 'perturbation.'),
-                         controller=_sub(ControllerParams, ctrl, 'controller.'),
-                         limits=_sub(PlanLimits, gen, 'limits.'),
-                         start_delay_s=float(gen.get('start_delay_s', 0.3)),
-                         sample_rate_hz=float(gen.get('sample_rate_hz', 200.0)))
+    path_input = _node_params(paths, 'path_input')
+    generator = from_flat(GeneratorParams, gen)
+    return StackSettings(robot=from_flat(SphereParams, gen, 'robot.'),
+                         plant=from_flat(SphereParams, plant, 'robot.'),
+                         perturbations=from_flat(Perturbations, plant, 'perturbation.'),
+                         controller=from_flat(ControllerParams, ctrl, 'controller.'),
+                         limits=from_flat(PlanLimits, gen, 'limits.'),
+                         options=from_flat(ReferenceOptions, gen, 'reference.'),
+                         path=from_flat(PathLimits, path_input, 'limits.'),
+                         start_delay_s=generator.start_delay_s,
+                         sample_rate_hz=generator.sample_rate_hz)
 
 
 def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
@@ -288,18 +294,12 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
     if np.linalg.norm(goal[0] - start.position[:2]) > 1e-9:
         # A goal path starts where it was made: here, at the robot.
         goal = np.vstack([start.position[:2], goal])
-    vertices = prepare_path(start.position, goal, PathLimits()).vertices
-    traj = plan_polyline(start, vertices, robot, limits)
-    # As the trajectory generator publishes a plan made at t = 0: stamped 0, sampled from 0,
-    # at rest until the motion starts start_delay_s later. The rest is sampled before the
-    # trajectory's start (where it holds rest, feedforward torque 0), not at its start (where
-    # the right limit is the first swing's torque).
-
-    def sampled(rate_hz: float) -> Any:
-        ts = sample_times(start_delay_s + traj.duration, rate_hz)
-        return replace(traj.sample_many(ts - start_delay_s), t=ts)
-
-    samples = sampled(sample_rate_hz)
+    vertices = prepare_path(start.position, goal, cfg.path).vertices
+    traj = plan_polyline(start, vertices, robot, limits, cfg.options)
+    # As the trajectory generator publishes a plan made at t = 0: stamped 0, sampled from 0
+    # by its schedule, at rest until the motion starts start_delay_s later.
+    schedule = TrajectorySchedule([(int(round(start_delay_s * 1e9)), traj)])
+    samples = schedule.sample(0, sample_rate_hz)
     msgs = {
         'goal_path': xy_to_path(goal, frame_id, 0),
         'contact_path': xy_to_path(vertices, frame_id, 0),
@@ -307,7 +307,7 @@ def run_offline(goal_xy: Any, bag_dir: str | Path, namespace: str = '/robot1',
         'planned_shell_trajectory': trajectory_to_shell_trajectory(samples, 0, radius,
                                                                    frame_id),
     }
-    coarse = sampled(20.0)
+    coarse = schedule.sample(0, 20.0)
     msgs['planned_path'] = trajectory_to_path(coarse, 0, radius, frame_id)
     # The controller follows what the messages carry, as the controller node does.
     reference, _ = messages_to_trajectory(msgs['planned_trajectory'],

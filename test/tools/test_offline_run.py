@@ -21,6 +21,7 @@ hashes, QoS), its physics (the robot ends at the goal, tracks the plan, the refe
 bag is the plan), determinism, and that ``bag_report`` and the player's reader accept it.
 """
 
+from dataclasses import replace
 import os
 from pathlib import Path
 import subprocess
@@ -36,6 +37,7 @@ from rclpy.serialization import deserialize_message
 
 from ros_sphere_robot.adapters.recording import message_class
 from ros_sphere_robot.core import recording as rec
+from ros_sphere_robot.core.perturbations import MeasurementNoise
 from ros_sphere_robot.tools import bag_report, offline_run
 
 from rosbags.rosbag2 import Reader
@@ -107,8 +109,12 @@ def test_run_reaches_the_goal_and_the_bag_holds_the_plan(run):
     assert np.all(np.diff(stamps) == 5_000_000), '200 Hz in simulated time, no gap'
 
 
-def test_same_seed_gives_the_same_bag(run, tmp_path):
-    again = offline_run.run_offline(GOAL, tmp_path / 'again', '/robot3', SETTINGS, settle_s=1.0,
+def test_same_seed_gives_the_same_bag(tmp_path):
+    noisy = replace(SETTINGS, perturbations=replace(
+        SETTINGS.perturbations, noise=MeasurementNoise(position=1e-3, orientation=2e-3)))
+    run = offline_run.run_offline(GOAL, tmp_path / 'first', '/robot3', noisy, settle_s=1.0,
+                                  seed=4)
+    again = offline_run.run_offline(GOAL, tmp_path / 'again', '/robot3', noisy, settle_s=1.0,
                                     seed=4)
     a = list(rec.iter_messages(run.bag.path))
     b = list(rec.iter_messages(again.bag.path))
@@ -118,12 +124,14 @@ def test_same_seed_gives_the_same_bag(run, tmp_path):
         cls = message_class(ma.type)
         assert deserialize_message(ma.data, cls) == deserialize_message(mb.data, cls), (
             f'{ma.topic} at {ma.log_time_ns}: an offline run is deterministic')
-    other = offline_run.run_offline(GOAL, tmp_path / 'other', '/robot3', SETTINGS, settle_s=1.0,
+    other = offline_run.run_offline(GOAL, tmp_path / 'other', '/robot3', noisy, settle_s=1.0,
                                     seed=5)
     odom_a = [deserialize_message(m.data, Odometry) for m in a if m.topic.endswith('/odom')]
     odom_c = [deserialize_message(m.data, Odometry)
               for m in rec.iter_messages(other.bag.path, ['/robot3/odom'])]
     assert len(odom_a) == len(odom_c)
+    assert any(oa.pose.pose.position.x != oc.pose.pose.position.x
+               for oa, oc in zip(odom_a, odom_c)), 'another seed draws other noise'
     assert abs(run.final_error_m - other.final_error_m) < 0.01, (
         'another noise seed changes the run only within the noise')
 
@@ -141,11 +149,11 @@ def test_live_nodes_on_the_same_plan_agree_with_the_offline_run(run, ros_context
     The real plant_sim and fat_controller nodes, fed the offline run's plan, track alike.
 
     The nodes run in-process in one executor with their installed configs, the plant driving
-    /clock at a quarter of real time (so a loaded machine keeps every 200 Hz tick) and the
-    controller computing on every state (``trigger_on_state``), which is the harness's timing.
-    The plan messages are the offline bag's, restamped to the current simulated time. The
-    recorder records the live run; its odometry, aligned on the plan start, must agree with
-    the offline odometry within 1 cm (RMS and at the end).
+    /clock in lockstep with the controller, which computes on every state
+    (``trigger_on_state``): the harness's timing, as the main job runs. The plan messages are
+    the offline bag's, restamped to the current simulated time. The recorder records the live
+    run; its odometry, aligned on the plan start, must agree with the offline odometry within
+    10 um (RMS and at the end; measured 5e-15 to 3e-8 m RMS, at most 9e-7 m at the end).
     """
     from ament_index_python.packages import get_package_share_directory
     from rclpy.executors import SingleThreadedExecutor
@@ -165,6 +173,7 @@ def test_live_nodes_on_the_same_plan_agree_with_the_offline_run(run, ros_context
 
     plant = PlantSimNode(context=ros_context, namespace=ns, cli_args=cli('plant_sim'),
                          parameter_overrides=[Parameter('publish_clock', value=True),
+                                              Parameter('lockstep', value=True),
                                               Parameter('real_time_factor', value=0.25)])
     ctrl = FatControllerNode(context=ros_context, namespace=ns, cli_args=cli('fat_controller'),
                              parameter_overrides=[Parameter('use_sim_time', value=True),
@@ -236,6 +245,6 @@ def test_live_nodes_on_the_same_plan_agree_with_the_offline_run(run, ros_context
     rms, final = float(np.sqrt(np.mean(diff ** 2))), float(diff[-1])
     print(f'live vs offline over {len(t)} samples: RMS {rms:.3g} m, final {final:.3g} m, '
           f'max {diff.max():.3g} m', file=sys.stderr)
-    assert rms < 0.01 and final < 0.01, (
-        f'live and offline runs of the same plan must agree within 1 cm: RMS {rms:.4f} m, '
-        f'final {final:.4f} m')
+    assert rms < 1e-5 and final < 1e-5, (
+        f'live and offline runs of the same plan must agree within 10 um: RMS {rms:.3g} m, '
+        f'final {final:.3g} m')
