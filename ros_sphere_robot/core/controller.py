@@ -92,6 +92,7 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.fat import FatEstimator, FatParams
+from ros_sphere_robot.core.kinematics import orientation_error, wrap_angle
 from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
 
@@ -595,15 +596,6 @@ def _control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray
     diag[21] = -e_dot[0]
 
 
-def _orientation_error(quat: FloatArray, quat_ref: FloatArray) -> float:
-    dot = abs(float(quat @ quat_ref)) / math.sqrt(float(quat @ quat) * float(quat_ref @ quat_ref))
-    return 2.0 * math.acos(min(1.0, dot))
-
-
-def _wrap(angle: FloatArray) -> FloatArray:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 class FatTrackingController:
     """
     FAT adaptive backstepping tracking controller (module docstring for the law).
@@ -801,8 +793,8 @@ class FatTrackingController:
             position_error=x[0:2] - ref[0:2],
             omega_error=np.array([dg[2], dg[3], dg[15]]),
             lean_error=dg[4:6].copy(),
-            q_error=_wrap(x[9:11] - ref[12:14]),
-            orientation_error=_orientation_error(x[2:6], ref[2:6]),
+            q_error=wrap_angle(x[9:11] - ref[12:14]),
+            orientation_error=orientation_error(x[2:6], ref[2:6]),
             disturbance_estimate=np.array(d_hat, dtype=float),
             adaptation_error=tau_a,
             weight_norm=self.weight_norm,

@@ -48,7 +48,7 @@ from ros_sphere_robot.core.errors import InvalidInputError
 __all__ = ['rot_x', 'rot_y', 'rot_z', 'quat_to_matrix', 'matrix_to_quat', 'quat_multiply',
            'quat_conjugate', 'quat_from_rotvec', 'quat_to_rotvec', 'quat_derivative',
            'quats_to_matrices', 'quats_multiply', 'quats_conjugate', 'quats_from_rotvecs',
-           'quats_to_rotvecs', 'matrix_to_quat_unchecked',
+           'quats_to_rotvecs', 'matrix_to_quat_unchecked', 'orientation_error', 'wrap_angle',
            'pendulum_direction_shell', 'pendulum_axis', 'gimbal_axes', 'gimbal_from_direction',
            'contact_coordinates', 'contact_to_pose', 'montana_rates', 'centre_velocity',
            'thesis_state', 'state_from_thesis']
@@ -139,6 +139,23 @@ def quat_to_rotvec(quat: ArrayLike) -> NDArray[np.float64]:
     """Return the rotation vector (axis * angle, angle in [0, pi]) of a quaternion."""
     q = _array('quat', quat, (4,))
     return quats_to_rotvecs(q / np.linalg.norm(q))
+
+
+def orientation_error(quat_a: ArrayLike, quat_b: ArrayLike) -> float:
+    """Return the angle of the rotation between two orientations (x, y, z, w) [rad]."""
+    a = np.asarray(quat_a, dtype=float)
+    b = np.asarray(quat_b, dtype=float)
+    a = a / np.linalg.norm(a)
+    b = b / np.linalg.norm(b)
+    # relative rotation conj(b) * a; atan2 keeps full precision for small angles (acos does not)
+    w = float(a @ b)
+    v = b[3] * a[:3] - a[3] * b[:3] - np.cross(b[:3], a[:3])
+    return 2.0 * math.atan2(float(np.linalg.norm(v)), abs(w))
+
+
+def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
+    """Return angles wrapped to [-pi, pi) [rad] (any shape; a float for a float)."""
+    return (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 # -- unchecked, vectorised versions (hot loops of the planner and the reference) -----------

@@ -92,6 +92,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.fat import FatEstimator, FatParams
+from ros_sphere_robot.core.kinematics import wrap_angle
 from ros_sphere_robot.core.parameters import check_fields, param
 import scipy.linalg
 
@@ -488,11 +489,6 @@ class PolarGains:
                                  f'>= dock_radius = {self.dock_radius} m')
 
 
-def _wrap(angle: float) -> float:
-    """Wrap to [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def polar_coordinates(x: ArrayLike) -> tuple[float, float, float]:
     """
     Return Aicardi's (e, alpha, theta) of a unicycle state (x, y, phi), goal at the origin.
@@ -504,7 +500,7 @@ def polar_coordinates(x: ArrayLike) -> tuple[float, float, float]:
     arr = np.asarray(x, dtype=float)
     e = math.hypot(arr[0], arr[1])
     theta = math.atan2(-arr[1], -arr[0]) if e > 0.0 else 0.0
-    return e, _wrap(theta - arr[2]), theta
+    return e, wrap_angle(theta - arr[2]), theta
 
 
 class PolarNominal:
@@ -561,7 +557,7 @@ class PolarNominal:
         """Return (u [m/s], omega [rad/s])."""
         g = self.gains
         if self._docked:
-            phi = _wrap(x[2])
+            phi = wrap_angle(x[2])
             longitudinal = x[0] * math.cos(phi) + x[1] * math.sin(phi)
             return np.array([-g.gamma * longitudinal, -(g.k + g.gamma) * phi])
         e, alpha, theta = polar_coordinates(x)
@@ -574,7 +570,7 @@ class PolarNominal:
         """Return V = 1/2 (lambda e^2 + alpha^2 + h theta^2); docking: 1/2 (lambda e^2 + phi^2)."""
         g = self.gains
         if self._docked:
-            return 0.5 * (g.distance_weight * (x[0] ** 2 + x[1] ** 2) + _wrap(x[2]) ** 2)
+            return 0.5 * (g.distance_weight * (x[0] ** 2 + x[1] ** 2) + wrap_angle(x[2]) ** 2)
         e, alpha, theta = polar_coordinates(x)
         return 0.5 * (g.distance_weight * e * e + alpha * alpha + g.h * theta * theta)
 
@@ -587,7 +583,7 @@ class PolarNominal:
         """
         g = self.gains
         if self._docked:
-            return np.array([g.distance_weight * x[0], g.distance_weight * x[1], _wrap(x[2])])
+            return np.array([g.distance_weight * x[0], g.distance_weight * x[1], wrap_angle(x[2])])
         if not g.adapt_outside_dock:
             return np.zeros(3)
         e, alpha, theta = polar_coordinates(x)
@@ -853,7 +849,7 @@ def simulate(system: ControlAffineSystem, controller: FatNonSquareController, x0
         k4 = rhs(t + h, x + h * k3, u)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         for j in angles:
-            x[j] = _wrap(x[j])
+            x[j] = wrap_angle(x[j])
         if not np.all(np.isfinite(x)):
             raise SimulationError(f'state became non-finite at t = {t + h:.3f} s')
         xs[i + 1] = x

@@ -45,7 +45,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
-from ros_sphere_robot.core.kinematics import matrix_to_quat_unchecked, quats_to_matrices
+from ros_sphere_robot.core.kinematics import (matrix_to_quat_unchecked, orientation_error,
+                                              quats_to_matrices)
 from ros_sphere_robot.core.parameters import check_fields, param
 
 __all__ = ['PoseGoalOptions', 'PoseSolution', 'solve_pose_goal', 'pose_goal_candidates',
@@ -228,18 +229,6 @@ def roll_polyline(start_quaternion: ArrayLike, vertices: ArrayLike,
     d = np.diff(v, axis=0)
     return roll_segments(v[0], start_quaternion, np.arctan2(d[:, 1], d[:, 0]),
                          np.hypot(d[:, 0], d[:, 1]), radius)[1]
-
-
-def orientation_error(quat_a: ArrayLike, quat_b: ArrayLike) -> float:
-    """Return the angle of the rotation between two orientations (x, y, z, w) [rad]."""
-    a = np.asarray(quat_a, dtype=float)
-    b = np.asarray(quat_b, dtype=float)
-    a = a / np.linalg.norm(a)
-    b = b / np.linalg.norm(b)
-    # relative rotation conj(b) * a; atan2 keeps full precision for small angles (acos does not)
-    w = float(a @ b)
-    v = b[3] * a[:3] - a[3] * b[:3] - np.cross(b[:3], a[:3])
-    return 2.0 * math.atan2(float(np.linalg.norm(v)), abs(w))
 
 
 def _check_vec(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:

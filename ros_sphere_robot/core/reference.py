@@ -74,7 +74,7 @@ from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
 from ros_sphere_robot.core.kinematics import (quats_conjugate, quats_from_rotvecs,
                                               quats_multiply, quats_to_matrices,
-                                              quats_to_rotvecs)
+                                              quats_to_rotvecs, wrap_angle)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import pose_goal_candidates, PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -275,10 +275,6 @@ class ReferenceSource(Protocol):
 
 
 # ----------------------------------------------------------------------------- helpers
-def _wrap(angle: FloatArray) -> FloatArray:
-    return (angle + math.pi) % _TWO_PI - math.pi
-
-
 def _hanging_direction(quat: FloatArray) -> FloatArray:
     """Shell-frame direction of the downward vertical, R^T (-z)."""
     return -quats_to_matrices(quat)[2]
@@ -360,7 +356,7 @@ def _swing_state(sw: _Swing, tl: FloatArray, radius: float) -> tuple[FloatArray,
     idx = np.clip(np.rint(tl / sw.plan.duration * (sw.grid_t.size - 1)).astype(int), 0,
                   sw.grid_t.size - 1)
     ref = sw.grid_q1[idx]
-    q = np.column_stack([ref + _wrap(q1_raw - ref), q2])
+    q = np.column_stack([ref + wrap_angle(q1_raw - ref), q2])
     return pos, quat, omega, omega_dot, q, q_dot, q_ddot
 
 
@@ -658,7 +654,7 @@ def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy:
                 f'{length:.3g} m) would bring the pendulum gimbal to |cos q2| = '
                 f'{abs(c2[worst]):.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} '
                 f'(near its singularity q2 = +-90 deg) {gt[worst]:.3g} s into a swing')
-        steps = np.abs(_wrap(np.diff(q1_raw)))
+        steps = np.abs(wrap_angle(np.diff(q1_raw)))
         if steps.size == 0 or float(steps.max()) < 0.5 * math.pi or m > 100000:
             break
         m = 2 * m - 1

@@ -165,3 +165,14 @@ def test_unchecked_batch_helpers_match_scipy_and_the_checked_ones():
         out = kin.matrix_to_quat_unchecked(m)
         assert out[3] >= 0.0
         np.testing.assert_allclose(out, qq * np.sign(qq[3]), atol=1e-14)
+
+
+def test_orientation_error_keeps_small_angles_and_wrap_angle():
+    q = Rotation.random(random_state=2)
+    for angle in (1e-9, 1e-7, 1e-3, 3.0):
+        tilted = (Rotation.from_rotvec([angle, 0.0, 0.0]) * q).as_quat()
+        assert kin.orientation_error(tilted, q.as_quat()) == pytest.approx(angle, rel=1e-6), (
+            'atan2, not acos: a 1e-9 rad error is not rounded to zero')
+    assert kin.orientation_error(q.as_quat(), -q.as_quat()) == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(kin.wrap_angle([math.pi, -math.pi, 3 * math.pi / 2, 0.1]),
+                               [-math.pi, -math.pi, -math.pi / 2, 0.1], atol=1e-15)
