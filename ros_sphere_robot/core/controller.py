@@ -95,6 +95,7 @@ from ros_sphere_robot.core.fat import FatEstimator, FatParams
 from ros_sphere_robot.core.kinematics import orientation_error, wrap_angle
 from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.reduced import HoopPendulum
 
 __all__ = ['ControllerParams', 'ControllerDiagnostics', 'ReferenceLike', 'FatTrackingController',
            'backstepping_gains', 'hoop_coefficients', 'reference_array']
@@ -267,9 +268,8 @@ def hoop_coefficients(params: SphereParams) -> tuple[float, float]:
         -(J_p - m_p R l) / (J_c - m_p R l) [-].
 
     """
-    hp = params.hoop()
-    den = hp.J_c - hp.m_p * hp.R * hp.l
-    return -hp.m_p * hp.l * hp.g / den, -(hp.J_p - hp.m_p * hp.R * hp.l) / den
+    hoop = HoopPendulum.from_sphere(params)
+    return hoop.a, hoop.b
 
 
 def backstepping_gains(a: float, c: tuple[float, float, float, float]

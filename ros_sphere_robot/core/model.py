@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
+from ros_sphere_robot.core.kinematics import gimbal_from_direction, quats_to_matrices
 from ros_sphere_robot.core.parameters import check_fields, param
 
 __all__ = ['SphereParams', 'HoopParams', 'SphereState', 'STATE_SIZE', 'POS', 'QUAT', 'OMEGA',
@@ -290,16 +291,6 @@ class SphereState:
         """
         quat = _vec('quaternion', quaternion, 4)
         quat = quat / np.linalg.norm(quat)
-        d = _rotate_inverse(quat, np.array([0.0, 0.0, -1.0]))
-        q2 = math.asin(max(-1.0, min(1.0, float(d[1]))))
-        q1 = math.atan2(-float(d[0]), -float(d[2]))
-        return cls(position=np.array([x, y], dtype=float), quaternion=quat,
-                   q=np.array([q1, q2]))
-
-
-def _rotate_inverse(quat: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rotate floor-frame vector ``v`` into the shell frame (R^T v) for unit quaternion xyzw."""
-    x, y, z, w = quat
-    u = np.array([-x, -y, -z])
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+        # the downward vertical in shell axes, R^T (-z) = -(third row of R)
+        q = gimbal_from_direction(-quats_to_matrices(quat)[2])
+        return cls(position=np.array([x, y], dtype=float), quaternion=quat, q=q)

@@ -151,14 +151,6 @@ class Perturbations:
         """Return the gravity vector (3,) [m/s^2] in the floor frame for gravity ``g``."""
         return gravity_vector(g, self.slope, self.slope_direction)
 
-    def external_torque(self, t: float, omega: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Return the external torque (3,) [N m] on the shell at time ``t`` for ``omega``."""
-        tau = self.disturbance.torque(t)
-        tau[0] -= self.rolling_resistance * omega[0]
-        tau[1] -= self.rolling_resistance * omega[1]
-        tau[2] -= self.spin_friction * omega[2]
-        return tau
-
     def as_array(self) -> NDArray[np.float64]:
         """
         Pack the torque perturbations for the compiled kernels.

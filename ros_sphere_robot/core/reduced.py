@@ -116,27 +116,6 @@ class BaseFibreSystem(abc.ABC):
 
         """
 
-    @abc.abstractmethod
-    def fibre_terms_partials(
-            self, theta: ArrayLike,
-            theta_dot: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """
-        Return ``(df0/dtheta, df0/dtheta_dot, df1/dtheta)`` (broadcast shapes).
-
-        Parameters
-        ----------
-        theta : array_like
-            Base angle [rad].
-        theta_dot : array_like
-            Base rate [rad/s].
-
-        Returns
-        -------
-        tuple of ndarray
-            The three partial derivatives used by Newton steps and the optimal-control BVP.
-
-        """
-
     def fibre_acceleration(self, theta: ArrayLike, theta_dot: ArrayLike,
                            u: ArrayLike) -> FloatArray:
         """
@@ -160,6 +139,7 @@ class BaseFibreSystem(abc.ABC):
         f0, f1 = self.fibre_terms(theta, theta_dot)
         return f0 + f1 * np.asarray(u, dtype=float)
 
+    @abc.abstractmethod
     def fibre_jet(self, theta: ArrayLike, theta_dot: ArrayLike, u: ArrayLike
                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """
@@ -177,14 +157,10 @@ class BaseFibreSystem(abc.ABC):
         Returns
         -------
         tuple of ndarray
-            Broadcast shapes; subclasses fuse the computation (used in the planner's inner
-            loop and the optimal-control BVP).
+            Broadcast shapes (used in the planner's quadratures and the optimal-control
+            solvers; ``F_u = f1``).
 
         """
-        uu = np.asarray(u, dtype=float)
-        f0, f1 = self.fibre_terms(theta, theta_dot)
-        f0_th, f0_thd, f1_th = self.fibre_terms_partials(theta, theta_dot)
-        return f0 + f1 * uu, f0_th + f1_th * uu, f0_thd, f1
 
     def _kernel_spec(self) -> tuple[int, FloatArray] | None:
         """Return ``(kind, parameters)`` of the planner's compiled ``F`` (None: no kernel)."""
@@ -327,23 +303,6 @@ class _RollingPendulum(BaseFibreSystem):
         f0 = -self._m_p * self._lam * np.sin(th) * (self._g + self._R * thd * thd) / den
         f1 = -(self._J_p - k * c) / den
         return f0, f1 + 0.0 * thd
-
-    def fibre_terms_partials(
-            self, theta: ArrayLike,
-            theta_dot: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        th = np.asarray(theta, dtype=float)
-        thd = np.asarray(theta_dot, dtype=float)
-        k = self._m_p * self._R * self._lam
-        c, s = np.cos(th), np.sin(th)
-        den = self._J_c - k * c
-        dden = k * s  # d(den)/dtheta
-        q = self._g + self._R * thd * thd
-        num0 = -self._m_p * self._lam * s * q
-        f0_th = (-self._m_p * self._lam * c * q * den - num0 * dden) / (den * den)
-        f0_thd = -2.0 * self._m_p * self._lam * self._R * s * thd / den
-        # f1 = -(J_p - k c) / den; d/dtheta: -(k s den - (J_p - k c) dden) / den^2
-        f1_th = -(k * s * den - (self._J_p - k * c) * dden) / (den * den)
-        return f0_th, f0_thd, f1_th + 0.0 * thd
 
     def fibre_jet(self, theta: ArrayLike, theta_dot: ArrayLike, u: ArrayLike
                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -574,17 +533,6 @@ class CartPole(BaseFibreSystem):
         f0 = -self.pole_mass * self.gravity * self.pole_com * np.sin(th) / ml_c
         f1 = -self.pole_inertia / ml_c
         return f0 + 0.0 * thd, f1 + 0.0 * thd
-
-    def fibre_terms_partials(
-            self, theta: ArrayLike,
-            theta_dot: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        th = np.asarray(theta, dtype=float)
-        thd = np.asarray(theta_dot, dtype=float)
-        c, s = np.cos(th), np.sin(th)
-        f0_th = -self.gravity / (c * c)
-        f1_th = -self.pole_inertia * s / (self.pole_mass * self.pole_com * c * c)
-        zero = 0.0 * thd
-        return f0_th + zero, zero + 0.0 * th, f1_th + zero
 
     def fibre_jet(self, theta: ArrayLike, theta_dot: ArrayLike, u: ArrayLike
                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:

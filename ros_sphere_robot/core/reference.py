@@ -72,9 +72,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
-from ros_sphere_robot.core.kinematics import (quats_conjugate, quats_from_rotvecs,
-                                              quats_multiply, quats_to_matrices,
-                                              quats_to_rotvecs, wrap_angle)
+from ros_sphere_robot.core.kinematics import (gimbal_from_direction, quats_conjugate,
+                                              quats_from_rotvecs, quats_multiply,
+                                              quats_to_matrices, quats_to_rotvecs, wrap_angle)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import pose_goal_candidates, PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -615,9 +615,7 @@ def _merge(n: int, parts: list[tuple[NDArray[np.int64], ReferenceArrays]]) -> Re
 # ----------------------------------------------------------------------------- planning
 def _start_gimbal(state: SphereState) -> tuple[FloatArray, float, float]:
     """Hanging gimbal angles for the start orientation nearest the start state's q."""
-    d0 = _hanging_direction(state.quaternion)
-    q1a = math.atan2(-d0[0], -d0[2])
-    q2a = math.asin(max(-1.0, min(1.0, float(d0[1]))))
+    q1a, q2a = (float(v) for v in gimbal_from_direction(_hanging_direction(state.quaternion)))
     options = []
     for branch, q1b, q2b in ((1.0, q1a, q2a), (-1.0, q1a + math.pi, math.pi - q2a)):
         cand = np.array([q1b + _TWO_PI * round((state.q[0] - q1b) / _TWO_PI),

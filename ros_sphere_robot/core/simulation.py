@@ -41,6 +41,7 @@ from ros_sphere_robot.core.dynamics import (_check_state, _plant_step, _rhs_kern
                                             _rk4_kernel, _rk4_samples, CompiledDynamics,
                                             plant_buffer, PLANT_X, WORK_SIZE)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
+from ros_sphere_robot.core.kinematics import quats_multiply
 from ros_sphere_robot.core.model import QUAT, SphereParams, SphereState, STATE_SIZE
 from ros_sphere_robot.core.perturbations import Perturbations
 from scipy.integrate import solve_ivp
@@ -258,12 +259,7 @@ class SpherePlant:
 def _rotvec_times_quat(rv: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
     angle = float(np.linalg.norm(rv))
     k = 0.5 if angle < 1e-12 else math.sin(0.5 * angle) / angle
-    ax, ay, az, aw = k * rv[0], k * rv[1], k * rv[2], math.cos(0.5 * angle)
-    bx, by, bz, bw = q
-    out = np.array([aw * bx + bw * ax + ay * bz - az * by,
-                    aw * by + bw * ay + az * bx - ax * bz,
-                    aw * bz + bw * az + ax * by - ay * bx,
-                    aw * bw - ax * bx - ay * by - az * bz])
+    out = quats_multiply(np.array([k * rv[0], k * rv[1], k * rv[2], math.cos(0.5 * angle)]), q)
     return out / np.linalg.norm(out)
 
 
