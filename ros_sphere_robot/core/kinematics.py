@@ -143,14 +143,16 @@ def quat_to_rotvec(quat: ArrayLike) -> NDArray[np.float64]:
 
 def orientation_error(quat_a: ArrayLike, quat_b: ArrayLike) -> float:
     """Return the angle of the rotation between two orientations (x, y, z, w) [rad]."""
-    a = np.asarray(quat_a, dtype=float)
-    b = np.asarray(quat_b, dtype=float)
-    a = a / np.linalg.norm(a)
-    b = b / np.linalg.norm(b)
-    # relative rotation conj(b) * a; atan2 keeps full precision for small angles (acos does not)
-    w = float(a @ b)
-    v = b[3] * a[:3] - a[3] * b[:3] - np.cross(b[:3], a[:3])
-    return 2.0 * math.atan2(float(np.linalg.norm(v)), abs(w))
+    ax, ay, az, aw = (float(v) for v in np.asarray(quat_a, dtype=float).reshape(4))
+    bx, by, bz, bw = (float(v) for v in np.asarray(quat_b, dtype=float).reshape(4))
+    # relative rotation conj(b) * a; atan2 keeps full precision for small angles (acos does
+    # not). Scalar arithmetic: the controller reports it on every update.
+    w = ax * bx + ay * by + az * bz + aw * bw
+    vx = bw * ax - aw * bx - (by * az - bz * ay)
+    vy = bw * ay - aw * by - (bz * ax - bx * az)
+    vz = bw * az - aw * bz - (bx * ay - by * ax)
+    # both norms scale v and w alike, so they cancel in the angle
+    return 2.0 * math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(w))
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:

@@ -165,18 +165,27 @@ def _basis_factors() -> FloatArray:
 _BASIS_R = _basis_factors()
 
 
-def _odd_swing(rc: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray,
-                                                       FloatArray]:
-    """Return ``theta = y^2 R(x)`` and its first three ``x``-derivatives (``y = x (1 - x)``)."""
-    r = npoly.polyval(x, rc)
-    r1 = npoly.polyval(x, npoly.polyder(rc, 1))
-    r2 = npoly.polyval(x, npoly.polyder(rc, 2))
-    r3 = npoly.polyval(x, npoly.polyder(rc, 3))
+def _swing_polys(rc: FloatArray) -> tuple[FloatArray, ...]:
+    """Return the monomial coefficients of ``R`` and of its first three derivatives."""
+    return (rc,) + tuple(npoly.polyder(rc, k) for k in (1, 2, 3))
+
+
+def _odd_swing(rcs: tuple[FloatArray, ...], x: FloatArray,
+               third: bool = True) -> tuple[FloatArray, ...]:
+    """
+    Return ``theta = y^2 R(x)`` and its ``x``-derivatives up to the third (``y = x (1 - x)``).
+
+    ``rcs`` is :func:`_swing_polys` of ``R``; without ``third`` only up to the second.
+    """
+    r, r1, r2 = (npoly.polyval(x, c) for c in rcs[:3])
     y = x * (1.0 - x)
     z = 1.0 - 2.0 * x
     w = z * z - 2.0 * y
-    return (y * y * r, 2.0 * y * z * r + y * y * r1, 2.0 * w * r + 4.0 * y * z * r1 + y * y * r2,
-            -12.0 * z * r + 6.0 * w * r1 + 6.0 * y * z * r2 + y * y * r3)
+    out = (y * y * r, 2.0 * y * z * r + y * y * r1, 2.0 * w * r + 4.0 * y * z * r1 + y * y * r2)
+    if not third:
+        return out
+    r3 = npoly.polyval(x, rcs[3])
+    return out + (-12.0 * z * r + 6.0 * w * r1 + 6.0 * y * z * r2 + y * y * r3,)
 
 
 def swing_basis(x: ArrayLike) -> FloatArray:
@@ -199,7 +208,8 @@ def swing_basis(x: ArrayLike) -> FloatArray:
 
     """
     xx = np.asarray(x, dtype=float)
-    return np.stack([np.stack(_odd_swing(_BASIS_R[j], xx)) for j in range(N_BASIS)])
+    return np.stack([np.stack(_odd_swing(_swing_polys(_BASIS_R[j]), xx))
+                     for j in range(N_BASIS)])
 
 
 def _gauss(n: int) -> tuple[FloatArray, FloatArray]:
@@ -321,6 +331,11 @@ class RestToRestPlan:
     coefficients: tuple[float, ...]
     _rc: FloatArray = field(repr=False, compare=False)
     _coeffs: FloatArray = field(repr=False, compare=False)
+    _rcs: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # sample(t) runs on the controller's hot path: differentiate R once, here.
+        object.__setattr__(self, '_rcs', _swing_polys(self._rc))
 
     def base(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """
@@ -343,7 +358,7 @@ class RestToRestPlan:
         T = self.duration
         inside = (tt >= 0.0) & (tt <= T)
         x = np.where(inside, tt / T, 0.0)
-        b0, b1, b2, _ = _odd_swing(self._rc, x)
+        b0, b1, b2 = _odd_swing(self._rcs, x, third=False)
         zero = np.zeros_like(x)
         return (np.where(inside, b0, zero), np.where(inside, b1 / T, zero),
                 np.where(inside, b2 / T ** 2, zero), inside)
@@ -1029,7 +1044,7 @@ def _dense_grid(system: BaseFibreSystem, rc: FloatArray,
     """
     n = _N_PANELS
     h = T / n
-    s0, s1, s2, s3 = _odd_swing(rc, _GRID_X)
+    s0, s1, s2, s3 = _odd_swing(_swing_polys(rc), _GRID_X)
     th, thd, u = s0, s1 / T, s2 / T ** 2
     F, F_th, F_thd, F_u = system.fibre_jet(th, thd, u)
     Fp = F[:_N_PQ].reshape(n, _N_PANEL_QUAD)
