@@ -140,7 +140,7 @@ def test_filter_remap_offset_and_clock(ros_context, tmp_path):
     qos = QoSProfile(depth=500)
     probe.create_subscription(Odometry, f'{dst}/odom', got['odom'].append, qos)
     probe.create_subscription(PathMsg, f'{dst}/contact_path', got['path'].append, qos)
-    probe.create_subscription(PathMsg, f'{src}/odom', got['path'].append, qos)
+    probe.create_subscription(Odometry, f'{src}/odom', got['path'].append, qos)
     probe.create_subscription(Clock, '/clock', got['clock'].append,
                               QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE))
     player = McapPlayerNode(str(file), rate=4.0, start_offset_s=0.5, topics=[f'{src}/odom'],

@@ -213,6 +213,7 @@ def test_rates_and_exact_integration_time(ros_context, plant_process):
             executor.spin_once(timeout_sec=0.05)
         assert len(odom) >= 200, f'plant_sim published no odom: {proc.stderr.read1()!r}'
         odom.clear()
+        joints.clear()
         markers.clear()
         end = time.monotonic() + 5.0
         while time.monotonic() < end:
@@ -224,7 +225,7 @@ def test_rates_and_exact_integration_time(ros_context, plant_process):
     stamps = np.array([stamp_to_ns(m.header.stamp) for _, m in odom])
     rate = median_window_rate(stamps / 1e9)
     assert rate == pytest.approx(200.0, rel=0.05), f'odom at {rate:.1f} Hz, configured 200'
-    assert len(joints) >= len(recv), 'joint_states are published with every odom'
+    assert abs(len(joints) - len(recv)) <= 2, 'joint_states are published with every odom'
     assert len(markers) == pytest.approx(20 * 5.0, rel=0.25), 'markers at ~20 Hz'
     steps = np.diff(stamps)
     assert np.all(steps % MS == 0) and np.all(steps > 0), (
