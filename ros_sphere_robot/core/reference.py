@@ -85,7 +85,7 @@ from ros_sphere_robot.core.reduced import HoopPendulum
 
 __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceSource',
            'Trajectory', 'SampledTrajectory', 'plan_polyline', 'plan_to_pose', 'SmoothOptions',
-           'plan_smooth']
+           'plan_smooth', 'sample_times']
 
 FloatArray = NDArray[np.float64]
 _Z = np.array([0.0, 0.0, 1.0])
@@ -365,6 +365,41 @@ def _swing_q(sw: _Swing, tl: FloatArray, radius: float) -> FloatArray:
 
 
 # ----------------------------------------------------------------------------- trajectory
+def sample_times(duration: float, rate_hz: float) -> NDArray[np.float64]:
+    """
+    Return sample times ``0, 1/rate, ...`` up to and including ``duration`` [s].
+
+    Parameters
+    ----------
+    duration : float
+        Trajectory duration [s], >= 0.
+    rate_hz : float
+        Sampling rate [Hz], > 0.
+
+    Returns
+    -------
+    ndarray, shape (K,)
+        Increasing times; the last one is exactly ``duration`` (the rest at the end).
+
+    Raises
+    ------
+    InvalidInputError
+        Negative or non-finite duration, non-positive rate.
+
+    """
+    if not (np.isfinite(duration) and duration >= 0.0):
+        raise InvalidInputError(f'duration must be finite and >= 0, got {duration!r}')
+    if not (np.isfinite(rate_hz) and rate_hz > 0.0):
+        raise InvalidInputError(f'rate_hz must be positive, got {rate_hz!r}')
+    n = int(np.floor(duration * rate_hz + 1e-9))
+    ts = np.arange(n + 1) / rate_hz
+    if duration - ts[-1] > 1e-9:
+        ts = np.append(ts, duration)
+    else:
+        ts[-1] = duration  # within rounding of the grid: the end itself
+    return ts
+
+
 class Trajectory:
     """
     Analytic 3-D reference along a polyline with rest at the vertices.
@@ -567,12 +602,7 @@ class Trajectory:
             Strictly increasing times (non-decreasing with ``split_jumps``).
 
         """
-        if not (math.isfinite(rate_hz) and rate_hz > 0.0):
-            raise InvalidInputError(f'rate_hz must be positive, got {rate_hz!r}')
-        n = int(math.floor(self.duration * rate_hz + 1e-9))
-        ts = np.arange(n + 1) / rate_hz
-        if ts[-1] < self.duration - 1e-12:
-            ts = np.append(ts, self.duration)
+        ts = sample_times(self.duration, rate_hz)
         jumps = self.jump_times()
         if not split_jumps or jumps.size == 0:
             return self.sample_many(ts)

@@ -32,45 +32,12 @@ from dataclasses import fields, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ros_sphere_robot.core.errors import InvalidInputError
-from ros_sphere_robot.core.reference import ReferenceArrays, ReferenceSample, Trajectory
+from ros_sphere_robot.core.reference import (ReferenceArrays, ReferenceSample, sample_times,
+                                             Trajectory)
 
 __all__ = ['TrajectorySchedule', 'sample_times']
 
 _NS = 1_000_000_000
-
-
-def sample_times(duration: float, rate_hz: float) -> NDArray[np.float64]:
-    """
-    Return sample times ``0, 1/rate, ...`` up to and including ``duration`` [s].
-
-    Parameters
-    ----------
-    duration : float
-        Trajectory duration [s], >= 0.
-    rate_hz : float
-        Sampling rate [Hz], > 0.
-
-    Returns
-    -------
-    ndarray, shape (K,)
-        Increasing times; the last one is exactly ``duration`` (the rest at the end).
-
-    Raises
-    ------
-    InvalidInputError
-        Negative or non-finite duration, non-positive rate.
-
-    """
-    if not (np.isfinite(duration) and duration >= 0.0):
-        raise InvalidInputError(f'duration must be finite and >= 0, got {duration!r}')
-    if not (np.isfinite(rate_hz) and rate_hz > 0.0):
-        raise InvalidInputError(f'rate_hz must be positive, got {rate_hz!r}')
-    n = int(np.floor(duration * rate_hz + 1e-9))
-    ts = np.arange(n + 1) / rate_hz
-    if duration - ts[-1] > 1e-9:
-        ts = np.append(ts, duration)
-    return ts
 
 
 class TrajectorySchedule:
