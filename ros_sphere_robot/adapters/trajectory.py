@@ -49,8 +49,8 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.adapters.paths import ns_to_stamp, stamp_to_ns, xy_to_path
 from ros_sphere_robot.adapters.state import JOINT_NAMES
 from ros_sphere_robot.core.errors import InvalidInputError
-from ros_sphere_robot.core.reference import (ReferenceArrays, SampledTrajectory,
-                                             sample_times)  # sample_times: re-exported
+# sample_times is re-exported: part of this module's API
+from ros_sphere_robot.core.reference import ReferenceArrays, sample_times, SampledTrajectory
 
 from std_msgs.msg import ColorRGBA, Header
 from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
