@@ -297,8 +297,7 @@ class ClosedLoop:
         measured = self.plant.measure()
         ref = self.trajectory.sample(t)
         tau, diag = self.controller.update(t, self.control_dt, measured, ref)
-        for i in range(self.substeps):
-            self.plant.step(t + i * self.plant_dt, self.plant_dt, tau)
+        self.plant.step(t, self.control_dt, tau)   # substeps RK4 steps of plant_dt, one call
         self._k += 1
         return t, state, measured, tau, ref, diag
 
