@@ -63,7 +63,7 @@ from numpy.polynomial import Legendre, Polynomial
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, ParameterError
-from ros_sphere_robot.core.planner import GeometricPhasePlanner, LINEAR_GAIN, swing_shape
+from ros_sphere_robot.core.planner import _SHAPE_SCALE, GeometricPhasePlanner, swing_shape
 from ros_sphere_robot.core.reduced import BaseFibreSystem
 from scipy.integrate import solve_bvp
 from scipy.optimize import minimize
@@ -73,7 +73,6 @@ __all__ = ['OptimalSolution', 'solve_minimum_effort', 'METHODS']
 FloatArray = NDArray[np.float64]
 
 METHODS = ('direct', 'pontryagin')
-_SHAPE_SCALE = 25.0 * math.sqrt(5.0)  # the planner's s = _SHAPE_SCALE x^2 (1-x)^2 (1-2x)
 _N_QUAD = 96
 
 
@@ -226,9 +225,9 @@ def _solve_direct(system: BaseFibreSystem, phi: float, T: float, degree: int,
     Q = (B2.T * (T * w)) @ B2                  # J = 1/2 c^T Q c exactly
     w_rate = T * w                             # int_0^T F dt
     w_phase = T * T * w * (1.0 - x)            # int_0^T (T - t) F dt
-    planner = GeometricPhasePlanner(system)
     if phi == 0.0:
         return _direct_solution(system, phi, T, np.zeros(degree), polys, 0.0, seed, 0)
+    planner = GeometricPhasePlanner(system)
     c_scale = max(1.0, abs(phi))
     cache: dict[str, Any] = {'c': None}
 
@@ -355,13 +354,14 @@ def _solve_pontryagin(system: BaseFibreSystem, phi: float, T: float, tol: float,
         with np.errstate(all='ignore'):
             return solve_bvp(fun, target_bc, mesh, y0, tol=tol, max_nodes=max_nodes)
 
-    linear_amp = LINEAR_GAIN * phi / (system.a * T * T)
+    planner = GeometricPhasePlanner(system)
+    linear_amp = planner.linear_plan_amplitude(phi, T)
     res = attempt(_seed(system, phi, T, linear_amp, t), t)
     seed = 'linear'
     if res.status != 0:
         seed = 'planner'
         try:
-            amp = GeometricPhasePlanner(system).solve_amplitude(phi, T)
+            amp = planner.solve_amplitude(phi, T)
         except ValueError:
             amp = linear_amp
         res = attempt(_seed(system, phi, T, amp, t), t)
