@@ -71,7 +71,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.dynamics import CompiledDynamics
-from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
+from ros_sphere_robot.core.errors import (InvalidInputError, PathError, SphereRobotError,
+                                          UnreachableError)
 from ros_sphere_robot.core.kinematics import (gimbal_from_direction, quats_conjugate,
                                               quats_from_rotvecs, quats_multiply,
                                               quats_to_matrices, quats_to_rotvecs, wrap_angle)
@@ -85,7 +86,7 @@ from ros_sphere_robot.core.reduced import HoopPendulum
 
 __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceSource',
            'Trajectory', 'SampledTrajectory', 'plan_polyline', 'plan_to_pose', 'SmoothOptions',
-           'plan_smooth', 'sample_times']
+           'plan_smooth', 'sample_times', 'warm_up']
 
 FloatArray = NDArray[np.float64]
 _Z = np.array([0.0, 0.0, 1.0])
@@ -1522,3 +1523,18 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
                              omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot, tau_ff=tau,
                              residual=res, segment=seg)
     return SampledTrajectory(arrays, R, bounds)
+
+
+def warm_up(params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
+            options: ReferenceOptions = ReferenceOptions()) -> None:
+    """
+    Plan a 1 cm move once, so that the first real plan does not pay for compilation.
+
+    The numba kernels of the planner and the dynamics compile (or load from their cache) on
+    first use; a node calls this at start. Errors are ignored: a real goal reports whatever is
+    wrong with these parameters.
+    """
+    try:
+        plan_polyline(SphereState(), np.array([[0.01, 0.0]]), params, limits, options)
+    except SphereRobotError:
+        pass

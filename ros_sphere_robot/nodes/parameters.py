@@ -167,3 +167,71 @@ class DataclassParameters(Generic[T]):
         self.value = candidate
         if self._on_change is not None:
             self._on_change(candidate)
+
+
+class ReportedParameters:
+    """
+    Mixin for a ``Node``: remember every parameter refused at start or at run time.
+
+    Out-of-range and mistyped values are refused by rclpy's descriptors (at declaration and on
+    ``set_parameters``) before any callback sees them; this mixin records each refusal so the
+    node's diagnostics can report it (the log line comes from
+    :class:`~ros_sphere_robot.nodes.parameters.DataclassParameters` at start, from here at run
+    time).
+    """
+
+    parameter_errors: list[str]
+
+    def _init_reported_parameters(self) -> None:
+        self.__dict__.setdefault('parameter_errors', [])
+        self._declaring = True
+
+    def _done_declaring(self) -> None:
+        self._declaring = False
+        self._n_errors_reported = len(self.parameter_errors)
+
+    def _new_parameter_error(self) -> str:
+        """Return the latest refusal not reported yet ('' if none), for the diagnostics."""
+        if len(self.parameter_errors) <= getattr(self, '_n_errors_reported', 0):
+            return ''
+        self._n_errors_reported = len(self.parameter_errors)
+        return self.parameter_errors[-1]
+
+    def declare_parameter(self, name: str, value: Any = None, descriptor: Any = None,
+                          ignore_override: bool = False) -> Parameter:
+        """Declare as ``Node.declare_parameter``; record a refused override."""
+        try:
+            return super().declare_parameter(  # type: ignore[misc]
+                name, value, descriptor, ignore_override)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            # Node.__init__ declares use_sim_time before _init_reported_parameters runs.
+            self.__dict__.setdefault('parameter_errors', []).append(
+                f'parameter {name} at start: {exc}')
+            raise
+
+    def _record(self, params: list[Parameter], result: SetParametersResult) -> None:
+        if getattr(self, '_declaring', False):
+            # DataclassParameters sets fields only after a cross-field rejection at start
+            # (which it has logged): it is resetting them to the defaults.
+            text = 'parameters rejected at start; running on the documented defaults'
+            if text not in self.parameter_errors:
+                self.parameter_errors.append(text)
+            return
+        if not result.successful:
+            names = ', '.join(p.name for p in params)
+            text = f'parameter change refused ({names}): {result.reason}'
+            self.parameter_errors.append(text)
+            self.get_logger().error(text)  # type: ignore[attr-defined]
+
+    def set_parameters(self, parameter_list: list[Parameter]) -> list[SetParametersResult]:
+        """Set as ``Node.set_parameters``; record refusals."""
+        results = super().set_parameters(parameter_list)  # type: ignore[misc]
+        for p, r in zip(parameter_list, results):
+            self._record([p], r)
+        return results
+
+    def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
+        """Set as ``Node.set_parameters_atomically`` (the parameter service); record refusals."""
+        result = super().set_parameters_atomically(parameter_list)  # type: ignore[misc]
+        self._record(parameter_list, result)
+        return result

@@ -46,16 +46,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-import signal
 from typing import Any, Callable
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from ros_sphere_robot.adapters.paths import (odometry_to_poses, path_to_poses,
@@ -66,13 +62,12 @@ from ros_sphere_robot.core.orientation import PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, path_length, PathLimits, prepare_path
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import plan_polyline, plan_to_pose
+from ros_sphere_robot.core.reference import plan_to_pose, warm_up
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
                                            StalenessWatchdog, STATE_QOS, Status, WARN)
-from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
-__all__ = ['PathInputParams', 'PathInputNode', 'ReportedParameters', 'INPUT_QOS',
-           'warm_up_planner', 'run_interruptible', 'main']
+__all__ = ['PathInputParams', 'PathInputNode', 'INPUT_QOS', 'main']
 
 # Goals come from people and from other robots' planners: reliable, volatile (a transient_local
 # subscription would refuse volatile publishers), a few deep so a burst is not lost.
@@ -111,82 +106,6 @@ class PathInputParams:
         check_fields(self)
 
 
-class ReportedParameters:
-    """
-    Mixin for a ``Node``: remember every parameter refused at start or at run time.
-
-    Out-of-range and mistyped values are refused by rclpy's descriptors (at declaration and on
-    ``set_parameters``) before any callback sees them; this mixin records each refusal so the
-    node's diagnostics can report it (the log line comes from
-    :class:`~ros_sphere_robot.nodes.parameters.DataclassParameters` at start, from here at run
-    time).
-    """
-
-    parameter_errors: list[str]
-
-    def _init_reported_parameters(self) -> None:
-        self.__dict__.setdefault('parameter_errors', [])
-        self._declaring = True
-
-    def _done_declaring(self) -> None:
-        self._declaring = False
-        self._n_errors_reported = len(self.parameter_errors)
-
-    def _new_parameter_error(self) -> str:
-        """Return the latest refusal not reported yet ('' if none), for the diagnostics."""
-        if len(self.parameter_errors) <= getattr(self, '_n_errors_reported', 0):
-            return ''
-        self._n_errors_reported = len(self.parameter_errors)
-        return self.parameter_errors[-1]
-
-    def declare_parameter(self, name: str, value: Any = None, descriptor: Any = None,
-                          ignore_override: bool = False) -> Parameter:
-        """Declare as ``Node.declare_parameter``; record a refused override."""
-        try:
-            return super().declare_parameter(  # type: ignore[misc]
-                name, value, descriptor, ignore_override)
-        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
-            # Node.__init__ declares use_sim_time before _init_reported_parameters runs.
-            self.__dict__.setdefault('parameter_errors', []).append(
-                f'parameter {name} at start: {exc}')
-            raise
-
-    def _record(self, params: list[Parameter], result: SetParametersResult) -> None:
-        if getattr(self, '_declaring', False):
-            # DataclassParameters sets fields only after a cross-field rejection at start
-            # (which it has logged): it is resetting them to the defaults.
-            text = 'parameters rejected at start; running on the documented defaults'
-            if text not in self.parameter_errors:
-                self.parameter_errors.append(text)
-            return
-        if not result.successful:
-            names = ', '.join(p.name for p in params)
-            text = f'parameter change refused ({names}): {result.reason}'
-            self.parameter_errors.append(text)
-            self.get_logger().error(text)  # type: ignore[attr-defined]
-
-    def set_parameters(self, parameter_list: list[Parameter]) -> list[SetParametersResult]:
-        """Set as ``Node.set_parameters``; record refusals."""
-        results = super().set_parameters(parameter_list)  # type: ignore[misc]
-        for p, r in zip(parameter_list, results):
-            self._record([p], r)
-        return results
-
-    def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
-        """Set as ``Node.set_parameters_atomically`` (the parameter service); record refusals."""
-        result = super().set_parameters_atomically(parameter_list)  # type: ignore[misc]
-        self._record(parameter_list, result)
-        return result
-
-
-def warm_up_planner(robot: SphereParams, limits: PlanLimits) -> None:
-    """Plan a 1 cm move once, so the first real plan does not pay for compilation."""
-    try:
-        plan_polyline(SphereState(), np.array([[0.01, 0.0]]), robot, limits)
-    except SphereRobotError:
-        pass  # a real goal will report whatever is wrong with these parameters
-
-
 class PathInputNode(ReportedParameters, Node):
     """Turn goal paths and goal poses into the contact path the trajectory generator plans."""
 
@@ -214,7 +133,7 @@ class PathInputNode(ReportedParameters, Node):
                                      self._cfg.value.diagnostics_rate_hz)
         if self.parameter_errors:
             self._status = Status(ERROR, self.parameter_errors[-1], {})
-        warm_up_planner(self._robot.value, self._plan_limits.value)
+        warm_up(self._robot.value, self._plan_limits.value)
 
     # --- callbacks -------------------------------------------------------------------------
 
@@ -340,34 +259,9 @@ class PathInputNode(ReportedParameters, Node):
         return self.get_clock().now().nanoseconds
 
 
-def run_interruptible(node_cls: Callable[[], Node], argv: list[str] | None = None) -> int:
-    """
-    Run a node with :func:`~ros_sphere_robot.nodes.common.run_node`; SIGINT always exits 0.
-
-    A SIGINT that lands while rclpy converts a message in C++ surfaces as a ``RuntimeError``
-    ("Unable to convert call argument") instead of ``KeyboardInterrupt``; after a SIGINT that
-    is part of a clean stop, not a failure.
-    """
-    interrupted = []
-
-    def on_sigint(signum: int, frame: Any) -> None:
-        interrupted.append(signum)
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGINT, on_sigint)  # rclpy chains to it
-    try:
-        return run_node(node_cls, argv)
-    except RuntimeError:
-        if interrupted:
-            return 0
-        raise
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the path_input node (``ros2 run ros_sphere_robot path_input``)."""
-    return run_interruptible(PathInputNode, argv)
+    return run_node(PathInputNode, argv)
 
 
 if __name__ == '__main__':

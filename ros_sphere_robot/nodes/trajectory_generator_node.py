@@ -69,14 +69,13 @@ from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import plan_polyline, ReferenceArrays, ReferenceOptions
+from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
+                                             warm_up)
 from ros_sphere_robot.core.schedule import TrajectorySchedule
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, NodeDiagnostics,
-                                           OK, StalenessWatchdog, STATE_QOS, Status,
+                                           OK, run_node, StalenessWatchdog, STATE_QOS, Status,
                                            WARN)
-from ros_sphere_robot.nodes.parameters import DataclassParameters
-from ros_sphere_robot.nodes.path_input_node import (ReportedParameters, run_interruptible,
-                                                    warm_up_planner)
+from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -182,7 +181,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self.create_subscription(JointState, 'joint_states', self._on_joints, STATE_QOS)
         self._diag = NodeDiagnostics(self, 'trajectory generator', self._collect,
                                      cfg.diagnostics_rate_hz)
-        warm_up_planner(self._robot.value, self._limits.value)
+        warm_up(self._robot.value, self._limits.value, self._options.value)
         if self.parameter_errors:
             self._status = Status(ERROR, self.parameter_errors[-1], {})
 
@@ -344,7 +343,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the trajectory_generator node (``ros2 run ros_sphere_robot trajectory_generator``)."""
-    return run_interruptible(TrajectoryGeneratorNode, argv)
+    return run_node(TrajectoryGeneratorNode, argv)
 
 
 if __name__ == '__main__':
