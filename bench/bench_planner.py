@@ -70,6 +70,7 @@ def main(argv=None):
 
     systems = [HoopPendulum.from_sphere(SphereParams()), CartPole(), PlanarBallbot()]
     solve_times, ratios, solve_ratios, bvp_ratios, star_ratios = [], [], [], [], []
+    plan_times, star_times = [], []
     print(f'{"system":15s} {"T":>4s} {"reach":>6s} {"theta_m":>9s} {"plan":>9s} '
           f'{"sample200":>9s} {"plan*":>9s} {"opt":>9s} {"speed-up":>9s} {"speed-up*":>9s}'
           + (f' {"bvp":>9s} {"speed-up":>9s}' if args.bvp else ''))
@@ -92,6 +93,8 @@ def main(argv=None):
                 t_star = _median(lambda: optimised.plan(phi, T), args.repeat)
                 t_opt = _median(lambda: solve_minimum_effort(system, phi, T), args.repeat_opt)
                 solve_times.append(t_solve)
+                plan_times.append(t_plan)
+                star_times.append(t_star)
                 ratios.append(t_opt / t_plan)
                 star_ratios.append(t_opt / t_star)
                 solve_ratios.append(t_opt / t_solve)
@@ -110,6 +113,10 @@ def main(argv=None):
     med = statistics.median(solve_times)
     print(f'\ntheta_m solve: median {1e3 * med:.3f} ms, max {1e3 * max(solve_times):.3f} ms '
           f'over {len(solve_times)} cases (target <= 0.2 ms median)')
+    print(f'full plan: median {1e3 * statistics.median(plan_times):.3f} ms, max '
+          f'{1e3 * max(plan_times):.3f} ms (B(4, 4) swing); median '
+          f'{1e3 * statistics.median(star_times):.3f} ms, max {1e3 * max(star_times):.3f} ms '
+          f'(optimised swing)')
     print(f'speed-up t_opt / t_plan (direct baseline): min {min(ratios):.0f}x, median '
           f'{statistics.median(ratios):.0f}x (target >= 50x on every case)')
     print(f'speed-up t_opt / t_plan* (optimised swing, direct baseline): min '

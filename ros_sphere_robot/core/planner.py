@@ -84,6 +84,7 @@ before, ``phi = phi_des`` after).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import functools
 import math
 from typing import Callable
 
@@ -167,7 +168,11 @@ _BASIS_R = _basis_factors()
 
 def _swing_polys(rc: FloatArray) -> tuple[FloatArray, ...]:
     """Return the monomial coefficients of ``R`` and of its first three derivatives."""
-    return (rc,) + tuple(npoly.polyder(rc, k) for k in (1, 2, 3))
+    out = [np.asarray(rc, dtype=float)]
+    for _ in range(3):
+        c = out[-1]
+        out.append(c[1:] * np.arange(1.0, c.size) if c.size > 1 else np.zeros(1))
+    return tuple(out)
 
 
 def _odd_swing(rcs: tuple[FloatArray, ...], x: FloatArray,
@@ -331,11 +336,12 @@ class RestToRestPlan:
     coefficients: tuple[float, ...]
     _rc: FloatArray = field(repr=False, compare=False)
     _coeffs: FloatArray = field(repr=False, compare=False)
-    _rcs: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self) -> None:
-        # sample(t) runs on the controller's hot path: differentiate R once, here.
-        object.__setattr__(self, '_rcs', _swing_polys(self._rc))
+    @functools.cached_property
+    def _rcs(self) -> tuple[FloatArray, ...]:
+        # sample(t) runs on the controller's hot path: differentiate R once, on first use
+        # (not at construction: the duration searches build many plans never sampled).
+        return _swing_polys(self._rc)
 
     def base(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """
