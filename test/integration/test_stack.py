@@ -352,9 +352,7 @@ def test_stack_stops_cleanly_and_the_bag_holds_the_run(rig):
 
 
 def test_main_job_runs_the_stack_to_the_goal_and_exits_0(tmp_path):
-    from ament_index_python.packages import get_package_prefix
-    exe = os.path.join(get_package_prefix('ros_sphere_robot'), 'lib', 'ros_sphere_robot',
-                       'run_stack')
+    exe = str(executable_path('run_stack'))
     rtf = ['--wall-clock'] if RTF is None else ['--real-time-factor', str(RTF)]
     proc = subprocess.run([exe, '--namespace', f'{NS}_main', '--path', '0,0;0.4,0',
                            '--bag-dir', str(tmp_path), '--timeout', '30'] + rtf,
