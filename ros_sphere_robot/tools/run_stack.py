@@ -415,21 +415,26 @@ class Monitor:
 
     def at_goal(self, goal_xy: Sequence[float], tolerance_m: float, rest_speed_mps: float,
                 hold_s: float, after: float) -> bool:
-        """Return whether, since time ``after``, the robot stayed at the goal and at rest."""
-        if not self.odom or self.odom[-1][0] - after < hold_s:
+        """
+        Return whether the robot stayed at the goal and at rest for ``hold_s``.
+
+        ``hold_s`` is in seconds of the stack's clock (odom stamps); only odometry received
+        since the monotonic time ``after`` counts.
+        """
+        if not self.odom:
             return False
-        t_end = self.odom[-1][0]
-        for t, x, y, _, speed in reversed(self.odom):
-            if t < t_end - hold_s:
-                return True
-            if t < after or math.hypot(x - goal_xy[0], y - goal_xy[1]) > tolerance_m \
+        t_end = self.odom_stamps[-1]
+        for (arrival, x, y, _, speed), t in zip(reversed(self.odom),
+                                                reversed(self.odom_stamps)):
+            if arrival < after or math.hypot(x - goal_xy[0], y - goal_xy[1]) > tolerance_m \
                     or speed > rest_speed_mps:
                 return False
+            if t <= t_end - hold_s:
+                return True
         return False
 
     def summary(self, goal_xy: Sequence[float], since: float,
-                goal_quaternion: Sequence[float] | None = None,
-                real_time_factor: float = 1.0) -> RunSummary:
+                goal_quaternion: Sequence[float] | None = None) -> RunSummary:
         """
         Measure the run since ``since`` (monotonic time of sending the goal).
 
@@ -442,8 +447,8 @@ class Monitor:
             s.distance_m = sum(math.hypot(b[1] - a[1], b[2] - a[2])
                                for a, b in zip(odom, odom[1:]))
             s.final_error_m = math.hypot(odom[-1][1] - goal_xy[0], odom[-1][2] - goal_xy[1])
-            s.duration_s = (odom[-1][0] - since) * real_time_factor
             stamps = self.odom_stamps[len(self.odom) - len(odom):]
+            s.duration_s = stamps[-1] - stamps[0]
             if len(stamps) > 1 and stamps[-1] > stamps[0]:
                 s.odom_rate_hz = (len(stamps) - 1) / (stamps[-1] - stamps[0])
             if goal_quaternion is not None:
@@ -584,7 +589,7 @@ def run(args: argparse.Namespace) -> int:
         scale = 1.0 / (rtf or 1.0)  # wall seconds per second of the stack's clock
         reached = monitor.spin_until(
             lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
-                goal_xy, args.tolerance, args.rest_speed, args.hold * scale, since)),
+                goal_xy, args.tolerance, args.rest_speed, args.hold, since)),
             args.timeout * scale)
         summary.reached = reached and not stack.dead()
         if stack.dead():
@@ -598,7 +603,7 @@ def run(args: argparse.Namespace) -> int:
         if monitor is not None:
             if since is not None:
                 reached = summary.reached
-                summary = monitor.summary(goal_xy, since, goal_q, rtf or 1.0)
+                summary = monitor.summary(goal_xy, since, goal_q)
                 summary.reached = reached
             monitor.close()
         summary.stopped_cleanly = stack.stop()

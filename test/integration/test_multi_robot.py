@@ -66,13 +66,13 @@ def test_two_robots_follow_their_own_goals(tmp_path):
 
         def both_there():
             return (bool(ma.plans) and bool(mb.plans)
-                    and ma.at_goal(goal_a, TOL_M, 0.01, 0.5 * SCALE, since)
-                    and mb.at_goal(goal_b, TOL_M, 0.01, 0.5 * SCALE, since))
+                    and ma.at_goal(goal_a, TOL_M, 0.01, 0.5, since)
+                    and mb.at_goal(goal_b, TOL_M, 0.01, 0.5, since))
 
         ok = ma.spin_until(lambda: both_there() or any(s.dead() for s in stacks),
                            30.0 * SCALE)
-        sa = ma.summary(goal_a, since, real_time_factor=RTF or 1.0)
-        sb = mb.summary(goal_b, since, real_time_factor=RTF or 1.0)
+        sa = ma.summary(goal_a, since)
+        sb = mb.summary(goal_b, since)
         print('robot a:', *sa.lines(), 'robot b:', *sb.lines(), sep='\n  ')
         assert not any(s.dead() for s in stacks), [s.dead() for s in stacks]
         assert ok, f'a: {sa.lines()}\nb: {sb.lines()}'

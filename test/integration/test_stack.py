@@ -80,7 +80,7 @@ def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
     send()
     ok = monitor.spin_until(
         lambda: bool(stack.dead()) or (len(monitor.plans) > n_plans and monitor.at_goal(
-            goal_xy, TOL_M, REST_MPS, 0.5 * SCALE, since)), timeout)
+            goal_xy, TOL_M, REST_MPS, 0.5, since)), timeout)
     assert not stack.dead(), f'a process died: {stack.dead()}' + _tails(stack)
     return ok, since
 
@@ -100,7 +100,7 @@ def test_goal_path_rolls_the_robot_to_the_goal_and_stops(rig):
     x0, y0 = monitor.position()
     goal = (x0 + 0.6, y0)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_path([(x0, y0), goal]))
-    s = monitor.summary(goal, since, real_time_factor=RTF or 1.0)
+    s = monitor.summary(goal, since)
     print('goal path:', *s.lines(), sep='\n  ')
     assert ok, f'robot not at the goal and at rest: {s.lines()}' + _tails(stack)
     assert s.final_error_m < TOL_M
@@ -118,7 +118,7 @@ def test_goal_pose_brings_position_and_orientation(rig):
     start_err = orientation_error(monitor.odom[-1][3], goal_q)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_pose(goal, goal_q),
                          timeout=45.0 * SCALE)
-    s = monitor.summary(goal, since, goal_q, RTF or 1.0)
+    s = monitor.summary(goal, since, goal_q)
     print('goal pose:', *s.lines(), sep='\n  ')
     assert ok, f'robot not at the goal pose: {s.lines()}' + _tails(stack)
     assert start_err > 0.5, 'the test must ask for a real change of orientation'
