@@ -305,18 +305,24 @@ class _Swing:
         return self.t0 + self.plan.duration
 
 
+def _gimbal_angles(branch: float, q2_offset: float,
+                   d: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Gimbal angles (q1 not unwrapped, q2) from shell-frame pendulum directions (n, 3)."""
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    q1_raw = np.arctan2(-branch * dx, -branch * dz)
+    # branch +1: q2 = asin(d_y) in (-pi/2, pi/2); branch -1: q2 = pi - asin(d_y) (no wrap)
+    q2a = np.arctan2(np.clip(dy, -1.0, 1.0), np.sqrt(dx * dx + dz * dz))
+    return q1_raw, (q2a if branch > 0.0 else math.pi - q2a) + q2_offset
+
+
 def _gimbal(branch: float, q2_offset: float, d: FloatArray, d1: FloatArray,
             d2: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Gimbal angles and derivatives from the shell-frame pendulum direction (n, 3) arrays."""
     dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-    q1_raw = np.arctan2(-branch * dx, -branch * dz)
+    q1_raw, q2 = _gimbal_angles(branch, q2_offset, d)
     s2 = np.clip(dy, -1.0, 1.0)
     rho2 = dx * dx + dz * dz
-    rho = np.sqrt(rho2)
-    c2 = branch * rho
-    # branch +1: q2 = asin(d_y) in (-pi/2, pi/2); branch -1: q2 = pi - asin(d_y) (no wrap)
-    q2a = np.arctan2(s2, rho)
-    q2 = (q2a if branch > 0.0 else math.pi - q2a) + q2_offset
+    c2 = branch * np.sqrt(rho2)
     num = dz * d1[:, 0] - dx * d1[:, 2]
     q1_dot = num / rho2
     rho2_dot = 2.0 * (dx * d1[:, 0] + dz * d1[:, 2])
@@ -1488,11 +1494,9 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
     def gimbal() -> FloatArray:
         e_p = -np.cos(theta)[:, None] * z - np.sin(theta)[:, None] * tv
         d = np.einsum('nji,nj->ni', quats_to_matrices(quat), e_p)
-        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-        q1 = np.unwrap(np.arctan2(-branch * dx, -branch * dz))
+        q1_raw, q2 = _gimbal_angles(branch, q2_offset, d)
+        q1 = np.unwrap(q1_raw)
         q1 += _TWO_PI * round((q_start[0] - q1[0]) / _TWO_PI)
-        q2a = np.arctan2(np.clip(dy, -1.0, 1.0), np.sqrt(dx * dx + dz * dz))
-        q2 = (q2a if branch > 0.0 else math.pi - q2a) + q2_offset
         return np.column_stack([q1, q2])
 
     def evaluate(q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
