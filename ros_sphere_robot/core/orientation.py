@@ -48,9 +48,10 @@ from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, Un
 from ros_sphere_robot.core.kinematics import (matrix_to_quat_unchecked, orientation_error,
                                               quats_to_matrices)
 from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.paths import polyline_segments
 
 __all__ = ['PoseGoalOptions', 'PoseSolution', 'solve_pose_goal', 'pose_goal_candidates',
-           'roll_polyline', 'roll_segments', 'orientation_error']
+           'roll_polyline', 'roll_segments', 'orientation_error', 'unit_quaternion']
 
 
 @dataclass(frozen=True)
@@ -226,9 +227,8 @@ def roll_polyline(start_quaternion: ArrayLike, vertices: ArrayLike,
 
     """
     v = np.asarray(vertices, dtype=float)
-    d = np.diff(v, axis=0)
-    return roll_segments(v[0], start_quaternion, np.arctan2(d[:, 1], d[:, 0]),
-                         np.hypot(d[:, 0], d[:, 1]), radius)[1]
+    headings, lengths = polyline_segments(v)
+    return roll_segments(v[0], start_quaternion, headings, lengths, radius)[1]
 
 
 def _check_vec(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
@@ -238,7 +238,8 @@ def _check_vec(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
     return arr
 
 
-def _unit_quat(name: str, value: ArrayLike) -> NDArray[np.float64]:
+def unit_quaternion(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """Return a (nearly) unit quaternion normalised; ``InvalidInputError`` naming ``name``."""
     q = _check_vec(name, value, 4)
     norm = float(np.linalg.norm(q))
     if not 0.5 < norm < 1.5:
@@ -360,9 +361,9 @@ def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_
 
     """
     p0 = _check_vec('start_xy', start_xy, 2)
-    q0 = _unit_quat('start_quaternion', start_quaternion)
+    q0 = unit_quaternion('start_quaternion', start_quaternion)
     pg = _check_vec('goal_xy', goal_xy, 2)
-    qg = _unit_quat('goal_quaternion', goal_quaternion)
+    qg = unit_quaternion('goal_quaternion', goal_quaternion)
     if not (math.isfinite(radius) and radius > 0.0):
         raise InvalidInputError(f'radius must be positive and finite, got {radius!r}')
     r0 = _quat_to_matrix(q0)

@@ -77,7 +77,8 @@ from ros_sphere_robot.core.kinematics import (gimbal_from_direction, quats_conju
                                               quats_from_rotvecs, quats_multiply,
                                               quats_to_matrices, quats_to_rotvecs, wrap_angle)
 from ros_sphere_robot.core.model import SphereParams, SphereState
-from ros_sphere_robot.core.orientation import pose_goal_candidates, PoseGoalOptions
+from ros_sphere_robot.core.orientation import (pose_goal_candidates, PoseGoalOptions,
+                                               unit_quaternion)
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import polyline_segments
 from ros_sphere_robot.core.planner import (GeometricPhasePlanner, PlanLimits, RestToRestPlan,
@@ -941,12 +942,8 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
     if planner is None:
         planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params),
                                         shape=options.swing_shape)
-    goal_q = np.asarray(goal_quaternion, dtype=float)
-    if goal_q.shape != (4,) or not np.all(np.isfinite(goal_q)) or not 0.5 < float(
-            np.linalg.norm(goal_q)) < 1.5:
-        raise InvalidInputError(f'goal_quaternion must be a (nearly) unit quaternion (x, y, z, '
-                                f'w), got {goal_q.tolist()}')
-    d_goal = _hanging_direction(goal_q / np.linalg.norm(goal_q))
+    goal_q = unit_quaternion('goal_quaternion', goal_quaternion)
+    d_goal = _hanging_direction(goal_q)
     c2_goal = math.hypot(float(d_goal[0]), float(d_goal[2]))
     if c2_goal < options.min_gimbal_cos:
         raise UnreachableError(
