@@ -49,6 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.adapters.paths import ns_to_stamp, stamp_to_ns, xy_to_path
 from ros_sphere_robot.adapters.state import JOINT_NAMES
 from ros_sphere_robot.core.errors import InvalidInputError
+from ros_sphere_robot.core.kinematics import centre_velocities
 # sample_times is re-exported: part of this module's API
 from ros_sphere_robot.core.reference import ReferenceArrays, sample_times, SampledTrajectory
 
@@ -114,11 +115,6 @@ def _twist(linear: NDArray[np.float64], angular: NDArray[np.float64]) -> Twist:
     return tw
 
 
-def _rolling(omega: NDArray[np.float64], radius: float) -> NDArray[np.float64]:
-    """Centre velocity (or acceleration) of rolling without slip: R (w_y, -w_x, 0)."""
-    return radius * np.column_stack([omega[:, 1], -omega[:, 0], np.zeros(len(omega))])
-
-
 def trajectory_to_shell_trajectory(samples: ReferenceArrays, start_ns: int, radius: float,
                                    frame_id: str = 'odom') -> MultiDOFJointTrajectory:
     """
@@ -147,7 +143,7 @@ def trajectory_to_shell_trajectory(samples: ReferenceArrays, start_ns: int, radi
     quat = np.asarray(samples.quaternion, dtype=float).reshape(k_n, 4)
     w = np.asarray(samples.omega, dtype=float).reshape(k_n, 3)
     wd = np.asarray(samples.omega_dot, dtype=float).reshape(k_n, 3)
-    v, a = _rolling(w, radius), _rolling(wd, radius)
+    v, a = centre_velocities(w, radius), centre_velocities(wd, radius)
     msg = MultiDOFJointTrajectory(header=Header(frame_id=frame_id, stamp=ns_to_stamp(start_ns)),
                                   joint_names=[SHELL_JOINT])
     points = []

@@ -51,6 +51,7 @@ __all__ = ['rot_x', 'rot_y', 'rot_z', 'quat_to_matrix', 'matrix_to_quat', 'quat_
            'quats_to_rotvecs', 'matrix_to_quat_unchecked', 'orientation_error', 'wrap_angle',
            'pendulum_direction_shell', 'pendulum_axis', 'gimbal_axes', 'gimbal_from_direction',
            'contact_coordinates', 'contact_to_pose', 'montana_rates', 'centre_velocity',
+           'centre_velocities',
            'thesis_state', 'state_from_thesis']
 
 
@@ -406,8 +407,19 @@ def montana_rates(coords: ArrayLike, omega: ArrayLike, radius: float) -> NDArray
 
 def centre_velocity(omega: ArrayLike, radius: float) -> NDArray[np.float64]:
     """Return the shell centre velocity (3,) [m/s] of rolling without slip, omega x (R e_z)."""
-    ox, oy, _ = _array('omega', omega, (3,))
-    return np.array([radius * oy, -radius * ox, 0.0])
+    return centre_velocities(_array('omega', omega, (3,)), radius)
+
+
+def centre_velocities(omega: NDArray[np.float64], radius: float) -> NDArray[np.float64]:
+    """
+    Return ``R (omega_y, -omega_x, 0)`` for angular velocities (..., 3) (unchecked).
+
+    The centre velocity of rolling without slip, or with ``omega_dot`` its acceleration.
+    """
+    out = np.zeros(np.shape(omega))
+    out[..., 0] = radius * omega[..., 1]
+    out[..., 1] = -radius * omega[..., 0]
+    return out
 
 
 def thesis_state(x: ArrayLike) -> NDArray[np.float64]:

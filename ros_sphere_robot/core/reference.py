@@ -73,9 +73,10 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import (InvalidInputError, PathError, SphereRobotError,
                                           UnreachableError)
-from ros_sphere_robot.core.kinematics import (gimbal_from_direction, quats_conjugate,
-                                              quats_from_rotvecs, quats_multiply,
-                                              quats_to_matrices, quats_to_rotvecs, wrap_angle)
+from ros_sphere_robot.core.kinematics import (centre_velocities, gimbal_from_direction,
+                                              quats_conjugate, quats_from_rotvecs,
+                                              quats_multiply, quats_to_matrices,
+                                              quats_to_rotvecs, wrap_angle)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import (pose_goal_candidates, PoseGoalOptions,
                                                unit_quaternion)
@@ -1101,7 +1102,7 @@ class SampledTrajectory:
                 self._res_end[i] = A.residual[i]
 
     def _velocity(self, omega: FloatArray) -> FloatArray:
-        return self.radius * np.column_stack([omega[:, 1], -omega[:, 0]])
+        return centre_velocities(omega, self.radius)[:, :2]
 
     def sample_many(self, ts: ArrayLike) -> ReferenceArrays:
         """
