@@ -47,7 +47,7 @@ from ros_sphere_robot.core.parameters import check_fields, param
 
 __all__ = ['PathLimits', 'PathInfo', 'PreparedPath', 'validate_path', 'simplify_path',
            'contact_path', 'prepare_path', 'polyline_segments', 'polyline_from_segments',
-           'path_length']
+           'path_length', 'validate_goal_position']
 
 
 @dataclass(frozen=True)
@@ -191,6 +191,39 @@ def _dedupe(points: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
             keep.append(i)
             last = points[i]
     return points[keep]
+
+
+def validate_goal_position(position: ArrayLike, limits: PathLimits) -> NDArray[np.float64]:
+    """
+    Check one goal position (a goal pose's) the way :func:`validate_path` checks a path's poses.
+
+    Parameters
+    ----------
+    position : array_like, shape (2,) or (3,)
+        Goal position [m].
+    limits : PathLimits
+        ``max_coordinate_m`` bounds every coordinate.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        The floor position (x, y) [m].
+
+    Raises
+    ------
+    PathError
+        Wrong shape, NaN/Inf, or a coordinate beyond ``max_coordinate_m``.
+
+    """
+    p = np.asarray(position, dtype=float)
+    if p.shape not in ((2,), (3,)):
+        raise PathError(f'goal position must have 2 or 3 coordinates, got shape {p.shape}')
+    if not np.all(np.isfinite(p)):
+        raise PathError(f'goal position is not finite (NaN or Inf): {p.tolist()}')
+    if np.any(np.abs(p) > limits.max_coordinate_m):
+        raise PathError(f'goal position {p.tolist()} has a coordinate beyond '
+                        f'max_coordinate_m = {limits.max_coordinate_m:g} m')
+    return p[:2].copy()
 
 
 def validate_path(points: ArrayLike,

@@ -60,7 +60,8 @@ from ros_sphere_robot.core.errors import PathError, SphereRobotError
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
-from ros_sphere_robot.core.paths import contact_path, path_length, PathLimits, prepare_path
+from ros_sphere_robot.core.paths import (contact_path, path_length, PathLimits, prepare_path,
+                                         validate_goal_position)
 from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_to_pose, warm_up
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
@@ -176,22 +177,19 @@ class PathInputNode(ReportedParameters, Node):
         def make(odom: StampedPoses) -> _Made:
             self._check_frame('goal_pose', poses)
             limits = self._limits.value
-            goal = poses.positions[0]
-            if not np.all(np.isfinite(goal)) or not np.all(np.isfinite(poses.quaternions)):
-                raise PathError(f'goal_pose is not finite (NaN or Inf): position '
-                                f'{goal.tolist()}, orientation {poses.quaternions[0].tolist()}')
-            if np.any(np.abs(goal) > limits.max_coordinate_m):
-                raise PathError(f'goal_pose position {goal.tolist()} has a coordinate beyond '
-                                f'max_coordinate_m = {limits.max_coordinate_m:g} m')
+            goal = validate_goal_position(poses.positions[0], limits)
+            if not np.all(np.isfinite(poses.quaternions)):
+                raise PathError(f'goal_pose orientation is not finite (NaN or Inf): '
+                                f'{poses.quaternions[0].tolist()}')
             if not np.any(poses.quaternions[0]):
                 # No orientation asked for: roll straight to the position.
-                return contact_path(odom.xy[0], goal[None, :2], limits)[0], ''
+                return contact_path(odom.xy[0], goal[None, :], limits)[0], ''
             # The shortest polyline whose reference stays clear of the gimbal singularity
             # (plan_to_pose tries the solver's candidates in order; the trajectory generator
             # plans the same polyline again from the same rest state).
             start = SphereState.at_rest(float(odom.xy[0, 0]), float(odom.xy[0, 1]),
                                         odom.quaternions[0])
-            traj = plan_to_pose(start, goal[:2], poses.quaternions[0], self._robot.value,
+            traj = plan_to_pose(start, goal, poses.quaternions[0], self._robot.value,
                                 self._plan_limits.value, self._pose_opts.value)
             return traj.vertices, ''
         return make

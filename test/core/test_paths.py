@@ -22,7 +22,8 @@ import pytest
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, PathError
 from ros_sphere_robot.core.paths import (contact_path, path_length, PathLimits,
                                          polyline_from_segments, polyline_segments,
-                                         prepare_path, simplify_path, validate_path)
+                                         prepare_path, simplify_path, validate_goal_position,
+                                         validate_path)
 
 
 @pytest.mark.parametrize('points, words', [
@@ -140,3 +141,12 @@ def test_segments_round_trip():
     np.testing.assert_allclose(L2, L, rtol=1e-12)
     np.testing.assert_allclose(np.angle(np.exp(1j * (a2 - a))), 0.0, atol=1e-12)
     assert path_length(verts) == pytest.approx(L.sum(), rel=1e-12)
+
+
+def test_goal_positions_are_checked_like_path_poses():
+    limits = PathLimits(max_coordinate_m=10.0)
+    np.testing.assert_array_equal(validate_goal_position([1.0, 2.0, 0.3], limits), [1.0, 2.0])
+    for bad, words in (([np.nan, 0.0], 'not finite'), ([0.0, 11.0], 'max_coordinate_m'),
+                       ([1.0], 'coordinates')):
+        with pytest.raises(PathError, match=words):
+            validate_goal_position(bad, limits)
