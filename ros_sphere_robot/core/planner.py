@@ -1120,7 +1120,12 @@ def _check_finite(name: str, value: float) -> float:
 
 def _brent_root(fun: Callable[[float], float], lo: float, hi: float, f_lo: float, f_hi: float,
                 xtol: float) -> float:
-    """Brent's method on a sign-changing bracket (scipy's brentq, with known end values)."""
+    """
+    Brent's method on a sign-changing bracket (scipy's brentq).
+
+    The known end values only short-cut an exact root at an end and check the sign change;
+    brentq evaluates the two ends again.
+    """
     if f_lo == 0.0:
         return lo
     if f_hi == 0.0:

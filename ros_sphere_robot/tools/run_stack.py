@@ -345,7 +345,7 @@ class Monitor:
         n.create_subscription(Path, 'contact_path', self.contact_paths.append, LATCHED_QOS)
         self.path_pub = n.create_publisher(Path, 'goal_path', INPUT_QOS)
         self.pose_pub = n.create_publisher(PoseStamped, 'goal_pose', INPUT_QOS)
-        self._path_type, self._pose_type = Path, PoseStamped
+        self._pose_type = PoseStamped
 
     # --- measurement -------------------------------------------------------------------
 
