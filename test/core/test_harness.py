@@ -24,6 +24,7 @@ from ros_sphere_robot.core.errors import ParameterError
 from ros_sphere_robot.core.harness import ClosedLoop, run_closed_loop
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.perturbations import Perturbations
+from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_polyline
 from ros_sphere_robot.tools.fat_scenarios import (PATH_VERTICES, run_scenario,
                                                   scenario_trajectory, SCENARIOS)
@@ -159,3 +160,17 @@ def test_residual_feedforward_absorbs_a_slow_inexact_curve():
     rms_on = on.metrics(0.1).rms_tracking_error
     assert rms_on < 0.25 * rms_off, (f'RMS {rms_on * 1e3:.1f} mm with vs '
                                      f'{rms_off * 1e3:.1f} mm without')
+
+
+def test_lean_barrier_holds_the_pendulum_below_the_lean_command_limit():
+    """A plan that leans 65 deg, tracked with a 0.5 rad lean limit: the barrier caps the lean."""
+    p = SphereParams()
+    traj = plan_polyline(SphereState.at_rest(), [[1.0, 0.0]], p, PlanLimits(max_swing_rad=1.2))
+    free = run_closed_loop(traj, p, settle_s=1.0)
+    capped = run_closed_loop(traj, p, controller_params=ControllerParams(lean_command_limit=0.5),
+                             settle_s=1.0)
+    assert np.max(free.lean) > 1.0, 'without the limit the tracked plan leans past 57 deg'
+    assert np.max(capped.lean) <= 0.5 + 0.01, (
+        f'lean {np.max(capped.lean):.3f} rad past the 0.5 rad limit')
+    end = capped.state[-1, :2]
+    assert np.linalg.norm(end - [1.0, 0.0]) < 0.02, 'and the robot still gets there, slower'
