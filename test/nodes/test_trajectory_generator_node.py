@@ -36,6 +36,7 @@ from ros_sphere_robot.adapters.state import joint_state_from_state, odometry_fro
 from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
+from ros_sphere_robot.nodes import trajectory_generator_node as tgn
 from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
 from ros_sphere_robot.nodes.trajectory_generator_node import TrajectoryGeneratorNode
 
@@ -166,6 +167,32 @@ def test_new_path_while_moving_keeps_the_current_segment(ros_context):
         np.testing.assert_allclose(at_cut.position, [0.5, 0.0], atol=1e-6)
         np.testing.assert_allclose(new.sample(new.duration).position, [0.8, -0.3], atol=1e-6,
                                    err_msg='then it goes to the new goal (pose 0 is skipped)')
+    finally:
+        r.close()
+
+
+def test_planning_slower_than_every_rest_point_is_refused(ros_context, monkeypatch):
+    """When planning outlasts the margin at every rest point tried, the running plan stays."""
+    r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0),
+                                    Parameter('replan_margin_s', value=0.0)])
+    try:
+        assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
+        # 8 segments of about 1 s: still rolling after three slow plans (4.5 s)
+        r.send([[0.0, 0.0]] + [[0.3 * k, 0.3 * (k % 2)] for k in range(1, 9)])
+        before = list(r.node._schedule.pieces)
+        real = tgn.plan_polyline
+
+        def slow(*args, **kwargs):
+            # each rest point is ~1 s ahead at most: planning outlasts it
+            time.sleep(1.5)
+            return real(*args, **kwargs)
+
+        monkeypatch.setattr(tgn, 'plan_polyline', slow)
+        n_diag = len(r.diags)
+        r.send([[0.0, 0.0], [0.5, 0.5]], expect_plan=False)
+        assert r.spin_until(lambda: any(_level(d) == ERROR and 'outlasted replan_margin_s'
+                                        in d.message for d in r.diags[n_diag:]), 10.0)
+        assert r.node._schedule.pieces == before, 'the running plan is kept'
     finally:
         r.close()
 
