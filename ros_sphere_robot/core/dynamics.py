@@ -84,6 +84,7 @@ from numba import njit
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core.actuator import axis_torque, N_ACTUATOR
 from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.model import _vec as _vector, SphereParams, STATE_SIZE
 from ros_sphere_robot.core.perturbations import Perturbations
@@ -412,18 +413,29 @@ PLANT_LIMITS = slice(19, 22)
 PLANT_X = slice(22, 22 + STATE_SIZE)
 PLANT_BACKUP = slice(22 + STATE_SIZE, 22 + 2 * STATE_SIZE)
 PLANT_WORK = slice(22 + 2 * STATE_SIZE, 22 + 2 * STATE_SIZE + WORK_SIZE)
-PLANT_SIZE = 22 + 2 * STATE_SIZE + WORK_SIZE
+_ACT = 22 + 2 * STATE_SIZE + WORK_SIZE
+PLANT_ACTUATOR = slice(_ACT, _ACT + N_ACTUATOR)   # ActuatorParams.as_array()
+PLANT_APPLIED = slice(_ACT + N_ACTUATOR, _ACT + N_ACTUATOR + 2)  # out: torque of the last step
+PLANT_LIMITED = _ACT + N_ACTUATOR + 2              # out: steps in which the actuator limited
+PLANT_SIZE = _ACT + N_ACTUATOR + 3
 
 
 def plant_buffer(p: NDArray[np.float64], g: NDArray[np.float64], pert: NDArray[np.float64],
-                 limits: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Pack params, gravity, perturbations, blow-up limits and state for :func:`_plant_step`."""
+                 limits: NDArray[np.float64], x: NDArray[np.float64],
+                 actuator: Optional[NDArray[np.float64]] = None) -> NDArray[np.float64]:
+    """
+    Pack params, gravity, perturbations, limits, state, actuator for :func:`_plant_step`.
+
+    ``actuator`` is ``ActuatorParams.as_array()``; None (zeros) is the ideal actuator.
+    """
     buf = np.zeros(PLANT_SIZE)
     buf[PLANT_P] = p
     buf[PLANT_G] = g
     buf[PLANT_PERT] = pert
     buf[PLANT_LIMITS] = limits
     buf[PLANT_X] = x
+    if actuator is not None:
+        buf[PLANT_ACTUATOR] = actuator
     return buf
 
 
@@ -433,15 +445,42 @@ def _plant_step(buf: NDArray[np.float64], tau: NDArray[np.float64], t0: float, h
     """
     Advance the state held in ``buf`` (layout ``PLANT_*``) by ``n`` RK4 steps of ``hstep``.
 
-    On failure the state is restored to its value before the call and the non-zero status of
+    With the actuator enabled (``buf[PLANT_ACTUATOR][0]`` non-zero) the command ``tau`` is
+    limited before every step with the gimbal rates at its start (``actuator.axis_torque``) and
+    held over the step. ``buf[PLANT_APPLIED]`` receives the torque of the last step and
+    ``buf[PLANT_LIMITED]`` the number of steps in which it differed from ``tau``. On failure
+    the state is restored to its value before the call and the non-zero status of
     :func:`_check_state` is returned.
     """
     x = buf[22:22 + STATE_SIZE]
     backup = buf[22 + STATE_SIZE:22 + 2 * STATE_SIZE]
     for i in range(STATE_SIZE):
         backup[i] = x[i]
-    status = _rk4_inplace(buf[0:6], buf[6:9], buf[9:19], x, tau, t0, hstep, n, buf[19:22],
-                          buf[22 + 2 * STATE_SIZE:])
+    p = buf[0:6]
+    g = buf[6:9]
+    pert = buf[9:19]
+    limits = buf[19:22]
+    work = buf[22 + 2 * STATE_SIZE:_ACT]
+    act = buf[_ACT:_ACT + N_ACTUATOR]
+    applied = buf[_ACT + N_ACTUATOR:_ACT + N_ACTUATOR + 2]
+    if act[0] == 0.0:
+        status = _rk4_inplace(p, g, pert, x, tau, t0, hstep, n, limits, work)
+        applied[0] = tau[0]
+        applied[1] = tau[1]
+        buf[_ACT + N_ACTUATOR + 2] = 0.0
+    else:
+        limited = 0
+        status = 0
+        for step in range(n):
+            applied[0] = axis_torque(tau[0], x[11], act[1], act[2], act[3])
+            applied[1] = axis_torque(tau[1], x[12], act[1], act[2], act[3])
+            if applied[0] != tau[0] or applied[1] != tau[1]:
+                limited += 1
+            status = _rk4_inplace(p, g, pert, x, applied, t0 + step * hstep, hstep, 1, limits,
+                                  work)
+            if status != 0:
+                break
+        buf[_ACT + N_ACTUATOR + 2] = limited
     if status != 0:
         for i in range(STATE_SIZE):
             x[i] = backup[i]

@@ -26,7 +26,9 @@ and the perturbations. Timing mirrors the stack:
   held (zero-order hold) until t_{k+1};
 * the plant integrates at ``plant_rate_hz`` (1 kHz): each control period is
   ``plant_rate_hz / controller_rate_hz`` plant steps with the held torque (RK4 per step),
-  exactly as the plant node steps on its own timer with the last command;
+  exactly as the plant node steps on its own timer with the last command; an optional
+  :class:`~ros_sphere_robot.core.actuator.ActuatorParams` (as the plant node's
+  ``actuator.*``) limits the held command at every plant step;
 * no transport latency is modelled (the node publishes its state each plant step; the
   controller uses the newest one).
 
@@ -43,6 +45,7 @@ from typing import Optional, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ros_sphere_robot.core.actuator import ActuatorParams
 from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerParams,
                                               FatTrackingController, ReferenceLike)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
@@ -123,7 +126,8 @@ class ClosedLoopResult:
     measured : ndarray, shape (N, 13)
         Measurement the controller used at t_k.
     torque : ndarray, shape (N, 2)
-        Torque applied over [t_k, t_k+1) [N m].
+        Torque commanded over [t_k, t_k+1) [N m] (applied as it is unless an actuator
+        limits it: ``limited``).
     reference : ndarray, shape (N, 13)
         Reference state at t_k.
     position_error : ndarray, shape (N, 2)
@@ -138,6 +142,9 @@ class ClosedLoopResult:
         Torque clipped at t_k.
     lean : ndarray, shape (N,)
         Pendulum angle from the floor vertical [rad].
+    limited : ndarray of int, shape (N,)
+        Plant steps of [t_k, t_k+1) in which the actuator changed the command (zeros
+        without an actuator).
 
     """
 
@@ -152,6 +159,7 @@ class ClosedLoopResult:
     weight_norm: FloatArray
     saturated: NDArray[np.bool_]
     lean: FloatArray
+    limited: NDArray[np.int64]
 
     @property
     def tracking_error(self) -> FloatArray:
@@ -223,6 +231,8 @@ class ClosedLoop:
         Seed of the measurement noise.
     initial_state : array_like, shape (13,), optional
         Plant state at t = 0 (default: the reference state at t = 0).
+    actuator : ActuatorParams, optional
+        Gimbal motor limits of the plant (default None: ideal motors).
 
     Raises
     ------
@@ -235,7 +245,8 @@ class ClosedLoop:
                  controller_params: Optional[ControllerParams] = None,
                  perturbations: Optional[Perturbations] = None,
                  controller_rate_hz: float = 200.0, plant_rate_hz: float = 1000.0,
-                 seed: int = 0, initial_state: Optional[FloatArray] = None) -> None:
+                 seed: int = 0, initial_state: Optional[FloatArray] = None,
+                 actuator: Optional[ActuatorParams] = None) -> None:
         if not (controller_rate_hz > 0.0 and plant_rate_hz > 0.0):
             raise ParameterError('rates must be positive')
         ratio = plant_rate_hz / controller_rate_hz
@@ -244,7 +255,8 @@ class ClosedLoop:
                                  f'positive integer')
         self.trajectory = trajectory
         self.controller = FatTrackingController(controller_params)
-        self.plant = SpherePlant(plant_params, perturbations, dt=1.0 / plant_rate_hz, seed=seed)
+        self.plant = SpherePlant(plant_params, perturbations, dt=1.0 / plant_rate_hz, seed=seed,
+                                 actuator=actuator)
         self.control_dt = 1.0 / controller_rate_hz
         self.plant_dt = 1.0 / plant_rate_hz
         self.substeps = int(round(ratio))
@@ -328,6 +340,7 @@ class ClosedLoop:
         wn = np.empty(n)
         sat = np.empty(n, dtype=bool)
         lean = np.empty(n)
+        limited = np.empty(n, dtype=np.int64)
         for i in range(n):
             t, x, y, tau, ref, diag = self.step()
             ts[i] = t
@@ -340,10 +353,11 @@ class ClosedLoop:
             wn[i] = diag.weight_norm
             sat[i] = diag.saturated
             lean[i] = _pendulum_lean(x)
+            limited[i] = self.plant.limited_substeps
         return ClosedLoopResult(t=ts, state=xs, measured=ys, torque=taus, reference=refs,
                                 position_error=xs[:, 0:2] - refs[:, 0:2], lean_error=lean_err,
                                 disturbance_estimate=dist, weight_norm=wn, saturated=sat,
-                                lean=lean)
+                                lean=lean, limited=limited)
 
 
 def run_closed_loop(trajectory: ReferenceSourceLike, plant_params: SphereParams,
@@ -353,7 +367,8 @@ def run_closed_loop(trajectory: ReferenceSourceLike, plant_params: SphereParams,
                     t_end: Optional[float] = None, controller_rate_hz: float = 200.0,
                     plant_rate_hz: float = 1000.0, seed: int = 0,
                     settle_s: float = 3.0,
-                    initial_state: Optional[FloatArray] = None) -> ClosedLoopResult:
+                    initial_state: Optional[FloatArray] = None,
+                    actuator: Optional[ActuatorParams] = None) -> ClosedLoopResult:
     """
     Run reference -> controller -> plant from t = 0 to ``t_end`` and return the histories.
 
@@ -379,6 +394,8 @@ def run_closed_loop(trajectory: ReferenceSourceLike, plant_params: SphereParams,
         Rest after the reference ends when ``t_end`` is not given [s].
     initial_state : array_like, shape (13,), optional
         Plant state at t = 0 (default: the reference at t = 0).
+    actuator : ActuatorParams, optional
+        Gimbal motor limits of the plant (default None: ideal motors).
 
     Returns
     -------
@@ -396,5 +413,5 @@ def run_closed_loop(trajectory: ReferenceSourceLike, plant_params: SphereParams,
     if t_end is None:
         t_end = float(trajectory.duration) + settle_s
     loop = ClosedLoop(trajectory, plant_params, cp, perturbations, controller_rate_hz,
-                      plant_rate_hz, seed, initial_state)
+                      plant_rate_hz, seed, initial_state, actuator)
     return loop.run(t_end)

@@ -18,7 +18,9 @@ Simulation of the full ball-pendulum model: a stepping plant and a trajectory fu
 * :class:`SpherePlant` is the plant of the closed loop (and of the ROS plant node): the torque is
   held constant over each ``step(t, dt, tau)`` call (zero-order hold) and integrated with
   fixed-step RK4 substeps of at most the plant step ``dt`` (compiled kernel), or with a scipy
-  adaptive method. Time is an argument; the plant stores the end time of the last step.
+  adaptive method. Time is an argument; the plant stores the end time of the last step. With
+  an :class:`~ros_sphere_robot.core.actuator.ActuatorParams` the motors limit the command
+  before every substep, with the gimbal rates at its start (torque-speed line, rate governor).
 * :func:`simulate` integrates a torque law ``torque(t, x)`` sampled with zero-order hold every
   ``dt`` (or evaluated continuously with ``zoh=False``), with RK4 or scipy's adaptive methods
   (``'RK45'``, ``'DOP853'``, ``'Radau'``, ``'LSODA'``...) at tight tolerances.
@@ -37,9 +39,11 @@ from typing import Callable, Optional, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core.actuator import ActuatorParams, applied_torque
 from ros_sphere_robot.core.dynamics import (_check_state, _plant_step, _rhs_kernel,
                                             _rk4_kernel, _rk4_samples, CompiledDynamics,
-                                            plant_buffer, PLANT_X, WORK_SIZE)
+                                            plant_buffer, PLANT_APPLIED, PLANT_LIMITED,
+                                            PLANT_X, WORK_SIZE)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.kinematics import quats_multiply
 from ros_sphere_robot.core.model import QUAT, SphereParams, SphereState, STATE_SIZE
@@ -105,18 +109,22 @@ class SpherePlant:
         Blow-up limits on |omega| and |q_dot| [rad/s].
     rtol, atol : float
         Tolerances of the adaptive methods.
+    actuator : ActuatorParams, optional
+        Gimbal motor limits, applied before every substep with the rates at its start and
+        held over it; None (or ``enabled`` false) is the ideal actuator.
 
     Raises
     ------
     ParameterError
-        Invalid ``params``, ``perturbations``, ``dt``, ``method`` or limits.
+        Invalid ``params``, ``perturbations``, ``dt``, ``method``, limits or ``actuator``.
 
     """
 
     def __init__(self, params: SphereParams, perturbations: Optional[Perturbations] = None,
                  dt: float = 1e-3, method: str = 'rk4', seed: int = 0,
                  omega_max: float = OMEGA_MAX, q_dot_max: float = Q_DOT_MAX,
-                 rtol: float = 1e-10, atol: float = 1e-12) -> None:
+                 rtol: float = 1e-10, atol: float = 1e-12,
+                 actuator: Optional[ActuatorParams] = None) -> None:
         if not isinstance(params, SphereParams):
             raise ParameterError(f'params must be a SphereParams, got {type(params).__name__}')
         if not (math.isfinite(dt) and 0.0 < dt <= 1.0):
@@ -127,7 +135,11 @@ class SpherePlant:
                                  f'{type(perturbations).__name__}')
         if not (omega_max > 0.0 and q_dot_max > 0.0):
             raise ParameterError('omega_max and q_dot_max must be positive')
+        if actuator is not None and not isinstance(actuator, ActuatorParams):
+            raise ParameterError('actuator must be an ActuatorParams or None, got '
+                                 f'{type(actuator).__name__}')
         self.params = params
+        self.actuator = actuator if actuator is not None and actuator.enabled else None
         self.perturbations = perturbations if perturbations is not None else Perturbations()
         self.dt = float(dt)
         self.method = method
@@ -138,9 +150,20 @@ class SpherePlant:
         self._seed = seed
         self._rng = np.random.default_rng(seed)
         m = self._model
-        self._buf = plant_buffer(m.p, m.g, m.pert, self._limits, SphereState.at_rest().to_array())
+        self._buf = plant_buffer(m.p, m.g, m.pert, self._limits, SphereState.at_rest().to_array(),
+                                 None if self.actuator is None else self.actuator.as_array())
         self._x = self._buf[PLANT_X]  # a view: the kernel advances the state in place
         self._time = 0.0
+
+    @property
+    def applied_torque(self) -> NDArray[np.float64]:
+        """Return the torque [N m], shape (2,), applied over the last substep of the last step."""
+        return self._buf[PLANT_APPLIED].copy()
+
+    @property
+    def limited_substeps(self) -> int:
+        """Return in how many substeps of the last step the actuator changed the command."""
+        return int(self._buf[PLANT_LIMITED])
 
     @property
     def state(self) -> NDArray[np.float64]:
@@ -196,7 +219,9 @@ class SpherePlant:
         dt : float
             Step length [s], > 0.
         tau : array_like, shape (2,)
-            Gimbal motor torques (tau1, tau2) [N m].
+            Commanded gimbal motor torques (tau1, tau2) [N m]; with an actuator, each substep
+            applies them as limited at its start (:attr:`applied_torque`,
+            :attr:`limited_substeps` report the last step).
 
         Returns
         -------
@@ -218,14 +243,28 @@ class SpherePlant:
         if not (math.isfinite(dt) and dt > 0.0):
             raise InvalidInputError(f'dt = {dt!r} s must be positive')
         t = float(t)
+        n = max(1, math.ceil(dt / self.dt - 1e-9))
         if self.method == 'rk4':
-            n = max(1, math.ceil(dt / self.dt - 1e-9))
             status = _plant_step(self._buf, tau_arr, t, dt / n, n)
             if status != 0:
                 raise SimulationError(_status_message(status, t, self._limits))
-        else:
+        elif self.actuator is None:
             self._x[:] = _adaptive_interval(self._model, self._x.copy(), tau_arr, t, dt,
                                             self.method, self.rtol, self.atol, self._limits)
+            self._buf[PLANT_APPLIED] = tau_arr
+        else:
+            # The actuator holds its output over each substep, as in the compiled step.
+            x = self._x.copy()
+            limited = 0
+            applied = tau_arr
+            for k in range(n):
+                applied = applied_torque(self.actuator, tau_arr, x[11:13])
+                limited += int(np.any(applied != tau_arr))
+                x = _adaptive_interval(self._model, x, applied, t + k * dt / n, dt / n,
+                                       self.method, self.rtol, self.atol, self._limits)
+            self._x[:] = x
+            self._buf[PLANT_APPLIED] = applied
+            self._buf[PLANT_LIMITED] = limited
         self._time = t + dt
         return self._x.copy()
 
