@@ -19,6 +19,7 @@ import math
 import numpy as np
 import pytest
 from ros_sphere_robot.core import dynamics as dyn
+from ros_sphere_robot.core.actuator import ActuatorParams
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.perturbations import Perturbations
@@ -118,6 +119,28 @@ def test_adaptive_plant_matches_simulate():
         plant.step(0.01 * k, 0.01, [0.02, 0.0])
     _, xs = simulate(P, x0, [0.02, 0.0], 0.1, 0.01, method='DOP853')
     assert np.abs(plant.state - xs[-1]).max() < 1e-10
+
+
+def test_adaptive_plant_applies_the_actuator_per_substep_like_rk4():
+    # A driving torque beyond the torque-speed line: both integrators limit it every 1 ms with
+    # the rates at the substep's start, so they differ only by the RK4 error.
+    act = ActuatorParams(stall_torque=0.5, no_load_speed=10.0, rate_limit=20.0)
+    x0 = moving_state(6)
+    x0[11:13] = (4.0, -3.0)
+    rk4 = SpherePlant(P, actuator=act)
+    dop = SpherePlant(P, method='DOP853', rtol=1e-12, atol=1e-12, actuator=act)
+    for plant in (rk4, dop):
+        plant.reset(x0)
+        for k in range(20):
+            plant.step(0.005 * k, 0.005, [2.0, -2.0])
+        assert plant.limited_substeps == 5
+    np.testing.assert_allclose(dop.applied_torque, rk4.applied_torque, rtol=0, atol=1e-9)
+    assert np.abs(dop.state - rk4.state).max() < 1e-8
+    ideal = SpherePlant(P, method='DOP853', rtol=1e-12, atol=1e-12)
+    ideal.reset(x0)
+    for k in range(20):
+        ideal.step(0.005 * k, 0.005, [2.0, -2.0])
+    assert np.abs(ideal.state - dop.state).max() > 1e-2, 'the limit changes the motion'
 
 
 def test_blow_up_raises_and_plant_keeps_last_good_state():
