@@ -99,7 +99,7 @@ class BrakeLimits:
 
     Defaults (ours, for the example robot and the controller's defaults): a steady
     deceleration of 1.0 m/s^2 needs a pendulum lean of 0.45 rad (26 deg) and a motor torque of
-    about 0.28 N m (:func:`steady_lean`); the planned lean stays below ``max_lean_rad`` = 0.7
+    about 0.32 N m (:func:`steady_lean`); the planned lean stays below ``max_lean_rad`` = 0.7
     rad (40 deg), far from the controller's lean barrier (``lean_command_limit`` 1.3 rad), and
     the lean acceleration below 150 rad/s^2 (about 0.5 N m of the 1.5 N m torque limit for the
     pendulum's 0.0032 kg m^2 about the pivot), which leaves the feedback room to correct errors
