@@ -1,8 +1,9 @@
 # Overrides for the plant_sim node (defaults, units and ranges live in the parameter
 # dataclasses: PlantSimParams, SphereParams 'robot.*', InitialState 'initial.*',
-# Perturbations 'perturbation.*'; `ros2 param describe` shows them). Every parameter is listed
-# in docs/interfaces_plant_controller.md. Floats are written as floats (an integer for a
-# float parameter is an error at declaration). '/**/plant_sim' matches any robot namespace.
+# Perturbations 'perturbation.*', ActuatorParams 'actuator.*'; `ros2 param describe` shows
+# them). Every parameter is listed in docs/interfaces_plant_controller.md. Floats are written
+# as floats (an integer for a float parameter is an error at declaration). '/**/plant_sim'
+# matches any robot namespace.
 /**/plant_sim:
   ros__parameters:
     publish_rate_hz: 200.0        # odom + joint_states tick [Hz]
@@ -23,3 +24,7 @@
     perturbation.rolling_resistance: 0.0   # [N m s/rad]
     perturbation.slope: 0.0                # [rad]
     perturbation.noise.position: 0.0       # std [m]
+    actuator.enabled: true                 # gimbal motor limits (false: ideal motors)
+    actuator.stall_torque: 2.0             # [N m] peak torque at rest, largest braking torque
+    actuator.no_load_speed: 50.0           # [rad/s] end of the torque-speed line
+    actuator.rate_limit: 30.0              # [rad/s] governor: brakes beyond this gimbal rate

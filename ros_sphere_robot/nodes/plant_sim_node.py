@@ -44,10 +44,14 @@ reset           std_srvs/Trigger                 srv   back to the initial state
 ============== ================================ ===== =================================
 
 Parameters: :class:`PlantSimParams` (no prefix), ``robot.*`` (``SphereParams``),
-``initial.*`` (:class:`InitialState`), ``perturbation.*`` (``Perturbations``); see
-``docs/interfaces_plant_controller.md``. A command older than ``command_timeout_s`` is replaced
-by zero torque (and reported); a malformed command (wrong length, NaN/Inf) is rejected with a
-throttled log line and the last good command is kept.
+``initial.*`` (:class:`InitialState`), ``perturbation.*`` (``Perturbations``), ``actuator.*``
+(``ActuatorParams``: the motors' torque-speed line and rate governor, applied every integration
+step); see ``docs/interfaces_plant_controller.md``. A command older than ``command_timeout_s``
+is replaced by zero torque (and reported); a malformed command (wrong length, NaN/Inf) is
+rejected with a throttled log line and the last good command is kept. The effort in
+``joint_states`` and ``applied_torque_nm`` in the diagnostics are the torque the motors
+applied (after the actuator's limits); ``actuator_limited`` says whether they limited the
+command in the last tick, ``actuator_limited_ticks`` in how many ticks so far.
 """
 
 from __future__ import annotations
@@ -65,6 +69,7 @@ from ros_sphere_robot.adapters.markers import markers_from_state
 from ros_sphere_robot.adapters.paths import ns_to_stamp
 from ros_sphere_robot.adapters.state import (effort_from_msg, joint_state_from_state,
                                              odometry_from_state)
+from ros_sphere_robot.core.actuator import ActuatorParams
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -192,6 +197,8 @@ class PlantSimNode(Node):
         self._initial = DataclassParameters(self, InitialState, prefix='initial.')
         self._perturb = DataclassParameters(self, Perturbations, prefix='perturbation.',
                                             on_change=self._on_model)
+        self._actuator = DataclassParameters(self, ActuatorParams, prefix='actuator.',
+                                             on_change=self._on_model)
         cfg = self._cfg.value
         self._step_ns = int(round(cfg.integration_step_s * _NS))
         self._period_ns = int(round(_NS / cfg.publish_rate_hz))
@@ -199,7 +206,9 @@ class PlantSimNode(Node):
         self._t_ns: int | None = None        # node-clock time of the plant state
         self._t0_ns = 0                       # node-clock time of the core's t = 0
         self._command = np.zeros(2)           # last good effort_cmd [N m]
-        self._applied = np.zeros(2)           # torque applied over the last tick [N m]
+        self._applied = np.zeros(2)           # torque the motors applied last [N m]
+        self._limited = False                 # the actuator limited the command last tick
+        self._limited_ticks = 0
         self._watchdog = StalenessWatchdog(cfg.command_timeout_s)
         self._rate = RateMonitor(cfg.publish_rate_hz)
         self._compute = DurationWindow()
@@ -241,7 +250,7 @@ class PlantSimNode(Node):
     def _make_plant(self, state: SphereState | np.ndarray, t: float = 0.0) -> SpherePlant:
         cfg = self._cfg.value
         plant = SpherePlant(self._robot.value, self._perturb.value, dt=cfg.integration_step_s,
-                            method=cfg.method, seed=cfg.seed)
+                            method=cfg.method, seed=cfg.seed, actuator=self._actuator.value)
         plant.step(0.0, cfg.integration_step_s, np.zeros(2))  # load the compiled kernel now,
         plant.reset(state, t=t)                                # not in the first tick
         return plant
@@ -250,7 +259,7 @@ class PlantSimNode(Node):
         self._watchdog.timeout_s = cfg.command_timeout_s
 
     def _on_model(self, _value: object) -> None:
-        # A changed robot or perturbation continues from the current state.
+        # A changed robot, perturbation or actuator continues from the current state.
         self._plant = self._make_plant(self._plant.state, self._plant.time)
 
     # -- callbacks -------------------------------------------------------------------
@@ -323,10 +332,13 @@ class PlantSimNode(Node):
         if changed and stale and self._watchdog.ever_fed():
             self.get_logger().warning(f'no effort_cmd for {self._watchdog.timeout_s:g} s: '
                                       'applying zero torque')
-        self._applied = np.zeros(2) if stale else self._command
+        command = np.zeros(2) if stale else self._command
         dt = steps * self._step_ns / _NS
         try:
-            self._plant.step((self._t_ns - self._t0_ns) / _NS, dt, self._applied)
+            self._plant.step((self._t_ns - self._t0_ns) / _NS, dt, command)
+            self._applied = self._plant.applied_torque
+            self._limited = self._plant.limited_substeps > 0
+            self._limited_ticks += int(self._limited)
         except SimulationError as exc:
             self._failure = str(exc)
             self.get_logger().error(f'simulation stopped: {exc}; call the reset service')
@@ -373,6 +385,8 @@ class PlantSimNode(Node):
             'commands_received': self._watchdog.count,
             'commands_rejected': self._rejected,
             'applied_torque_nm': f'{self._applied[0]:.6g}, {self._applied[1]:.6g}',
+            'actuator_limited': self._limited,
+            'actuator_limited_ticks': self._limited_ticks,
             'skipped_time_s': self._skipped_ns / _NS,
             'clock_jumps': self._clock_jumps,
         }

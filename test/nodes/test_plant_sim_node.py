@@ -38,6 +38,7 @@ from rclpy.parameter import Parameter
 from ros_sphere_robot.adapters.diagnostics import values_from_status
 from ros_sphere_robot.adapters.paths import stamp_to_ns
 from ros_sphere_robot.adapters.state import effort_to_msg
+from ros_sphere_robot.core.actuator import ActuatorParams
 from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.parameters import iter_specs
@@ -296,6 +297,31 @@ def test_parameters_validated_at_start_and_at_runtime(probe):
         'a new radius raises the centre of the shell')
 
 
+def test_actuator_parameters_limit_the_applied_torque(probe):
+    p = probe([Parameter('actuator.stall_torque', value=0.5),
+               Parameter('command_timeout_s', value=5.0)])
+    for name, _tp, default, _spec in iter_specs(ActuatorParams):
+        assert p.plant.has_parameter(f'actuator.{name}'), f'actuator.{name} is not declared'
+        if name != 'stall_torque':
+            assert p.plant.get_parameter(f'actuator.{name}').value == default
+    p.wait_for_odom()
+    p.spin(0.3, command=effort_to_msg([2.0, 0.0]))
+    effort = list(p.joints[-1].effort)
+    assert 0.0 < effort[0] <= 0.5 and effort[1] == 0.0, (
+        f'effort {effort}: joint_states must carry the torque the 0.5 N m motor applied, not '
+        'the 2 N m command')
+    vals = values_from_status(p.status())
+    assert vals['actuator_limited'] == 'true' and int(vals['actuator_limited_ticks']) >= 10
+    bad = p.plant.set_parameters([Parameter('actuator.no_load_speed', value=-3.0)])[0]
+    assert not bad.successful and 'no_load_speed' in bad.reason
+    assert p.plant.get_parameter('actuator.no_load_speed').value == 50.0, 'last good kept'
+    ok = p.plant.set_parameters([Parameter('actuator.enabled', value=False)])[0]
+    assert ok.successful
+    p.spin(0.2, command=effort_to_msg([0.05, 0.0]))
+    assert list(p.joints[-1].effort) == [0.05, 0.0], 'ideal motors apply the command'
+    assert values_from_status(p.status())['actuator_limited'] == 'false'
+
+
 def test_publish_clock_mode_drives_simulated_time(probe):
     p = probe([Parameter('publish_clock', value=True),
                Parameter('real_time_factor', value=0.5)])
@@ -393,7 +419,7 @@ def test_interface_doc_lists_every_parameter_with_its_default():
     own = _parameter_rows([('', PlantSimParams), ('initial.', InitialState),
                            ('', FatControllerParams)])
     core = _parameter_rows([('robot.', SphereParams), ('perturbation.', Perturbations),
-                            ('controller.', ControllerParams)])
+                            ('actuator.', ActuatorParams), ('controller.', ControllerParams)])
     missing = [row for row in own if row not in lines]
     missing += [row for row in core
                 if not any(line.startswith(row.split(' | ')[0] + ' | ') for line in lines)]
