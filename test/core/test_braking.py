@@ -39,7 +39,7 @@ DECELERATING_T = 1.3    # s: second half, leaning 1.11 rad the other way
 
 @pytest.fixture(scope='module')
 def plan():
-    """The default 1 m polyline swing (PlanLimits defaults: peak lean 65 deg)."""
+    """Return the default 1 m polyline swing (PlanLimits defaults: peak lean 65 deg)."""
     return plan_polyline(SphereState.at_rest(), [[1.0, 0.0]], P, PlanLimits())
 
 
