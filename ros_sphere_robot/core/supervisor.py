@@ -49,7 +49,7 @@ faults (error, saturation, lean) are not retried while the timing is bad, since 
 bad rate would fail the same way. An external :meth:`stop` never resumes by itself: it is
 released by :meth:`reset`.
 
-Cost: :meth:`update` is plain Python on floats and a deque (no numpy), about 2-4 us per call
+Cost: :meth:`update` is plain Python on floats and a deque (no numpy), 12.9 us per call on the shared machine
 (``test_supervisor.py`` prints the figure).
 """
 
