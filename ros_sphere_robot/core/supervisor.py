@@ -49,8 +49,8 @@ faults (error, saturation, lean) are not retried while the timing is bad, since 
 bad rate would fail the same way. An external :meth:`stop` never resumes by itself: it is
 released by :meth:`reset`.
 
-Cost: :meth:`update` is plain Python on floats and a deque (no numpy), 12.9 us per call on the shared machine
-(``test_supervisor.py`` prints the figure).
+Cost: :meth:`update` is plain Python on floats and a deque (no numpy), 12.9 us per call on
+the shared machine (``test_supervisor.py::test_update_is_cheap -s`` prints the figure).
 """
 
 from __future__ import annotations
