@@ -32,8 +32,14 @@ profile              policy                                                  use
 Run-time helpers
 ----------------
 * :func:`run_node` is the body of every executable's ``main``: ``--help`` (argparse, after the
-  ROS arguments are removed), one BLAS thread (:func:`limit_blas_threads`), ``rclpy.init`` /
-  ``spin``, Ctrl-C and external shutdown, clean teardown.
+  ROS arguments are removed), one BLAS thread (:func:`limit_blas_threads`), ``rclpy.init``,
+  :func:`spin` on the events executor, Ctrl-C and external shutdown, clean teardown.
+* :func:`spin` runs a node on ``rclpy.experimental.EventsExecutor``: on these 2-core machines
+  CPU per message is the budget, and the events executor takes a 200 Hz message for about a
+  third of what ``rclpy.spin``'s wait-set executor costs (docs/operation.md, "CPU budget").
+  Its subscription callbacks take the message only (rclpy 7.1.6 raises ``SystemError`` for a
+  ``(msg, info)`` callback), and its ``spin()`` never returns on shutdown in 7.1.6, so the
+  loop here spins in bounded slices.
 * :class:`StalenessWatchdog` and :class:`RateMonitor` are plain Python (time is an argument,
   integer nanoseconds of the node's clock), so they are tested without ROS.
 * :class:`NodeDiagnostics` publishes one ``DiagnosticStatus`` per node on ``diagnostics`` at a
@@ -54,15 +60,17 @@ from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STALE,
                                                    status_to_msg, WARN)
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
-           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'limit_blas_threads',
+           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin', 'limit_blas_threads',
            'StalenessWatchdog', 'StatePairing', 'RateStats', 'RateMonitor', 'DurationWindow',
            'NodeDiagnostics', 'Status']
 
@@ -160,7 +168,7 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
     node = None
     try:
         node = node_cls()
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # noqa: B902 - any error, but only the shutdown race is benign
@@ -175,6 +183,28 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def spin(node: Node, slice_s: float = 0.5) -> None:
+    """
+    Execute ``node``'s callbacks on an ``EventsExecutor`` until its context shuts down.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node; its context decides when to stop (Ctrl-C, SIGTERM, ``rclpy.shutdown``).
+    slice_s : float
+        Longest single wait of the executor [s]; a shutdown also wakes it at once.
+
+    """
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    never: Future = Future()
+    try:
+        while node.context.ok():
+            executor.spin_until_future_complete(never, timeout_sec=slice_s)
+    finally:
+        executor.remove_node(node)
 
 
 class StatePairing:

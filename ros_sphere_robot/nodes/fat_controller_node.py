@@ -15,13 +15,30 @@
 """
 ``fat_controller``: the FAT adaptive tracking controller (``core.controller``) as a node.
 
-A timer at ``rate_hz`` (200 Hz by default) samples the latest planned trajectory on the node's
-clock (the trajectory's header stamp is its start time ``t = 0``), rebuilds the measured state
-from the latest ``odom`` and ``joint_states``, calls ``FatTrackingController.update`` once and
-publishes the torques. Without a trajectory the reference holds the robot at rest where it was
-when the state (re)appeared. With ``trigger_on_state`` the update runs on every
-``joint_states`` message instead (the plant's rate; lowest state-to-command latency), once its
-``odom`` of the same stamp is in (whichever of the two arrives second triggers it).
+Every state update (default ``trigger_on_state``: each ``joint_states`` message, once its
+``odom`` of the same stamp is in, whichever of the two arrives second) samples the latest
+planned trajectory on the node's clock (the trajectory's header stamp is its start time
+``t = 0``), rebuilds the measured state, calls ``FatTrackingController.update`` once with the
+interval of the state stamps and publishes the torques at once: the lowest state-to-command
+latency, and on wall-clock time the same sampled-data loop as the in-process harness and as
+lockstep (the plant applies each command over the step after the state it answers). With
+``trigger_on_state: false`` a timer at ``rate_hz`` runs the update instead. Without a
+trajectory the reference holds the robot at rest where it was when the state (re)appeared.
+
+The 200 Hz messages are taken and sent as serialized CDR (raw subscriptions,
+``adapters.wire``): message objects would cost more CPU than the control law itself.
+
+Supervision (``core.supervisor.LoopSupervisor``, parameters ``supervisor.*``): every update is
+checked for timing faults (control rate below ``supervisor.min_rate_hz``, a stall, a stale
+state, time running backwards) and tracking faults (position error, saturation, lean, pendulum
+rate). A fault starts a **safe stop**: the plan is dropped and a planned brake
+(``core.braking.plan_brake``, ``brake.*``) from the measured state is tracked without
+adaptation until the robot is at rest with the pendulum hanging; the diagnostic is ERROR with
+the cause, and ``control_mode`` says ``stopping: <cause>``, then ``stopped: <cause>``. When
+the timing has been healthy again for ``supervisor.resume_after_s`` the controller holds where
+the robot stopped and publishes ``resume``; the trajectory generator then plans the rest of
+its path from there. The ``stop`` service (std_srvs/Trigger) brakes the same way and never
+resumes by itself: the next planned trajectory releases it.
 
 Topics (relative names: one namespace per robot)
 ------------------------------------------------
@@ -33,12 +50,15 @@ joint_states                sensor_msgs/JointState                      sub   ST
 planned_trajectory          trajectory_msgs/JointTrajectory             sub   LATCHED_QOS
 planned_shell_trajectory    trajectory_msgs/MultiDOFJointTrajectory     sub   LATCHED_QOS
 effort_cmd                  std_msgs/Float64MultiArray [tau1, tau2]     pub   COMMAND_QOS
+control_mode                std_msgs/String                             pub   LATCHED_QOS
 diagnostics                 diagnostic_msgs/DiagnosticArray             pub   DIAGNOSTICS_QOS
+stop                        std_srvs/Trigger                            srv   brake to rest
 ========================== =========================================== ===== ===============
 
-Parameters: :class:`FatControllerParams` (no prefix) and ``controller.*``
+Parameters: :class:`FatControllerParams` (no prefix), ``controller.*``
 (``core.controller.ControllerParams``: gains, FAT settings, torque limit and the controller's
-own model ``controller.model.*``); see ``docs/interfaces_plant_controller.md``.
+own model ``controller.model.*``), ``supervisor.*`` (``core.supervisor.SupervisorParams``) and
+``brake.*`` (``core.braking.BrakeLimits``); see ``docs/interfaces_plant_controller.md``.
 
 Safety: no state within ``state_timeout_s`` (odom or joint_states missing) -> zero torque and
 an ERROR diagnostic; an error from the core (bad state, bad reference) -> zero torque, one
@@ -55,15 +75,20 @@ import numpy as np
 from numpy.typing import NDArray
 from rclpy.node import Node
 
-from ros_sphere_robot.adapters.paths import stamp_to_ns
-from ros_sphere_robot.adapters.state import effort_to_msg, state_from_messages
+from ros_sphere_robot.adapters.state import EFFORT_LABEL, JOINT_NAMES
 from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
+from ros_sphere_robot.adapters.wire import (decode_joint_state, decode_odometry,
+                                            decode_stamp_ns, encode_effort, state_array)
+from ros_sphere_robot.core.braking import BrakeLimits, BrakeReference, plan_brake
 from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerParams,
                                               FatTrackingController)
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.reference import SampledTrajectory
+from ros_sphere_robot.core.supervisor import (LoopSupervisor, stop_controller_params,
+                                              SupervisorMode, SupervisorParams,
+                                              tracking_sample)
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, LATCHED_QOS,
                                            NodeDiagnostics, OK, RateMonitor, run_node,
                                            StalenessWatchdog, STATE_QOS, StatePairing, Status,
@@ -71,7 +96,8 @@ from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, L
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 __all__ = ['FatControllerParams', 'HoldReference', 'FatControllerNode', 'main']
@@ -84,15 +110,16 @@ class FatControllerParams:
     """Rates and watchdog of the controller node (the control law is ``controller.*``)."""
 
     rate_hz: float = param(200.0, unit='Hz', low=1.0, high=2000.0, read_only=True,
-                           description='Control rate: effort_cmd is published from a timer at '
-                                       'this rate.')
+                           description='Control rate of the timer mode (trigger_on_state '
+                                       'false); with trigger_on_state the plant rate.')
     state_timeout_s: float = param(0.05, unit='s', low=1e-3, high=60.0,
                                    description='odom or joint_states older than this -> zero '
                                                'torque and an ERROR diagnostic.')
-    trigger_on_state: bool = param(False, unit='-', read_only=True,
+    trigger_on_state: bool = param(True, unit='-', read_only=True,
                                    description='Compute on every joint_states message (with '
-                                               'its odom) instead of the timer (latency-'
-                                               'optimal, plant rate).')
+                                               'its odom), dt from the stamps (default: '
+                                               'lowest latency, the plant rate); false: on a '
+                                               'timer at rate_hz.')
     diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=50.0, read_only=True,
                                        description='Rate of the diagnostics topic.')
 
@@ -134,11 +161,16 @@ class FatControllerNode(Node):
         self._cfg = DataclassParameters(self, FatControllerParams, on_change=self._on_config)
         self._law = DataclassParameters(self, ControllerParams, prefix='controller.',
                                         on_change=self._on_law)
+        self._sup_params = DataclassParameters(self, SupervisorParams, prefix='supervisor.',
+                                               on_change=self._on_supervisor)
+        self._brake_limits = DataclassParameters(self, BrakeLimits, prefix='brake.')
         cfg = self._cfg.value
         self._controller = self._make_controller(self._law.value)
+        self._supervisor = LoopSupervisor(self._sup_params.value)
         self._period_s = 1.0 / cfg.rate_hz
-        self._odom: Odometry | None = None
-        self._joints: JointState | None = None
+        self._odom: bytes | None = None         # latest odom, serialized CDR
+        self._joints: bytes | None = None       # latest joint_states, serialized CDR
+        self._joints_stamp_ns = 0
         self._odom_dog = StalenessWatchdog(cfg.state_timeout_s)
         self._joints_dog = StalenessWatchdog(cfg.state_timeout_s)
         self._joint_traj: JointTrajectory | None = None
@@ -146,6 +178,12 @@ class FatControllerNode(Node):
         self._trajectory: SampledTrajectory | None = None
         self._trajectory_start_ns = 0
         self._hold: HoldReference | None = None
+        self._brake: BrakeReference | None = None
+        self._brake_t0_ns = 0
+        self._mode = SupervisorMode.NOMINAL
+        self._mode_cause = ''
+        self._external_stop = False
+        self._stops = 0
         self._t0_ns: int | None = None       # node-clock time of the controller's t = 0
         self._last_tick_ns: int | None = None
         self._rate = RateMonitor(cfg.rate_hz)
@@ -157,18 +195,21 @@ class FatControllerNode(Node):
         self._last_tau = np.zeros(2)
         self._error = ''
         self._errors = 0
+        self._rejected = 0
         self._stale = True
         self._trajectory_error = ''
         self._pairing = StatePairing()         # trigger_on_state: odom + joint_states pairs
-        self._last_state_ns: int | None = None  # trigger_on_state: stamp of the last answered
 
         self._cmd_pub = self.create_publisher(Float64MultiArray, 'effort_cmd', COMMAND_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_states, STATE_QOS)
+        self._mode_pub = self.create_publisher(String, 'control_mode', LATCHED_QOS)
+        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS, raw=True)
+        self.create_subscription(JointState, 'joint_states', self._on_joint_states, STATE_QOS,
+                                 raw=True)
         self.create_subscription(JointTrajectory, 'planned_trajectory', self._on_joint_traj,
                                  LATCHED_QOS)
         self.create_subscription(MultiDOFJointTrajectory, 'planned_shell_trajectory',
                                  self._on_shell_traj, LATCHED_QOS)
+        self.create_service(Trigger, 'stop', self._on_stop)
         if not cfg.trigger_on_state:
             self.create_timer(self._period_s, self._on_tick)
         else:
@@ -177,9 +218,10 @@ class FatControllerNode(Node):
             self.create_timer(cfg.state_timeout_s, self._on_watchdog)
         self._diagnostics = NodeDiagnostics(self, 'controller', self._status,
                                             rate_hz=cfg.diagnostics_rate_hz)
+        self._publish_mode('nominal')
         self.get_logger().info(
-            f'fat_controller: {"on every joint_states" if cfg.trigger_on_state else cfg.rate_hz}'
-            f'{"" if cfg.trigger_on_state else " Hz"}, '
+            'fat_controller ready: '
+            f'{"on every joint_states" if cfg.trigger_on_state else f"{cfg.rate_hz:g} Hz"}, '
             f'FAT {"on" if self._law.value.adaptive else "off"}')
 
     # -- parameters ------------------------------------------------------------------
@@ -198,23 +240,44 @@ class FatControllerNode(Node):
         return controller
 
     def _on_law(self, params: ControllerParams) -> None:
+        if self._brake is not None:
+            self.get_logger().info('controller parameters changed: used after the safe stop')
+            return
         self._controller = self._make_controller(params)
         self.get_logger().info('controller parameters changed: FAT weights restart from zero')
 
+    def _on_supervisor(self, params: SupervisorParams) -> None:
+        if self._brake is None:
+            self._supervisor = LoopSupervisor(params)
+
     # -- inputs ----------------------------------------------------------------------
-    def _on_odom(self, msg: Odometry) -> None:
-        self._odom = msg
+    def _reject(self, topic: str, exc: Exception) -> None:
+        self._rejected += 1
+        self.get_logger().error(f'malformed {topic} ignored ({self._rejected} so far): {exc}',
+                                throttle_duration_sec=5.0)
+
+    def _on_odom(self, data: bytes) -> None:
+        try:
+            stamp = decode_stamp_ns(data)
+        except SphereRobotError as exc:
+            self._reject('odom', exc)
+            return
+        self._odom = data
         self._odom_dog.feed(self.get_clock().now().nanoseconds)
-        if self._cfg.value.trigger_on_state and self._pairing.odom(
-                stamp_to_ns(msg.header.stamp)):
+        if self._cfg.value.trigger_on_state and self._pairing.odom(stamp):
             self._on_tick()
 
-    def _on_joint_states(self, msg: JointState) -> None:
-        self._joints = msg
+    def _on_joint_states(self, data: bytes) -> None:
+        try:
+            stamp = decode_stamp_ns(data)
+        except SphereRobotError as exc:
+            self._reject('joint_states', exc)
+            return
+        self._joints = data
+        self._joints_stamp_ns = stamp
         self._joints_ns = self.get_clock().now().nanoseconds
         self._joints_dog.feed(self._joints_ns)
-        if self._cfg.value.trigger_on_state and self._pairing.joints(
-                stamp_to_ns(msg.header.stamp)):
+        if self._cfg.value.trigger_on_state and self._pairing.joints(stamp):
             self._on_tick()
 
     def _on_watchdog(self) -> None:
@@ -230,6 +293,16 @@ class FatControllerNode(Node):
         self._shell_traj = msg
         self._rebuild_trajectory()
 
+    def _on_stop(self, _request: Trigger.Request, response: Trigger.Response
+                 ) -> Trigger.Response:
+        self._supervisor.stop('stop requested (stop service)')
+        self._external_stop = True
+        response.success = True
+        response.message = ('braking to rest' if self._odom is not None
+                            else 'stop requested; no state yet')
+        self.get_logger().warning('stop requested: braking to rest')
+        return response
+
     def _rebuild_trajectory(self) -> None:
         """Adopt the planned trajectory once both halves of the same plan have arrived."""
         j, s = self._joint_traj, self._shell_traj
@@ -241,13 +314,24 @@ class FatControllerNode(Node):
             self.get_logger().info('empty planned trajectory: holding at rest')
             return
         try:
-            self._trajectory, self._trajectory_start_ns = messages_to_trajectory(j, s)
+            trajectory, start_ns = messages_to_trajectory(j, s)
         except SphereRobotError as exc:
             self._trajectory_error = str(exc)
             self.get_logger().error(f'planned trajectory rejected: {exc}; keeping the previous '
                                     'reference')
             return
         self._trajectory_error = ''
+        if self._brake is not None:
+            # A stop asked for by the service ends with the next plan once the robot is at
+            # rest; a fault's stop only when the timing is healthy again (then the generator
+            # replans, after 'resume').
+            if not (self._external_stop and self._mode is SupervisorMode.STOPPED):
+                self._trajectory_error = (f'plan refused during the safe stop '
+                                          f'({self._mode_cause})')
+                self.get_logger().warning(f'{self._trajectory_error}: holding')
+                return
+            self._end_stop('a new plan released the stop')
+        self._trajectory, self._trajectory_start_ns = trajectory, start_ns
         self.get_logger().info(f'new planned trajectory: {len(j.points)} points, '
                                f'{self._trajectory.duration:.3g} s')
 
@@ -259,8 +343,9 @@ class FatControllerNode(Node):
         if self._t0_ns is None or now_ns < self._t0_ns:
             self._t0_ns = now_ns
         stale = self._odom_dog.is_stale(now_ns) or self._joints_dog.is_stale(now_ns)
-        dt = self._state_interval() if self._cfg.value.trigger_on_state and not stale \
-            else self._hold_interval(now_ns)
+        dt = (self._supervisor.interval(self._joints_stamp_ns)
+              if self._cfg.value.trigger_on_state and not stale
+              else self._hold_interval(now_ns))
         self._last_tick_ns = now_ns
         if stale != self._stale:
             self._stale = stale
@@ -274,10 +359,10 @@ class FatControllerNode(Node):
         if not stale:
             tau = self._control(now_ns, dt)
         self._last_tau = tau
-        self._cmd_pub.publish(effort_to_msg(tau))
+        self._cmd_pub.publish(encode_effort(tau, EFFORT_LABEL))
         if not stale:
             sent_ns = self.get_clock().now().nanoseconds
-            self._state_age.add((sent_ns - stamp_to_ns(self._joints.header.stamp)) / _NS)
+            self._state_age.add((sent_ns - self._joints_stamp_ns) / _NS)
             self._receipt_age.add((sent_ns - self._joints_ns) / _NS)
         self._compute.add(time.perf_counter() - start)
 
@@ -293,26 +378,14 @@ class FatControllerNode(Node):
         """
         now_ns = self.get_clock().now().nanoseconds
         if self._cfg.value.trigger_on_state and self._joints is not None:
-            ahead = stamp_to_ns(self._joints.header.stamp) - now_ns
+            ahead = self._joints_stamp_ns - now_ns
             if 0 < ahead <= 2 * self._period_s * _NS:
                 return now_ns + ahead
         return now_ns
 
-    def _state_interval(self) -> float:
-        """
-        Return the hold time [s] of a state-triggered update: from the last answered state.
-
-        The torque holds until the next state, so the interval is that of the state stamps
-        (exact on the plant's clock, whatever its rate), not of ``rate_hz``. The first update
-        adapts nothing (dt = 0).
-        """
-        stamp = stamp_to_ns(self._joints.header.stamp)
-        last, self._last_state_ns = self._last_state_ns, stamp
-        return (stamp - last) / _NS if last is not None and stamp > last else 0.0
-
     def _hold_interval(self, now_ns: int) -> float:
         """
-        Return the time [s] the torque of this tick is held: whole nominal periods.
+        Return the time [s] the torque of a timer tick is held: whole nominal periods.
 
         The measured tick period jitters by microseconds; rounding it to whole periods keeps the
         controller's discretised filters (recomputed when dt changes) cached, and still counts
@@ -322,6 +395,15 @@ class FatControllerNode(Node):
             return 0.0
         periods = max(1, round((now_ns - self._last_tick_ns) / _NS / self._period_s))
         return periods * self._period_s
+
+    def _reference(self, now_ns: int, x: NDArray[np.float64]):
+        if self._brake is not None:
+            return self._brake.sample(max(0.0, (now_ns - self._brake_t0_ns) / _NS))
+        if self._trajectory is not None:
+            return self._trajectory.sample(max(0.0, (now_ns - self._trajectory_start_ns) / _NS))
+        if self._hold is None:
+            self._hold = HoldReference.at(SphereState.from_array(x))
+        return self._hold
 
     def _control(self, now_ns: int, dt: float) -> NDArray[np.float64]:
         """
@@ -333,16 +415,12 @@ class FatControllerNode(Node):
         ``lockstep`` both are the same instant, see :meth:`_tick_time_ns`).
         """
         try:
-            state = state_from_messages(self._odom, self._joints)
-            if self._trajectory is not None:
-                reference = self._trajectory.sample(
-                    max(0.0, (now_ns - self._trajectory_start_ns) / _NS))
-            else:
-                if self._hold is None:
-                    self._hold = HoldReference.at(state)
-                reference = self._hold
-            tau, self._last_diag = self._controller.update(
-                (now_ns - self._t0_ns) / _NS, dt, state.to_array(), reference)
+            x = state_array(decode_odometry(self._odom), decode_joint_state(self._joints),
+                            JOINT_NAMES)
+            tau, diag = self._controller.update((now_ns - self._t0_ns) / _NS, dt, x,
+                                                self._reference(now_ns, x))
+            self._last_diag = diag
+            self._supervise(now_ns, x, diag)
         except SphereRobotError as exc:
             self._errors += 1
             self._error = str(exc)
@@ -352,6 +430,55 @@ class FatControllerNode(Node):
         self._error = ''
         return tau
 
+    # -- supervision ---------------------------------------------------------------------
+    def _supervise(self, now_ns: int, x: NDArray[np.float64],
+                   diag: ControllerDiagnostics) -> None:
+        """Account the update with the supervisor; start, end or resume a safe stop."""
+        radius = self._law.value.model.shell_radius
+        d = self._supervisor.update(
+            self._joints_stamp_ns, now_ns,
+            tracking_sample(x, diag.position_error_norm, diag.saturated, radius))
+        if d.started_stop:
+            self._start_stop(now_ns, x, d.cause, d.rate_hz)
+        elif d.mode is not self._mode:
+            if d.mode is SupervisorMode.STOPPED:
+                self.get_logger().warning(f'safe stop complete, holding at rest ({d.cause})')
+                self._publish_mode(f'stopped: {d.cause}')
+            elif d.mode is SupervisorMode.DEGRADED:
+                self.get_logger().warning(f'control timing degraded: {d.cause}',
+                                          throttle_duration_sec=5.0)
+        self._mode, self._mode_cause = d.mode, d.cause if d.cause else self._mode_cause
+        if d.may_resume:
+            self._end_stop('timing healthy again')
+            self._publish_mode('resume')
+
+    def _start_stop(self, now_ns: int, x: NDArray[np.float64], cause: str,
+                    rate_hz: float) -> None:
+        self._stops += 1
+        self._brake = plan_brake(x, self._law.value.model, self._brake_limits.value)
+        self._brake_t0_ns = now_ns
+        self._trajectory = None
+        self._hold = None
+        self._controller = self._make_controller(
+            stop_controller_params(self._law.value, rate_hz if rate_hz > 0.0 else 1.0))
+        self.get_logger().error(f'safe stop: {cause}; braking to rest '
+                                f'({self._brake.stop_distance:.3f} m, '
+                                f'{self._brake.duration:.2f} s planned)')
+        self._publish_mode(f'stopping: {cause}')
+
+    def _end_stop(self, why: str) -> None:
+        """Leave a safe stop: hold where the robot is, the normal control law again."""
+        self._supervisor.reset()
+        self._external_stop = False
+        self._brake = None
+        self._hold = None
+        self._mode = SupervisorMode.NOMINAL
+        self._controller = self._make_controller(self._law.value)
+        self.get_logger().info(f'safe stop ended ({why}): holding at rest, controlling')
+
+    def _publish_mode(self, text: str) -> None:
+        self._mode_pub.publish(String(data=text))
+
     def _status(self) -> Status:
         values: dict[str, object] = {
             **self._rate.stats().as_values('control_'),
@@ -359,10 +486,14 @@ class FatControllerNode(Node):
             **self._receipt_age.values('receipt_to_command'),
             **self._compute.values('compute'),
             'trigger': 'joint_states' if self._cfg.value.trigger_on_state else 'timer',
-            'reference': ('trajectory' if self._trajectory is not None
+            'reference': ('brake' if self._brake is not None
+                          else 'trajectory' if self._trajectory is not None
                           else 'hold' if self._hold is not None else 'none'),
+            'mode': self._mode.name.lower(),
+            'safe_stops': self._stops,
             'torque_nm': f'{self._last_tau[0]:.6g}, {self._last_tau[1]:.6g}',
             'control_errors': self._errors,
+            'rejected_messages': self._rejected,
         }
         d = self._last_diag
         if d is not None:
@@ -375,9 +506,15 @@ class FatControllerNode(Node):
                                  'and joint_states): zero torque', values)
         if self._error:
             return Status(ERROR, f'control step failed: {self._error}; zero torque', values)
+        if self._mode is SupervisorMode.STOPPING:
+            return Status(ERROR, f'safe stop: {self._mode_cause}; braking to rest', values)
+        if self._mode is SupervisorMode.STOPPED:
+            return Status(ERROR, f'safe stop: {self._mode_cause}; at rest, holding', values)
         if self._trajectory_error:
             return Status(WARN, f'planned trajectory rejected: {self._trajectory_error}',
                           values)
+        if self._mode is SupervisorMode.DEGRADED:
+            return Status(WARN, f'control timing degraded: {self._mode_cause}', values)
         if self._trajectory is None:
             return Status(OK, 'holding at rest (no planned trajectory)', values)
         return Status(OK, 'tracking the planned trajectory', values)

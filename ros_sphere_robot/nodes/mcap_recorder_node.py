@@ -21,7 +21,9 @@ adapted to the publishers' offers (reliable / transient_local when all of them o
 latched plans are received even when published before the recorder started). Topics that
 appear later are picked up the same way. Messages are written by
 :class:`ros_sphere_robot.core.recording.BagWriter` with ``log_time`` = receive time [ns] (the
-node's clock when ``use_sim_time`` is true) and ``publish_time`` = the publisher's source time.
+node's clock when ``use_sim_time`` is true); ``publish_time`` is the same instant (the node runs
+on the events executor, whose callbacks in rclpy 7.1.6 get the message without its
+``MessageInfo``, so the publisher's source time is not known here).
 
 A new bag directory ``output_dir/<bag_prefix>_YYYY_MM_DD-HH_MM_SS`` per run (never an existing
 one), or exactly ``bag_name`` if given (refused if it exists). SIGINT / SIGTERM finish the bag
@@ -58,6 +60,7 @@ from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.recording import (BagWriter, BagWriterOptions, new_bag_dir,
                                              topic_selected)
+from ros_sphere_robot.nodes.common import spin
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 __all__ = ['RecorderParams', 'McapRecorderNode', 'main']
@@ -141,18 +144,17 @@ class McapRecorderNode(Node):
         """Topics subscribed so far."""
         return sorted(self._recorded)
 
-    def _callback(self, channel_id: int) -> Callable[[bytes, dict], None]:
+    def _callback(self, channel_id: int) -> Callable[[bytes], None]:
         write = self.writer.write
         if self._sim_time:
             clock = self.get_clock()
 
-            def on_sim_message(data: bytes, info: dict) -> None:
-                write(channel_id, data, clock.now().nanoseconds, info.get('source_timestamp'))
+            def on_sim_message(data: bytes) -> None:
+                write(channel_id, data, clock.now().nanoseconds)
             return on_sim_message
 
-        def on_message(data: bytes, info: dict) -> None:
-            write(channel_id, data, info.get('received_timestamp') or time.time_ns(),
-                  info.get('source_timestamp'))
+        def on_message(data: bytes) -> None:
+            write(channel_id, data, time.time_ns())
         return on_message
 
     def _on_discover(self) -> None:
@@ -249,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         node = McapRecorderNode(_overrides(args))
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SphereRobotError as exc:

@@ -67,8 +67,8 @@ from rclpy.node import Node
 
 from ros_sphere_robot.adapters.markers import markers_from_state
 from ros_sphere_robot.adapters.paths import ns_to_stamp
-from ros_sphere_robot.adapters.state import (effort_from_msg, joint_state_from_state,
-                                             odometry_from_state)
+from ros_sphere_robot.adapters.state import JOINT_NAMES, pose_covariance, twist_covariance
+from ros_sphere_robot.adapters.wire import decode_effort, JointStateEncoder, OdometryEncoder
 from ros_sphere_robot.core.actuator import ActuatorParams
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.model import SphereParams, SphereState
@@ -225,7 +225,10 @@ class PlantSimNode(Node):
                            if cfg.publish_clock else None)
         self._markers_pub = self.create_publisher(MarkerArray, 'markers', MARKERS_QOS)
         self.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort_cmd,
-                                 COMMAND_QOS)
+                                 COMMAND_QOS, raw=True)
+        self._joints_encoder = JointStateEncoder(JOINT_NAMES)
+        self._odom_encoder: OdometryEncoder | None = None
+        self._odom_encoder_key: tuple | None = None
         self.create_service(Trigger, 'reset', self._on_reset)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._sent_wall_ns: int | None = None  # lockstep: wall time of the last publication
@@ -263,9 +266,9 @@ class PlantSimNode(Node):
         self._plant = self._make_plant(self._plant.state, self._plant.time)
 
     # -- callbacks -------------------------------------------------------------------
-    def _on_effort_cmd(self, msg: Float64MultiArray) -> None:
+    def _on_effort_cmd(self, data: bytes) -> None:
         try:
-            self._command = effort_from_msg(msg)
+            self._command = decode_effort(data)
         except InvalidInputError as exc:
             self._rejected += 1
             self._last_rejection = str(exc)
@@ -345,13 +348,27 @@ class PlantSimNode(Node):
         self._t_ns += steps * self._step_ns
         return True
 
+    def _encoder(self) -> OdometryEncoder:
+        """Return the odom encoder of the current radius and noise (rebuilt on a change)."""
+        radius, noise = self._robot.value.shell_radius, self._perturb.value.noise
+        key = (radius, noise)
+        if self._odom_encoder is None or key != self._odom_encoder_key:
+            cfg = self._cfg.value
+            self._odom_encoder = OdometryEncoder(radius, cfg.frame_id, cfg.child_frame_id,
+                                                 pose_covariance(noise))
+            self._odom_encoder_key = key
+        return self._odom_encoder
+
     def _publish_state(self) -> None:
-        stamp = ns_to_stamp(self._t_ns)
-        measured = SphereState.from_array(self._plant.measure())
-        self._odom_pub.publish(odometry_from_state(
-            measured, stamp, self._robot.value.shell_radius, self._cfg.value.frame_id,
-            self._cfg.value.child_frame_id, self._perturb.value.noise))
-        self._joints_pub.publish(joint_state_from_state(measured, self._applied, stamp))
+        # Serialized CDR straight from the state array (adapters.wire): the message objects
+        # of adapters.state cost more CPU than the 5 RK4 steps of a tick.
+        x = self._plant.measure()
+        noise = self._perturb.value.noise
+        cov = (twist_covariance(noise, x[2:6], self._robot.value.shell_radius)
+               if noise is not None and noise.omega > 0.0 else None)
+        self._odom_pub.publish(self._encoder().encode(x, self._t_ns, cov))
+        self._joints_pub.publish(self._joints_encoder.encode(x[9:11], x[11:13], self._applied,
+                                                             self._t_ns))
 
     def _on_markers(self) -> None:
         if self._t_ns is None:

@@ -49,7 +49,8 @@ from ros_sphere_robot.nodes.fat_controller_node import FatControllerNode
 
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 pytestmark = pytest.mark.ros
@@ -57,12 +58,26 @@ PKG = 'ros_sphere_robot'
 R = SphereParams().shell_radius
 
 
+# The probe publishes states from a wall-clock loop at about 100 Hz, irregularly on a loaded
+# machine: the supervisor would (rightly) stop such a loop. Tests of the node's other logic
+# disarm its rules (a 0.2 m step of the reference is a tracking fault to it); the supervisor's
+# own tests below drive it with exact stamps.
+SUPERVISOR_OFF = [Parameter('supervisor.min_rate_hz', value=0.1),
+                  Parameter('supervisor.degraded_rate_hz', value=0.1),
+                  Parameter('supervisor.max_gap_s', value=60.0),
+                  Parameter('supervisor.max_state_age_s', value=60.0),
+                  Parameter('supervisor.late_periods_limit', value=100000),
+                  Parameter('supervisor.position_error_limit_m', value=100.0),
+                  Parameter('supervisor.saturation_time_limit_s', value=60.0)]
+
+
 class Rig:
     """The controller in-process, plus a probe that plays the plant and the planner."""
 
-    def __init__(self, ctx, overrides=(), ns='/ctrl_test'):
-        self.ctrl = FatControllerNode(context=ctx, namespace=ns,
-                                      parameter_overrides=list(overrides))
+    def __init__(self, ctx, overrides=(), ns='/ctrl_test', supervised=False):
+        self.ctrl = FatControllerNode(
+            context=ctx, namespace=ns,
+            parameter_overrides=([] if supervised else SUPERVISOR_OFF) + list(overrides))
         self.node = Node('probe', context=ctx, namespace=ns)
         self.cmds, self.diag = [], []
         self.node.create_subscription(Float64MultiArray, 'effort_cmd',
@@ -136,8 +151,10 @@ def _rest_plan(x, y, start_ns, duration=1.0):
 
 def test_without_state_it_commands_zero_torque_and_reports_an_error(rig):
     r = rig()
-    r.spin(0.5)
-    assert len(r.cmds) > 20, 'effort_cmd is published from the timer even without state'
+    end = time.monotonic() + 10.0
+    while len(r.cmds) < 5 and time.monotonic() < end:
+        r.spin(0.05)
+    assert len(r.cmds) >= 5, 'without state the watchdog still publishes effort_cmd'
     assert all(np.all(c == 0.0) for c in r.cmds), 'no state: zero torque'
     st = r.status()
     assert st.level == DiagnosticStatus.ERROR and 'stale' in st.message
@@ -195,8 +212,9 @@ def test_state_triggered_mode_updates_once_per_state_on_its_odom_and_joint_state
         return sum(1 for c in r.cmds if abs(c[0]) > 1e-3)
 
     spin_for(0.3)
+    t0_ns = r.node.get_clock().now().nanoseconds
     for k in range(4):
-        stamp = ns_to_stamp(1_000_000_000 + k * 5_000_000)
+        stamp = ns_to_stamp(t0_ns + k * 5_000_000)
         odom = odometry_from_state(state, stamp, R)
         joints = joint_state_from_state(state, [0.0, 0.0], stamp)
         n = updates()
@@ -281,7 +299,7 @@ def test_parameters_validated_at_start_and_at_runtime(rig):
 
 
 def test_timer_follows_simulated_time(rig):
-    r = rig([Parameter('use_sim_time', value=True)])
+    r = rig([Parameter('use_sim_time', value=True), Parameter('trigger_on_state', value=False)])
     r.spin(0.3)
     assert not r.cmds, 'with use_sim_time and no /clock, time stands still: no ticks'
     for k in range(1, 41):           # 0.2 s of simulated time in 5 ms steps
@@ -335,16 +353,14 @@ def processes():
             proc.wait()
 
 
-def median_window_rate(times, window=1.0):
-    """Return the median rate [Hz] over consecutive 1-s windows (robust to a starved one)."""
-    t = np.asarray(times, dtype=float)
-    edges = np.arange(t[0], t[-1] - window + 1e-9, window)
-    assert len(edges) >= 3, f'too short a measurement: {t[-1] - t[0]:.2f} s'
-    return float(np.median([np.count_nonzero((t >= e) & (t < e + window))
-                            for e in edges])) / window
-
-
 def test_plant_and_controller_processes_hold_the_robot_at_their_rates(ros_context, processes):
+    """
+    The two real executables on wall-clock time: one command per state, the robot held.
+
+    What holds under any load is asserted: the controller answers each state once (it computes
+    on the state's arrival), and the robot stays where it started (holding at rest needs no
+    motion). The rates themselves are the business of ``bench/bench_stack.py``.
+    """
     ns = f'/loop_{os.getpid()}'
     processes('plant_sim', ns, '-p', 'initial.position:=[0.1, 0.0]')
     processes('fat_controller', ns, '-p', 'diagnostics_rate_hz:=2.0')
@@ -362,17 +378,100 @@ def test_plant_and_controller_processes_hold_the_robot_at_their_rates(ros_contex
             executor.spin_once(timeout_sec=0.05)
         assert len(cmds) >= 200 and len(odom) >= 200, 'the processes did not start'
         cmds.clear()
+        odom.clear()
         end = time.monotonic() + 5.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
     finally:
         executor.shutdown()
         node.destroy_node()
-    rate = median_window_rate(cmds)
     ctrl = [d.status[0] for d in diag if 'fat_controller' in d.status[0].name]
     vals = values_from_status(ctrl[-1])
-    assert rate == pytest.approx(200.0, rel=0.05), f'effort_cmd at {rate:.1f} Hz; {vals}'
-    assert ctrl[-1].level == DiagnosticStatus.OK, ctrl[-1].message
+    assert vals['trigger'] == 'joint_states', 'computing on each state is the default'
+    assert len(cmds) == pytest.approx(len(odom), rel=0.1, abs=5), (
+        f'{len(cmds)} commands for {len(odom)} states in 5 s: one answer per state; {vals}')
     pos = odom[-1].pose.pose.position
     assert math.hypot(pos.x - 0.1, pos.y) < 0.01, (
         f'holding at rest: the robot must stay at (0.1, 0), it is at ({pos.x:.4f}, {pos.y:.4f})')
+
+
+def _drive(r, state, t0_ns, period_ns, count, modes):
+    """Publish ``count`` states ``period_ns`` apart on simulated time; wait for each answer."""
+    t_ns = t0_ns
+    for _ in range(count):
+        t_ns += period_ns
+        r.clock.publish(Clock(clock=ns_to_stamp(t_ns)))
+        stamp = ns_to_stamp(t_ns)
+        n = len(r.cmds)
+        r.odom.publish(odometry_from_state(state, stamp, R))
+        r.joints.publish(joint_state_from_state(state, [0.0, 0.0], stamp))
+        end = time.monotonic() + 2.0
+        while len(r.cmds) == n and time.monotonic() < end:
+            r.executor.spin_once(timeout_sec=0.002)
+    for _ in range(5):
+        r.executor.spin_once(timeout_sec=0.002)
+    return t_ns
+
+
+def _mode_rig(rig, *overrides):
+    r = rig([Parameter('use_sim_time', value=True), Parameter('state_timeout_s', value=30.0),
+             *overrides], supervised=True)
+    modes = []
+    r.node.create_subscription(String, 'control_mode', lambda m: modes.append(m.data),
+                               LATCHED_QOS)
+    return r, modes
+
+
+def test_a_rate_drop_to_40_hz_brakes_to_a_reported_safe_stop_then_resumes(rig):
+    """Supervisor in the node: a starved loop is stopped and reported, never left to diverge."""
+    r, modes = _mode_rig(rig)
+    rolling = SphereState(position=[0.3, -0.2], omega=[0.0, 5.0, 0.0])   # 0.5 m/s along +x
+    t = _drive(r, rolling, 1_000_000_000, 5_000_000, 60, modes)
+    assert r.ctrl._mode.name == 'NOMINAL' and modes[-1] == 'nominal', modes
+    t = _drive(r, rolling, t, 25_000_000, 30, modes)                     # 40 Hz for 0.75 s
+    stops = [m for m in modes if m.startswith('stopping: ')]
+    assert len(stops) == 1 and ('rate' in stops[0] or 'periods' in stops[0]), modes
+    st = r.status()
+    vals = values_from_status(st)
+    assert st.level == DiagnosticStatus.ERROR and 'safe stop' in st.message, st.message
+    assert vals['reference'] == 'brake' and int(vals['safe_stops']) == 1, vals
+    # Back to 200 Hz, the robot at rest: stopped, then (timing healthy 1 s) resume once.
+    rest = SphereState.at_rest(0.5, -0.2)
+    _drive(r, rest, t, 5_000_000, 400, modes)
+    assert f'stopped: {stops[0][len("stopping: "):]}' in modes, modes
+    assert modes.count('resume') == 1, modes
+    st = r.status()
+    assert st.level == DiagnosticStatus.OK and 'holding' in st.message, st.message
+
+
+def test_a_stall_of_200_ms_starts_a_safe_stop(rig):
+    r, modes = _mode_rig(rig)
+    state = SphereState.at_rest(0.0, 0.0)
+    t = _drive(r, state, 1_000_000_000, 5_000_000, 60, modes)
+    _drive(r, state, t + 200_000_000, 5_000_000, 2, modes)
+    assert any(m.startswith('stopping: ') and 'stall' in m for m in modes), modes
+
+
+def test_the_stop_service_brakes_and_refuses_plans_until_at_rest(rig):
+    r, modes = _mode_rig(rig)
+    client = r.node.create_client(Trigger, 'stop')
+    rolling = SphereState(position=[0.3, -0.2], omega=[0.0, 5.0, 0.0])
+    t = _drive(r, rolling, 1_000_000_000, 5_000_000, 20, modes)
+    future = client.call_async(Trigger.Request())
+    end = time.monotonic() + 5.0
+    while not future.done() and time.monotonic() < end:
+        r.executor.spin_once(timeout_sec=0.01)
+    assert future.result().success
+    t = _drive(r, rolling, t, 5_000_000, 5, modes)
+    assert any(m.startswith('stopping: stop requested') for m in modes), modes
+    st = r.status()
+    assert st.level == DiagnosticStatus.ERROR and values_from_status(st)['reference'] == 'brake'
+    rest = SphereState.at_rest(0.4, -0.2)
+    _drive(r, rest, t, 5_000_000, 300, modes)
+    assert any(m.startswith('stopped: stop requested') for m in modes), modes
+    assert 'resume' not in modes, 'a requested stop never resumes by itself'
+    j, s = _rest_plan(0.4, -0.2, t)
+    r.jtraj.publish(j)
+    r.straj.publish(s)
+    _drive(r, rest, t + 300 * 5_000_000, 5_000_000, 20, modes)
+    assert 'tracking' in r.status().message, 'a new plan releases a requested stop at rest'
