@@ -23,9 +23,10 @@ that cost (measured here, quiet machine: ``odometry_from_state`` 93 us + seriali
 decoder of ``rosbags`` 34 us), so the plant and the controller use raw subscriptions and raw
 publications with the fixed layouts below, a few microseconds each. The conventions are
 exactly those of :mod:`ros_sphere_robot.adapters.state` (REP 105 twist in the child frame,
-joints by name, ``[tau1, tau2]``); ``test/adapters/test_wire.py`` checks every encoder byte
-for byte against ``rclpy.serialization.serialize_message`` of the message that module builds,
-and every decoder against ``deserialize_message``.
+joints by name, ``[tau1, tau2]``); ``test/adapters/test_wire.py`` checks every encoder, after
+``rclpy.serialization.deserialize_message``, field by field against the message that module
+builds (not byte for byte: rmw leaves arbitrary values in CDR padding), and every decoder
+against ``serialize_message`` and against ``rosbags``.
 
 CDR (XCDR1, OMG DDS-XTypes 7.4.3) as rmw_fastrtps writes it: a 4-byte encapsulation header
 (``00 01 00 00``: CDR, little endian), then the fields in order, each primitive aligned to its
@@ -185,7 +186,9 @@ class JointStateEncoder:
         for _ in range(3):
             pad4 = _pad(offset, 4)
             offset += pad4 + 4
-            pad8 = _pad(offset, 8)
+            # rmw's CDR aligns the doubles only when there are some (an empty sequence is
+            # just its count, as decode_joint_state reads it).
+            pad8 = _pad(offset, 8) if self._n else 0
             self._arrays.append((b'\x00' * pad4 + struct.pack('<I', self._n) + b'\x00' * pad8))
             offset += pad8 + 8 * self._n
         self._stamp = struct.Struct('<iI')
@@ -270,6 +273,8 @@ def decode_odometry(data: bytes) -> OdometryFields:
     pose = r.unpack('7d', 56, 8)
     r.pos += 36 * 8
     twist = r.unpack('6d', 48, 8)
+    if r.pos + 36 * 8 > len(data):         # the (skipped) twist covariance must be there too
+        raise InvalidInputError('truncated CDR message')
     return OdometryFields((sec * _NS + nanosec, frame_id, child, pose, twist))
 
 
@@ -322,7 +327,8 @@ def state_array(odom: OdometryFields, joints: JointStateFields,
     Raises
     ------
     InvalidInputError
-        Missing joints, mismatched lengths, non-finite values, a non-unit quaternion.
+        Missing joints, mismatched lengths, non-finite values, a non-unit quaternion, q2 at
+        the gimbal singularity (as ``SphereState``).
 
     """
     _, _, _, pose, twist = odom
@@ -345,7 +351,8 @@ def state_array(odom: OdometryFields, joints: JointStateFields,
     bx, by, bz = twist[3], twist[4], twist[5]
     out = np.empty(13)
     out[0], out[1] = x, y
-    out[2], out[3], out[4], out[5] = qx, qy, qz, qw
+    k = 1.0 / math.sqrt(n)                 # stored unit, as SphereState does
+    out[2], out[3], out[4], out[5] = qx * k, qy * k, qz * k, qw * k
     out[6] = (1.0 - (yy + zz)) * bx + (xy - wzq) * by + (xz + wyq) * bz
     out[7] = (xy + wzq) * bx + (1.0 - (xx + zz)) * by + (yz - wxq) * bz
     out[8] = (xz - wyq) * bx + (yz + wxq) * by + (1.0 - (xx + yy)) * bz
@@ -353,6 +360,8 @@ def state_array(odom: OdometryFields, joints: JointStateFields,
     out[11], out[12] = q_dot
     if not all(math.isfinite(v) for v in (*q, *q_dot)):
         raise InvalidInputError('joint_states holds non-finite positions or velocities')
+    if abs(math.cos(q[1])) < 1e-6:        # as SphereState
+        raise InvalidInputError(f'q2 = {q[1]:.6g} rad is at the gimbal singularity')
     return out
 
 
@@ -369,8 +378,11 @@ def encode_effort(tau: Sequence[float], label: str) -> bytes:
         When ``tau`` is not two finite numbers.
 
     """
-    t1, t2 = float(tau[0]), float(tau[1])
-    if not (math.isfinite(t1) and math.isfinite(t2)) or len(tau) != 2:
+    try:
+        t1, t2 = (float(v) for v in tau)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f'torques must be two finite numbers, got {tau!r}') from None
+    if not (math.isfinite(t1) and math.isfinite(t2)):
         raise InvalidInputError(f'torques must be two finite numbers, got {list(tau)}')
     prefix = _EFFORT_PREFIX.get(label)
     if prefix is None:
