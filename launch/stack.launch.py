@@ -16,27 +16,57 @@
 Launch one robot's stack (for a full ROS 2 install; ``launch`` is not installable here).
 
     ros2 launch ros_sphere_robot stack.launch.py namespace:=robot1
-    ros2 launch ros_sphere_robot stack.launch.py namespace:=robot2 params_file:=my.yaml \
-        shell_radius:=0.12 use_sim_time:=true record:=false
+    ros2 launch ros_sphere_robot stack.launch.py namespace:=robot2 use_sim_time:=true
+    ros2 launch ros_sphere_robot stack.launch.py namespace:=robot3 lockstep:=true \
+        real_time_factor:=2.0 params_file:=my.yaml shell_radius:=0.12 bag_dir:=/data/bags
 
 Starts, in namespace ``namespace``: ``path_input``, ``trajectory_generator``,
 ``fat_controller``, ``plant_sim`` and (``record:=true``) ``mcap_recorder``, each with its
 installed ``config/<node>.yaml``, then ``params_file`` (keys ``/**/<node>`` or
-``/<namespace>/<node>``) on top, then the robot-parameter arguments on top of both.
+``/<namespace>/<node>``) on top, then the parameters the arguments set on top of both.
+
+Time modes
+----------
+wall clock (the default)
+    The launch file sets no time parameter: every node runs on wall-clock time with its
+    configured defaults (the YAMLs and ``params_file`` decide, e.g. ``trigger_on_state``).
+simulated time: ``use_sim_time:=true`` or ``lockstep:=true``
+    ``use_sim_time:=true`` implies the plant is the clock, in lockstep unless
+    ``lockstep:=false``. The plant gets ``publish_clock: true`` and ``real_time_factor``;
+    every other node (the recorder too) gets ``use_sim_time: true``; every node has ``/clock``
+    remapped to ``/<namespace>/clock``, so several robots keep separate clocks (as
+    ``run_stack`` does). In lockstep (reproducible runs, what ``run_stack`` runs) the plant
+    also gets ``lockstep: true`` (each step waits for the controller's command) and the
+    controller ``trigger_on_state: true`` (a command for every state).
+    ``use_sim_time:=true lockstep:=false``: the plant's clock runs free at
+    ``real_time_factor``.
+
+Recording
+---------
+The recorder gets ``output_dir: <bag_dir>`` and ``bag_prefix: <namespace>`` (slashes as
+``_``) and creates a new bag per run, e.g. ``namespace:=robot1`` (``bag_dir`` default
+``bags``, relative to the working directory of ``ros2 launch``)::
+
+    bags/robot1_2026_12_17-11_14_19/        (metadata.yaml and the .mcap file)
+    ros2 bag play bags/robot1_2026_12_17-11_14_19
+
+(``run_stack`` writes ``bags/run_stack_<date>_<id>/bag/``, beside its process logs.)
 
 Launch arguments
 ----------------
 namespace        robot namespace (default ``robot1``); all topics are relative to it.
 params_file      extra parameter YAML applied after the defaults (default: none).
-use_sim_time     ``true``: the plant publishes ``/clock`` (``publish_clock``) and the other
-                 nodes follow it (one simulated robot per ROS graph then: ``/clock`` is global).
+use_sim_time     ``true``: simulated time from the plant (default ``false``), see above.
+lockstep         ``true``: simulated time in lockstep (default: the value of
+                 ``use_sim_time``, so ``false`` unless ``use_sim_time:=true``).
+real_time_factor simulated seconds per wall second of the plant's clock (default ``1.0``;
+                 an upper bound in lockstep); used with simulated time only.
 record           start the MCAP recorder (default ``true``).
-bag_dir          directory for the bag (default ``.``).
+bag_dir          directory in which the recorder creates its bag (default ``bags``).
 shell_radius, shell_mass, pendulum_mass, pendulum_com
-                 robot parameters [m, kg, kg, m] given to the plant (``robot.*``), the
-                 trajectory generator and path input (``robot.*``) and the controller's model
-                 (``controller.model.*``); empty (the default) keeps the YAML values. Write
-                 floats with a decimal point.
+                 robot parameters [m, kg, kg, m] given to the plant, the trajectory generator
+                 and path input (``robot.*``) and the controller's model
+                 (``controller.model.*``); empty (the default) keeps the YAML values.
 """
 
 import os
@@ -49,6 +79,8 @@ from launch_ros.actions import Node
 
 PACKAGE = 'ros_sphere_robot'
 STACK_NODES = ('path_input', 'trajectory_generator', 'fat_controller', 'plant_sim')
+PLANT = 'plant_sim'
+CONTROLLER = 'fat_controller'
 RECORDER = 'mcap_recorder'
 ROBOT_ARGUMENTS = {
     'shell_radius': 'shell radius R [m]',
@@ -60,23 +92,54 @@ ROBOT_ARGUMENTS = {
 ROBOT_PREFIX = {'path_input': 'robot.', 'trajectory_generator': 'robot.',
                 'plant_sim': 'robot.', 'fat_controller': 'controller.model.'}
 _TRUE = ('true', '1', 'yes', 'on')
+_FALSE = ('false', '0', 'no', 'off')
+
+
+def _text(context, name):
+    return LaunchConfiguration(name).perform(context).strip()
 
 
 def _flag(context, name):
-    return LaunchConfiguration(name).perform(context).strip().lower() in _TRUE
+    text = _text(context, name).lower()
+    if text not in _TRUE + _FALSE:
+        raise ValueError(f'launch argument {name}: expected true or false, got {text!r}')
+    return text in _TRUE
+
+
+def _float(context, name):
+    text = _text(context, name)
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f'launch argument {name}: expected a number, got {text!r}') from None
+
+
+def _time_parameters(exe, lockstep, real_time_factor):
+    """Return the parameters of one node on simulated time (the plant is the clock)."""
+    if exe == PLANT:
+        params = {'publish_clock': True, 'real_time_factor': real_time_factor}
+        if lockstep:
+            params['lockstep'] = True
+        return params
+    params = {'use_sim_time': True}
+    if lockstep and exe == CONTROLLER:
+        # Lockstep waits for the command computed from each state: the controller must
+        # compute on every state, not on a timer of the clock it is holding back.
+        params['trigger_on_state'] = True
+    return params
 
 
 def _stack(context, *args, **kwargs):
     """Build the node actions once the launch arguments are known."""
     share = get_package_share_directory(PACKAGE)
-    namespace = LaunchConfiguration('namespace').perform(context)
-    extra = LaunchConfiguration('params_file').perform(context).strip()
-    sim = _flag(context, 'use_sim_time')
-    robot = {}
-    for name in ROBOT_ARGUMENTS:
-        text = LaunchConfiguration(name).perform(context).strip()
-        if text:
-            robot[name] = float(text)
+    namespace = _text(context, 'namespace')
+    extra = _text(context, 'params_file')
+    sim_time = _flag(context, 'use_sim_time')  # first: lockstep's default is its value
+    lockstep = _flag(context, 'lockstep')
+    sim = sim_time or lockstep
+    robot = {name: _float(context, name) for name in ROBOT_ARGUMENTS if _text(context, name)}
+    ns = namespace.strip('/')
+    remappings = [('/clock', f'/{ns}/clock')] if sim and ns else []
     actions = []
     for exe in STACK_NODES + ((RECORDER,) if _flag(context, 'record') else ()):
         params = []
@@ -85,17 +148,20 @@ def _stack(context, *args, **kwargs):
             params.append(default)
         if extra:
             params.append(extra)
-        overrides = {'use_sim_time': sim and exe != 'plant_sim'}
-        if exe == 'plant_sim':
-            overrides['publish_clock'] = sim
+        overrides = {}
+        if sim:
+            overrides.update(_time_parameters(exe, lockstep, _float(context, 'real_time_factor')))
         if exe == RECORDER:
-            overrides['output_dir'] = LaunchConfiguration('bag_dir').perform(context)
+            overrides['output_dir'] = _text(context, 'bag_dir')
+            overrides['bag_prefix'] = ns.replace('/', '_') or 'rosbag2'
         prefix = ROBOT_PREFIX.get(exe)
         if prefix is not None:
             overrides.update({prefix + k: v for k, v in robot.items()})
-        params.append(overrides)
+        if overrides:
+            params.append(overrides)
         actions.append(Node(package=PACKAGE, executable=exe, name=exe, namespace=namespace,
-                            parameters=params, output='screen', emulate_tty=True))
+                            parameters=params, remappings=remappings, output='screen',
+                            emulate_tty=True))
     return actions
 
 
@@ -107,12 +173,21 @@ def generate_launch_description():
         DeclareLaunchArgument('params_file', default_value='',
                               description='Extra parameter YAML applied after the defaults.'),
         DeclareLaunchArgument('use_sim_time', default_value='false',
-                              description='true: the plant publishes /clock, the others '
-                                          'follow it.'),
+                              description='true: the plant is the clock (/clock in the '
+                                          'namespace), in lockstep unless lockstep:=false.'),
+        # The default is use_sim_time's value: use_sim_time:=true alone means lockstep.
+        DeclareLaunchArgument('lockstep', default_value=LaunchConfiguration('use_sim_time'),
+                              description='true: simulated time, each plant step waits for '
+                                          'the controller (reproducible runs). Default: '
+                                          'use_sim_time.'),
+        DeclareLaunchArgument('real_time_factor', default_value='1.0',
+                              description='Simulated seconds per wall second of the plant '
+                                          'clock (simulated time only).'),
         DeclareLaunchArgument('record', default_value='true',
                               description='Start the MCAP recorder.'),
-        DeclareLaunchArgument('bag_dir', default_value='.',
-                              description='Directory in which the recorder creates its bag.'),
+        DeclareLaunchArgument('bag_dir', default_value='bags',
+                              description='Directory in which the recorder creates '
+                                          '<namespace>_<date>-<time>/.'),
     ] + [DeclareLaunchArgument(name, default_value='',
                                description=f'Robot parameter: {text}; empty keeps the YAML.')
          for name, text in ROBOT_ARGUMENTS.items()]
