@@ -5,9 +5,9 @@
 # '/**/fat_controller' matches any robot namespace.
 /**/fat_controller:
   ros__parameters:
-    rate_hz: 200.0                    # control rate: effort_cmd from a timer [Hz]
+    rate_hz: 200.0                    # rate of the timer mode (trigger_on_state false) [Hz]
     state_timeout_s: 0.05             # no odom/joint_states this long -> zero torque [s]
-    trigger_on_state: false           # true: compute on every joint_states instead
+    trigger_on_state: true            # compute on every joint_states (false: on a timer)
     diagnostics_rate_hz: 1.0          # [Hz]
     # Gains, FAT settings and the torque limit (controller.position_gain, ...,
     # controller.torque_limit, controller.fat_gain) keep the defaults of

@@ -91,6 +91,31 @@ class TrajectorySchedule:
         start, traj = self.pieces[i]
         return traj.sample((t_ns - start) / _NS)  # before the start: rest, no torque
 
+    def remaining_vertices(self, t_ns: int) -> NDArray[np.float64]:
+        """
+        Return the vertices still ahead at absolute time ``t_ns``, shape (M, 2) [m].
+
+        The end of the segment under way at ``t_ns`` first, then every later vertex the
+        schedule reaches: a piece's vertices up to where the next piece takes over (its start
+        is a rest point of the piece before, already counted); empty once the schedule has
+        ended. What a replan after an interruption (a safe stop) still has to visit.
+        """
+        if not self.pieces or t_ns >= self.end_ns:
+            return np.zeros((0, 2))
+        first = int(self._piece_index(np.array([t_ns]))[0])
+        rest = []
+        for i in range(first, len(self.pieces)):
+            start, traj = self.pieces[i]
+            stop = self.pieces[i + 1][0] if i + 1 < len(self.pieces) else None
+            reached = start + np.round(np.asarray(traj.segment_boundaries, dtype=float)
+                                       * _NS).astype(np.int64)
+            keep = reached > t_ns
+            keep[0] = False                  # a piece's start is the rest point before it
+            if stop is not None:
+                keep &= reached <= stop
+            rest.append(np.asarray(traj.vertices, dtype=float)[keep])
+        return np.concatenate(rest).reshape(-1, 2)
+
     def _piece_index(self, t_ns: NDArray[np.int64]) -> NDArray[np.int64]:
         starts = np.array([s for s, _ in self.pieces], dtype=np.int64)
         return np.clip(np.searchsorted(starts, t_ns, side='right') - 1, 0, len(starts) - 1)

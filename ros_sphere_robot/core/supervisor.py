@@ -65,7 +65,6 @@ from numpy.typing import ArrayLike
 
 from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
-from ros_sphere_robot.core.kinematics import gimbal_axes, pendulum_axis
 from ros_sphere_robot.core.model import STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
 
@@ -105,8 +104,12 @@ class SupervisorParams:
     * ``max_gap_s`` 0.1 s: 20 periods; with the torque held (zero-order hold) that long, a
       swing's 1.5 N m lean command moves the pendulum by about a radian, so a longer stall
       cannot be ridden out. ``max_state_age_s`` 0.05 s likewise for a stale state.
-    * ``late_periods_limit`` 10: more than 10 periods of the window longer than 1 /
-      ``min_rate_hz`` means bursts of unsafe periods even when the average rate passes.
+    * ``late_periods_limit`` 25: periods longer than 1 / ``min_rate_hz`` filling about half of
+      the window (25 of them take at least 0.25 s of its 0.5 s) mean the loop spends half its
+      time at an unsafe rate even when the average passes. Sporadic late periods are harmless
+      (the average-rate rule is the one the measurements support): on the 2-core machine an
+      idle wall-clock stack saw 11 such periods in 0.5 s with the robot holding still, which a
+      limit of 10 turned into a stop.
     * ``position_error_limit_m`` 0.15 m: 3 times the largest error of any perturbed scenario
       of ``fat_scenarios`` (52 mm, rolling resistance); diverging loops reach 0.3-1 m.
     * ``saturation_time_limit_s`` 0.5 s: no nominal or perturbed scenario saturates at all.
@@ -134,7 +137,7 @@ class SupervisorParams:
     max_state_age_s: float = param(0.05, unit='s', low=1e-4, high=60.0,
                                    description='Oldest state (node clock minus its stamp) the '
                                                'loop may use.')
-    late_periods_limit: int = param(10, unit='-', low=0, high=100000,
+    late_periods_limit: int = param(25, unit='-', low=0, high=100000,
                                     description='Most periods longer than 1/min_rate_hz in the '
                                                 'window before the robot is stopped.')
     position_error_limit_m: float = param(0.15, unit='m', low=1e-4, high=100.0,
@@ -235,7 +238,7 @@ class SupervisorDecision:
 def tracking_sample(state: ArrayLike, position_error_m: float, saturated: bool,
                     radius: float) -> TrackingSample:
     """
-    Return the :class:`TrackingSample` of a measured state (node-side helper, ~20 us).
+    Return the :class:`TrackingSample` of a measured state (node-side helper, scalar math).
 
     Parameters
     ----------
@@ -255,17 +258,38 @@ def tracking_sample(state: ArrayLike, position_error_m: float, saturated: bool,
         centre speed R |omega_xy| of the state.
 
     """
-    x = np.asarray(state, dtype=float)
-    if x.shape != (STATE_SIZE,) or not np.all(np.isfinite(x)):
+    x = state if isinstance(state, np.ndarray) else np.asarray(state, dtype=float)
+    if x.shape != (STATE_SIZE,):
         raise InvalidInputError(f'state must be a finite array of shape ({STATE_SIZE},)')
-    e = pendulum_axis(x[2:6], x[9:11])
-    omega_p = x[6:9] + gimbal_axes(x[2:6], float(x[9])) @ x[11:13]
-    e_dot = np.cross(omega_p, e)
+    # Scalar arithmetic (it runs on every control update): R of the shell, the pendulum axis
+    # e = R d(q) (kinematics.pendulum_axis), the gimbal axes a1 = R e1, a2 = R e2(q1)
+    # (kinematics.gimbal_axes) and e_dot = (omega + a1 q1_dot + a2 q2_dot) x e.
+    qx, qy, qz, qw, wx, wy, wz, q1, q2, r1, r2 = (float(v) for v in x[2:13])
+    if not all(math.isfinite(v) for v in (qx, qy, qz, qw, wx, wy, wz, q1, q2, r1, r2)):
+        raise InvalidInputError(f'state must be a finite array of shape ({STATE_SIZE},)')
+    n = qx * qx + qy * qy + qz * qz + qw * qw
+    if n < 1e-12:
+        raise InvalidInputError('state quaternion must be non-zero')
+    k = 2.0 / n
+    xx, yy, zz, xy, xz, yz = qx * qx * k, qy * qy * k, qz * qz * k, qx * qy * k, qx * qz * k, \
+        qy * qz * k
+    xw, yw, zw = qx * qw * k, qy * qw * k, qz * qw * k
+    r00, r01, r02 = 1.0 - yy - zz, xy - zw, xz + yw
+    r10, r11, r12 = xy + zw, 1.0 - xx - zz, yz - xw
+    r20, r21, r22 = xz - yw, yz + xw, 1.0 - xx - yy
+    s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+    d0, d1, d2 = -s1 * c2, s2, -c1 * c2
+    ex, ey, ez = (r00 * d0 + r01 * d1 + r02 * d2, r10 * d0 + r11 * d1 + r12 * d2,
+                  r20 * d0 + r21 * d1 + r22 * d2)
+    # a2 = R (cos q1, 0, -sin q1)
+    a2x, a2y, a2z = r00 * c1 - r02 * s1, r10 * c1 - r12 * s1, r20 * c1 - r22 * s1
+    ox, oy, oz = wx + r01 * r1 + a2x * r2, wy + r11 * r1 + a2y * r2, wz + r21 * r1 + a2z * r2
+    edx, edy, edz = oy * ez - oz * ey, oz * ex - ox * ez, ox * ey - oy * ex
     return TrackingSample(position_error_m=float(position_error_m),
-                          lean_rad=math.acos(max(-1.0, min(1.0, -float(e[2])))),
-                          pendulum_rate_rad_s=float(np.linalg.norm(e_dot)),
+                          lean_rad=math.acos(max(-1.0, min(1.0, -ez))),
+                          pendulum_rate_rad_s=math.sqrt(edx * edx + edy * edy + edz * edz),
                           saturated=bool(saturated),
-                          speed_mps=float(radius * math.hypot(x[6], x[7])))
+                          speed_mps=float(radius * math.hypot(wx, wy)))
 
 
 def stop_controller_params(params: ControllerParams, rate_hz: float) -> ControllerParams:

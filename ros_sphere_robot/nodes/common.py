@@ -42,6 +42,9 @@ Run-time helpers
   loop here spins in bounded slices.
 * :class:`StalenessWatchdog` and :class:`RateMonitor` are plain Python (time is an argument,
   integer nanoseconds of the node's clock), so they are tested without ROS.
+* :class:`StateRequest` gives a node that needs the robot's state only now and then (to plan
+  from it) the current ``odom`` / ``joint_states`` on demand, instead of 200 Hz subscriptions
+  that would cost it most of a core's tenth for messages it never reads.
 * :class:`NodeDiagnostics` publishes one ``DiagnosticStatus`` per node on ``diagnostics`` at a
   fixed rate from a status callback.
 """
@@ -52,6 +55,7 @@ import argparse
 from collections import deque
 import ctypes
 from dataclasses import dataclass
+from functools import partial
 import math
 import sys
 from typing import Any, Callable, Mapping, Sequence
@@ -71,8 +75,8 @@ from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STAL
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin', 'limit_blas_threads',
-           'StalenessWatchdog', 'StatePairing', 'RateStats', 'RateMonitor', 'DurationWindow',
-           'NodeDiagnostics', 'Status']
+           'StalenessWatchdog', 'StatePairing', 'StateRequest', 'RateStats', 'RateMonitor',
+           'DurationWindow', 'NodeDiagnostics', 'Status']
 
 
 def _reliable(depth: int, latched: bool = False) -> QoSProfile:
@@ -237,6 +241,81 @@ class StatePairing:
             self._waiting = False
             return True
         return False
+
+
+class StateRequest:
+    """
+    The robot's current state on demand: subscribe to the state topics only while asked.
+
+    :meth:`request` subscribes (``STATE_QOS``, volatile: only messages published from then on
+    arrive, so what comes is current); once one message of every topic is in, ``on_state`` is
+    called with them (``{topic: message}``) and the subscriptions are retired (destroyed by a
+    housekeeping timer, not inside their own callback). The robot's publishers are already
+    known to the node's participant, so the first state arrives a few milliseconds after a
+    request: a plan waits for it, and the node pays nothing between plans.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The owning node.
+    topics : mapping of str to message class
+        Relative topic names and their types, e.g. ``{'odom': Odometry}``.
+    on_state : callable
+        Called with ``{topic: message}`` when every topic has delivered.
+
+    """
+
+    def __init__(self, node: Node, topics: Mapping[str, type],
+                 on_state: Callable[[dict[str, Any]], None]) -> None:
+        self._node = node
+        self._topics = dict(topics)
+        self._on_state = on_state
+        self._subs: list[Any] = []
+        self._retired: list[Any] = []
+        self._got: dict[str, Any] = {}
+        self._since_ns: int | None = None
+        self.requests = 0
+        node.create_timer(0.5, self._retire)
+
+    @property
+    def waiting(self) -> bool:
+        """Whether a request is open."""
+        return bool(self._subs)
+
+    def waited_s(self, now_ns: int) -> float:
+        """Return how long the open request has waited [s] (0 when none is open)."""
+        return 0.0 if self._since_ns is None else (int(now_ns) - self._since_ns) / _NS
+
+    def request(self, now_ns: int) -> None:
+        """Ask for the current state (once; a second request while one is open is merged)."""
+        if self._subs:
+            return
+        self.requests += 1
+        self._got = {}
+        self._since_ns = int(now_ns)
+        self._subs = [self._node.create_subscription(msg_type, name, partial(self._on_msg, name),
+                                                     STATE_QOS)
+                      for name, msg_type in self._topics.items()]
+
+    def cancel(self) -> None:
+        """Drop the open request (nothing is delivered)."""
+        self._retired += self._subs
+        self._subs = []
+        self._since_ns = None
+
+    def _on_msg(self, name: str, msg: Any) -> None:
+        if not self._subs:
+            return                        # a retired subscription's last message
+        self._got[name] = msg
+        if len(self._got) == len(self._topics):
+            got = self._got
+            self.cancel()
+            self._on_state(got)
+
+    def _retire(self) -> None:
+        for sub in self._retired:
+            self._node.destroy_subscription(sub)
+        self._retired = []
 
 
 class StalenessWatchdog:

@@ -20,7 +20,9 @@ Subscribed (relative names, one namespace per robot)
     orientations are ignored.
     ``goal_pose`` (geometry_msgs/PoseStamped, reliable): a position and a shell orientation to
     reach; an all-zero quaternion asks for the position only.
-    ``odom`` (nav_msgs/Odometry, ``STATE_QOS``): the robot's position and orientation.
+    ``odom`` (nav_msgs/Odometry, ``STATE_QOS``): the robot's position and orientation,
+    subscribed only while a goal waits for it (``nodes.common.StateRequest``: no 200 Hz
+    traffic through this node between goals).
 Published
     ``contact_path`` (nav_msgs/Path, latched: reliable + transient_local, depth 1): polyline
     from the robot's position (pose 0) to the goal, z = 0, identity orientations; the robot
@@ -45,7 +47,6 @@ are removed with one warning and the cleaned path is used.
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 from typing import Any, Callable
 
 from geometry_msgs.msg import PoseStamped
@@ -65,7 +66,7 @@ from ros_sphere_robot.core.paths import (contact_path, path_length, PathLimits, 
 from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_to_pose, warm_up
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
-                                           StalenessWatchdog, STATE_QOS, Status, WARN)
+                                           StateRequest, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 __all__ = ['PathInputParams', 'PathInputNode', 'INPUT_QOS', 'main']
@@ -88,8 +89,7 @@ class PathInputParams:
     frame_id : str
         Floor frame every goal must be expressed in (no transforms are applied) [-].
     odom_timeout_s : float
-        Odometry older than this does not give the robot's position; goals wait for fresh
-        odometry [s].
+        A goal waiting this long for odometry is reported (WARN); it keeps waiting [s].
     diagnostics_rate_hz : float
         Rate of the periodic status [Hz].
 
@@ -98,8 +98,8 @@ class PathInputParams:
     frame_id: str = param('odom', unit='-', description='Floor frame goals must be given in '
                                                         '(no transforms are applied).')
     odom_timeout_s: float = param(1.0, unit='s', low=0.01, high=3600.0,
-                                  description='Odometry older than this is not used as the '
-                                              'start of a contact path.')
+                                  description='A goal waiting this long for odom is reported '
+                                              '(WARN); it keeps waiting.')
     diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=100.0, read_only=True,
                                        description='Rate of the periodic diagnostics status.')
 
@@ -120,7 +120,7 @@ class PathInputNode(ReportedParameters, Node):
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
         self._odom: StampedPoses | None = None
-        self._odom_watch = StalenessWatchdog(self._cfg.value.odom_timeout_s)
+        self._state = StateRequest(self, {'odom': Odometry}, self._on_state)
         self._pending: tuple[str, Callable[[StampedPoses], _Made]] | None = None
         self._status = Status(OK, 'waiting for a goal', {})
         self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0}
@@ -129,7 +129,6 @@ class PathInputNode(ReportedParameters, Node):
         self._pub = self.create_publisher(Path, 'contact_path', LATCHED_QOS)
         self.create_subscription(Path, 'goal_path', self._on_goal_path, INPUT_QOS)
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal_pose, INPUT_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
         self._diag = NodeDiagnostics(self, 'path input', self._collect,
                                      self._cfg.value.diagnostics_rate_hz)
         if self.parameter_errors:
@@ -138,10 +137,8 @@ class PathInputNode(ReportedParameters, Node):
 
     # --- callbacks -------------------------------------------------------------------------
 
-    def _on_odom(self, msg: Odometry) -> None:
-        self._odom = odometry_to_poses(msg)
-        self._odom_watch.timeout_s = self._cfg.value.odom_timeout_s
-        self._odom_watch.feed(self._now_ns())
+    def _on_state(self, msgs: dict[str, Any]) -> None:
+        self._odom = odometry_to_poses(msgs['odom'])
         if self._pending is not None:
             source, make = self._pending
             self._pending = None
@@ -196,15 +193,14 @@ class PathInputNode(ReportedParameters, Node):
 
     def _process(self, source: str, make: Callable[[StampedPoses], _Made]) -> None:
         now = self._now_ns()
-        if self._odom is None or self._odom_watch.is_stale(now):
-            if self._pending is None:
-                self.get_logger().info(f'{source}: waiting for odom to start the contact '
-                                       'path at the robot')
+        if self._odom is None:
+            # The robot's current position, asked for now (a later goal replaces this one).
             self._pending = (source, make)
-            self._status = Status(WARN, f'{source} waiting for odom', {})
+            self._state.request(now)
             return
+        odom, self._odom = self._odom, None
         try:
-            vertices, note = make(self._odom)
+            vertices, note = make(odom)
         except (SphereRobotError, ValueError) as exc:
             self._reject(source, str(exc))
             return
@@ -242,9 +238,13 @@ class PathInputNode(ReportedParameters, Node):
             self._status = Status(ERROR, error, {})
         status = self._status
         now = self._now_ns()
-        age = self._odom_watch.age_s(now)
         values: dict[str, Any] = dict(self._counts)
-        values['odom_age_s'] = math.nan if age is None else age
+        waited = self._state.waited_s(now)
+        values['odom_requests'] = self._state.requests
+        values['odom_wait_s'] = waited
+        if self._state.waiting and waited > self._cfg.value.odom_timeout_s:
+            source = self._pending[0] if self._pending else 'goal'
+            status = Status(WARN, f'{source} waiting {waited:.1f} s for odom', {})
         values['contact_path_vertices'] = (0 if self._last_vertices is None
                                            else len(self._last_vertices))
         values['contact_path_length_m'] = (0.0 if self._last_vertices is None

@@ -19,7 +19,11 @@ Subscribed (relative names, one namespace per robot)
     ``contact_path`` (nav_msgs/Path, latched): pose 0 is where the path starts, the robot
     rolls through poses 1..M-1 and stops at each.
     ``odom`` (nav_msgs/Odometry) and ``joint_states`` (sensor_msgs/JointState), ``STATE_QOS``:
-    the robot's current state.
+    the robot's current state, subscribed only while a plan waits for it
+    (``nodes.common.StateRequest``: no 200 Hz traffic through this node between plans).
+    ``control_mode`` (std_msgs/String, latched, from fat_controller): ``stopping: <cause>``
+    drops the running plan (an empty plan is published, so no node executes it again) and
+    keeps the vertices still ahead; ``resume`` plans those from the robot's measured state.
 Published (all latched: reliable + transient_local, depth 1, stamp = the plan's t = 0)
     ``planned_trajectory`` (trajectory_msgs/JointTrajectory): pendulum q, q_dot, q_ddot and
     the feedforward torques at ``sample_rate_hz``.
@@ -43,7 +47,8 @@ to its next rest point (the end of the swing under way, at least ``replan_margin
 and the new path is planned from that rest point; the published trajectory is the old one up
 to that point followed by the new plan, so the controller can switch to it at any time. A
 path that cannot be planned (or is malformed) is refused with one log line and an ERROR
-diagnostic; the last good plan keeps running.
+diagnostic; the last good plan keeps running. After a safe stop of the controller the rest of
+the path is planned again from where the robot stopped, once the controller says ``resume``.
 """
 
 from __future__ import annotations
@@ -58,7 +63,7 @@ import numpy as np
 from numpy.typing import NDArray
 from rclpy.node import Node
 
-from ros_sphere_robot.adapters.paths import path_to_poses
+from ros_sphere_robot.adapters.paths import ns_to_stamp, path_to_poses, xy_to_path
 from ros_sphere_robot.adapters.state import state_from_messages
 from ros_sphere_robot.adapters.trajectory import (path_marker,
                                                   trajectory_to_joint_trajectory,
@@ -73,11 +78,11 @@ from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, Ref
                                              warm_up)
 from ros_sphere_robot.core.schedule import TrajectorySchedule
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, NodeDiagnostics,
-                                           OK, run_node, StalenessWatchdog, STATE_QOS, Status,
-                                           WARN)
+                                           OK, run_node, StateRequest, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -110,7 +115,7 @@ class GeneratorParams:
         A plan running is cut at its first rest point at least this far ahead: time to plan
         and deliver the new path [s].
     state_timeout_s : float
-        Odometry / joint states older than this are not the robot's current state [s].
+        A plan that waits this long for the robot's state is reported (WARN) [s].
     max_points : int
         Largest number of samples in one published trajectory (bounds the message size) [-].
     rest_speed_mps : float
@@ -134,8 +139,8 @@ class GeneratorParams:
                                    description='A running plan is cut at its first rest point '
                                                'at least this far ahead.')
     state_timeout_s: float = param(0.5, unit='s', low=0.01, high=3600.0,
-                                   description='Older odometry / joint states are not the '
-                                               'current state.')
+                                   description='A plan waiting this long for odom and '
+                                               'joint_states is reported (WARN).')
     max_points: int = param(200000, unit='-', low=10, high=10000000,
                             description='Largest number of samples in one published '
                                         'trajectory.')
@@ -159,14 +164,17 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
         cfg = self._cfg.value
-        self._odom: Odometry | None = None
-        self._joints: JointState | None = None
-        self._odom_watch = StalenessWatchdog(cfg.state_timeout_s)
-        self._joints_watch = StalenessWatchdog(cfg.state_timeout_s)
+        self._state = StateRequest(self, {'odom': Odometry, 'joint_states': JointState},
+                                   self._on_state)
+        self._last_state: tuple[Odometry, JointState] | None = None
         self._pending: Path | None = None
+        self._remaining: NDArray[np.float64] | None = None   # ahead at a safe stop
+        self._controller_mode = 'nominal'
+        self._external_stop = False
         self._schedule = TrajectorySchedule()
         self._status = Status(OK, 'waiting for a contact path', {})
-        self._counts = {'contact_paths': 0, 'plans': 0, 'rejected': 0, 'replans': 0}
+        self._counts = {'contact_paths': 0, 'plans': 0, 'rejected': 0, 'replans': 0,
+                        'safe_stops': 0, 'resumed': 0}
         self._last_error = ''
         self._last_plan_ms = math.nan
         self._marker: MarkerArray | None = None
@@ -177,8 +185,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._pub_path = self.create_publisher(Path, 'planned_path', LATCHED_QOS)
         self._pub_markers = self.create_publisher(MarkerArray, 'markers', MARKERS_QOS)
         self.create_subscription(Path, 'contact_path', self._on_contact_path, LATCHED_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_joints, STATE_QOS)
+        self.create_subscription(String, 'control_mode', self._on_control_mode, LATCHED_QOS)
         self._diag = NodeDiagnostics(self, 'trajectory generator', self._collect,
                                      cfg.diagnostics_rate_hz)
         warm_up(self._robot.value, self._limits.value, self._options.value)
@@ -187,49 +194,83 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
 
     # --- callbacks -------------------------------------------------------------------------
 
-    def _on_odom(self, msg: Odometry) -> None:
-        self._odom = msg
-        self._odom_watch.feed(self._now_ns())
-        self._serve_pending()
-
-    def _on_joints(self, msg: JointState) -> None:
-        self._joints = msg
-        self._joints_watch.feed(self._now_ns())
+    def _on_state(self, msgs: dict[str, Any]) -> None:
+        self._last_state = (msgs['odom'], msgs['joint_states'])
         self._serve_pending()
 
     def _on_contact_path(self, msg: Path) -> None:
         self._counts['contact_paths'] += 1
+        if self._controller_mode.startswith('stopping') or (
+                self._controller_mode.startswith('stopped') and not self._external_stop):
+            # The controller refuses plans during a safe stop: keep the goal for 'resume'.
+            try:
+                self._remaining = self._path_points(msg)[1:]
+            except (SphereRobotError, ValueError) as exc:
+                self._refuse(exc)
+                return
+            text = ('contact path kept: the controller is in a safe stop; it is planned '
+                    'when the controller resumes')
+            self.get_logger().warning(text)
+            self._status = Status(WARN, text, {})
+            return
         self._pending = msg
-        self._serve_pending()
+        self._remaining = None              # a new goal supersedes what a stop left
+        self._serve_pending(fresh_state=False)
+
+    def _on_control_mode(self, msg: String) -> None:
+        mode = self._controller_mode = msg.data
+        now = self._now_ns()
+        if mode.startswith('stopping'):
+            self._external_stop = mode.startswith('stopping: stop requested')
+            # A requested stop ends the goal; a fault's stop resumes the rest of it.
+            self._remaining = (None if self._external_stop or not self._schedule
+                               or self._schedule.end_ns <= now
+                               else self._schedule.remaining_vertices(now))
+            self._schedule = TrajectorySchedule()
+            self._pending = None
+            self._state.cancel()
+            self._counts['safe_stops'] += 1
+            self._publish_empty(now)
+            left = 0 if self._remaining is None else len(self._remaining)
+            text = (f'controller safe stop ({mode[len("stopping: "):]}): plan dropped, '
+                    f'{left} vertices left to plan on resume')
+            self.get_logger().warning(text)
+            self._status = Status(WARN, text, {})
+        elif mode == 'resume' and self._remaining is not None and len(self._remaining):
+            # Pose 0 of a contact path is where it was made; the robot rolls from its state.
+            path = xy_to_path(np.vstack([self._remaining[:1], self._remaining]),
+                              self._cfg.value.frame_id, now)
+            self._remaining = None
+            self._counts['resumed'] += 1
+            self.get_logger().info('controller resumed: planning the rest of the path from '
+                                   'where the robot stopped')
+            self._pending = path
+            self._serve_pending(fresh_state=False)
 
     # --- planning --------------------------------------------------------------------------
 
-    def _state_is_fresh(self, now_ns: int) -> bool:
-        timeout = self._cfg.value.state_timeout_s
-        self._odom_watch.timeout_s = timeout
-        self._joints_watch.timeout_s = timeout
-        return not (self._odom_watch.is_stale(now_ns) or self._joints_watch.is_stale(now_ns))
-
-    def _serve_pending(self) -> None:
+    def _serve_pending(self, fresh_state: bool = True) -> None:
+        """Plan the pending contact path: at once while moving, else from a fresh state."""
         if self._pending is None:
             return
         now = self._now_ns()
-        if not self._state_is_fresh(now):
-            if self._status.message != 'contact path waiting for odom and joint_states':
-                self.get_logger().info('contact path received: waiting for odom and '
-                                       'joint_states to plan from the current state')
-                self._status = Status(WARN, 'contact path waiting for odom and joint_states',
-                                      {})
+        moving = bool(self._schedule) and self._schedule.end_ns > now
+        if not moving and not (fresh_state and self._last_state is not None):
+            self._state.request(now)
             return
         msg, self._pending = self._pending, None
+        state, self._last_state = self._last_state, None
         try:
-            self._plan(msg, now)
+            self._plan(msg, now, state)
         except (SphereRobotError, ValueError) as exc:
-            self._counts['rejected'] += 1
-            self._last_error = f'contact path rejected: {exc}'
-            self.get_logger().error(f'{self._last_error}; keeping the last good plan')
-            self._status = Status(ERROR, self._last_error, {})
-            self._diag.publish()
+            self._refuse(exc)
+
+    def _refuse(self, exc: Exception) -> None:
+        self._counts['rejected'] += 1
+        self._last_error = f'contact path rejected: {exc}'
+        self.get_logger().error(f'{self._last_error}; keeping the last good plan')
+        self._status = Status(ERROR, self._last_error, {})
+        self._diag.publish()
 
     def _path_points(self, msg: Path) -> NDArray[np.float64]:
         poses = path_to_poses(msg)
@@ -240,7 +281,8 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         points, _ = validate_path(poses.positions, self._path_limits.value)
         return points
 
-    def _plan(self, msg: Path, now_ns: int) -> None:
+    def _plan(self, msg: Path, now_ns: int,
+              state_msgs: tuple[Odometry, JointState] | None) -> None:
         cfg = self._cfg.value
         points = self._path_points(msg)
         moving = bool(self._schedule) and self._schedule.end_ns > now_ns
@@ -253,7 +295,9 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 start = SphereState.at_rest(float(ref.position[0]), float(ref.position[1]),
                                             ref.quaternion)
             else:
-                state = state_from_messages(self._odom, self._joints)
+                if state_msgs is None:
+                    raise PathError('no robot state to plan from')
+                state = state_from_messages(*state_msgs)
                 start = SphereState.at_rest(float(state.position[0]),
                                             float(state.position[1]), state.quaternion)
             # Pose 0 of a contact path is where it was made; the robot rolls from `start`.
@@ -311,6 +355,17 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._marker = path_marker(coarse.position, start_ns, cfg.frame_id, z=0.0)
         self._pub_markers.publish(self._marker)
 
+    def _publish_empty(self, stamp_ns: int) -> None:
+        """Publish an empty plan: latched, it tells every (re)starting node there is none."""
+        cfg = self._cfg.value
+        empty = JointTrajectory()
+        empty.header.stamp = ns_to_stamp(stamp_ns)
+        empty.header.frame_id = cfg.frame_id
+        shell = MultiDOFJointTrajectory()
+        shell.header = empty.header
+        self._pub_joints.publish(empty)
+        self._pub_shell.publish(shell)
+
     # --- diagnostics -----------------------------------------------------------------------
 
     def _collect(self) -> Status:
@@ -327,12 +382,12 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         values['last_planning_ms'] = self._last_plan_ms
         values['last_error'] = self._last_error
         values['parameter_errors'] = len(self.parameter_errors)
-        if self._odom is not None:
-            v = self._odom.twist.twist.linear
-            values['robot_at_rest'] = math.hypot(v.x, v.y, v.z) < self._cfg.value.rest_speed_mps
-        for name, watch in (('odom', self._odom_watch), ('joint_states', self._joints_watch)):
-            age = watch.age_s(now)
-            values[f'{name}_age_s'] = math.nan if age is None else age
+        values['state_requests'] = self._state.requests
+        waited = self._state.waited_s(now)
+        values['state_wait_s'] = waited
+        if self._state.waiting and waited > self._cfg.value.state_timeout_s:
+            status = Status(WARN, f'contact path waiting {waited:.1f} s for odom and '
+                                  'joint_states', {})
         if self._marker is not None:
             self._pub_markers.publish(self._marker)
         return Status(status.level, status.message, values)

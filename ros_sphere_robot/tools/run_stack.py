@@ -299,8 +299,9 @@ class Monitor:
                  share: Monitor | None = None) -> None:
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.experimental import EventsExecutor
         from rclpy.node import Node
+        from rclpy.task import Future
 
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped
@@ -323,8 +324,11 @@ class Monitor:
         self.namespace = '/' + namespace.strip('/')
         self.node = Node(name, namespace=self.namespace, context=context)
         self._own_executor = share is None
-        self.executor = (SingleThreadedExecutor(context=context) if share is None
+        # The events executor and raw odom / effort_cmd (adapters.wire): the monitor shares
+        # the machine's two cores with the stack it measures, so it takes little of them.
+        self.executor = (EventsExecutor(context=context) if share is None
                          else share.executor)
+        self._never = Future()
         self.executor.add_node(self.node)
         self.odom: list[tuple[float, float, float, tuple[float, ...], float]] = []
         self.odom_stamps: list[float] = []
@@ -337,8 +341,8 @@ class Monitor:
         # Deep queues: a monitor starved of CPU for a moment catches up instead of losing
         # messages (reliable, keep_last; compatible with the publishers' profiles).
         deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        n.create_subscription(Odometry, 'odom', self._on_odom, deep)
-        n.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort, deep)
+        n.create_subscription(Odometry, 'odom', self._on_odom, deep, raw=True)
+        n.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort, deep, raw=True)
         n.create_subscription(DiagnosticArray, 'diagnostics', self._on_diag, DIAGNOSTICS_QOS)
         n.create_subscription(JointTrajectory, 'planned_trajectory', self.plans.append,
                               LATCHED_QOS)
@@ -349,15 +353,22 @@ class Monitor:
 
     # --- measurement -------------------------------------------------------------------
 
-    def _on_odom(self, msg: Any) -> None:
-        p, o, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-        self.odom.append((time.monotonic(), p.x, p.y, (o.x, o.y, o.z, o.w),
-                          math.sqrt(v.x * v.x + v.y * v.y + v.z * v.z)))
-        self.odom_stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+    def _on_odom(self, data: bytes) -> None:
+        from ros_sphere_robot.adapters.wire import decode_odometry
+        stamp_ns, _, _, pose, twist = decode_odometry(data)
+        vx, vy, vz = twist[:3]
+        self.odom.append((time.monotonic(), pose[0], pose[1], tuple(pose[3:7]),
+                          math.sqrt(vx * vx + vy * vy + vz * vz)))
+        self.odom_stamps.append(stamp_ns * 1e-9)
 
-    def _on_effort(self, msg: Any) -> None:
-        data = list(msg.data) + [0.0, 0.0]
-        self.effort.append((time.monotonic(), float(data[0]), float(data[1])))
+    def _on_effort(self, data: bytes) -> None:
+        from ros_sphere_robot.adapters.wire import decode_effort
+        from ros_sphere_robot.core.errors import SphereRobotError
+        try:
+            tau = decode_effort(data)
+        except SphereRobotError:
+            return                         # not the stack's command: nothing to measure
+        self.effort.append((time.monotonic(), float(tau[0]), float(tau[1])))
 
     def _on_diag(self, msg: Any) -> None:
         for status in msg.status:
@@ -374,9 +385,10 @@ class Monitor:
         while True:
             if cond():
                 return True
-            if time.monotonic() >= end:
+            left = end - time.monotonic()
+            if left <= 0.0:
                 return False
-            self.executor.spin_once(timeout_sec=0.01)
+            self.executor.spin_until_future_complete(self._never, timeout_sec=min(0.01, left))
 
     def position(self) -> tuple[float, float] | None:
         """Return the latest measured position, if any."""
@@ -384,12 +396,19 @@ class Monitor:
 
     def wait_ready(self, n_odom_subscribers: int, timeout_s: float = 90.0,
                    stack: Stack | None = None) -> bool:
-        """Wait until odometry flows and the nodes are subscribed (goal_path, odom)."""
+        """
+        Wait until odometry flows and the nodes are subscribed (goal_path, contact_path, odom).
+
+        ``n_odom_subscribers`` counts the 200 Hz subscribers of ``odom``: the controller, this
+        monitor and the recorder (path_input and trajectory_generator read the state only on
+        demand, so their readiness is their goal and contact_path subscriptions).
+        """
         def ready() -> bool:
             if stack is not None and stack.dead():
                 return True
             return (bool(self.odom) and self.path_pub.get_subscription_count() > 0
                     and self.pose_pub.get_subscription_count() > 0
+                    and self.node.count_subscribers(self.namespace + '/contact_path') > 0
                     and self.node.count_subscribers(self.namespace + '/odom')
                     >= n_odom_subscribers)
         return self.spin_until(ready, timeout_s) and not (stack and stack.dead())
@@ -572,7 +591,7 @@ def run(args: argparse.Namespace) -> int:
                f'(logs: {stack.log_dir})')
         stack.start()
         monitor = Monitor(args.namespace)
-        n_subs = 3 + 1 + (1 if stack.record else 0)  # controller, generator, path_input, us
+        n_subs = 1 + 1 + (1 if stack.record else 0)  # controller, us, the recorder
         if not monitor.wait_ready(n_subs, 120.0, stack):
             _print(f'the stack did not come up; dead: {stack.dead() or "none"}')
             for exe in stack.executables:

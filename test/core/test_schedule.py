@@ -78,3 +78,23 @@ def test_rest_points_cuts_and_splicing(plans):
     # a cut inside the first piece drops what follows it
     spliced.replace_after(cut, cut, second)
     assert [s for s, _ in spliced.pieces] == [t0, cut]
+
+
+def test_remaining_vertices_are_what_a_replan_after_a_stop_must_still_visit(plans):
+    first, second = plans
+    sched = TrajectorySchedule([(0, first)])
+    cut = int(round(first.segment_boundaries[1] * NS))
+    sched.replace_after(cut + 1, cut, second)  # keeps `first`, `second` starts at its rest point
+    mid_first = int(round(0.5 * first.segment_boundaries[1] * NS))
+    np.testing.assert_allclose(
+        sched.remaining_vertices(mid_first), np.vstack([first.vertices[1], second.vertices[1:]]),
+        atol=1e-12, err_msg='mid-swing: the end of the swing, then the next plan (the rest of '
+                            'the first plan was superseded at its first rest point)')
+    mid_second = cut + int(round(0.5 * second.segment_boundaries[1] * NS))
+    np.testing.assert_allclose(sched.remaining_vertices(mid_second), second.vertices[1:],
+                               atol=1e-12)
+    assert sched.remaining_vertices(sched.end_ns).shape == (0, 2), 'nothing left at the end'
+    assert TrajectorySchedule().remaining_vertices(0).shape == (0, 2)
+    full = TrajectorySchedule([(0, first)])
+    np.testing.assert_allclose(full.remaining_vertices(-5), first.vertices[1:], atol=1e-12,
+                               err_msg='before the start: every vertex after the start')

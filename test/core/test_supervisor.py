@@ -77,9 +77,10 @@ def test_missed_periods_degrade_then_stop():
         t += 15 * MS if k % 10 == 0 else 5 * MS
         d = sup.update(stamp_ns=t, now_ns=t, tracking=MOVING)
     assert d.mode is SupervisorMode.DEGRADED and 'periods longer' in d.cause
-    # every second update late: more than late_periods_limit in the window -> stop
-    for k in range(60):
-        t += 15 * MS if k % 2 == 0 else 5 * MS
+    # every second update 12 ms late: the average (117 Hz) passes, but more than
+    # late_periods_limit (25) late periods fill the window -> stop
+    for k in range(80):
+        t += 12 * MS if k % 2 == 0 else 5 * MS
         d = sup.update(stamp_ns=t, now_ns=t, tracking=MOVING)
         if d.mode is SupervisorMode.STOPPING:
             break
@@ -113,12 +114,12 @@ def test_rate_drop_to_40_hz_stops_within_the_window():
     assert sup.update(stamp_ns=t, now_ns=t, tracking=MOVING).rate_hz == pytest.approx(40.0)
 
 
-def test_the_late_period_rule_catches_the_same_drop_first_by_default():
+def test_the_default_rules_catch_the_same_drop_within_the_window():
     sup = LoopSupervisor()
     _, t = _feed(sup, 0, 5 * MS, 200, MOVING)
     ds, _ = _feed(sup, t, 25 * MS, 20, MOVING)
     first = next(d for d in ds if d.mode is SupervisorMode.STOPPING)
-    assert 'late_periods_limit 10' in first.cause
+    assert first.cause.startswith('control rate'), first.cause
 
 
 def test_stale_state_stops():

@@ -54,7 +54,7 @@ def test_two_robots_follow_their_own_goals(tmp_path):
         mb = Monitor(b, name='monitor_b', share=ma)  # one executor spins both
         monitors.insert(0, mb)
         for m, s in zip((ma, mb), stacks):
-            assert m.wait_ready(4, 120.0, s), f'stack {s.namespace} did not come up'
+            assert m.wait_ready(2, 120.0, s), f'stack {s.namespace} did not come up'
         # A node of robot a that tasks robot b (absolute topic name into b's namespace).
         leader_pub = ma.node.create_publisher(Path, f'/{b}/goal_path', INPUT_QOS)
         assert ma.spin_until(lambda: leader_pub.get_subscription_count() > 0, 10.0)

@@ -61,7 +61,7 @@ def rig(tmp_path_factory):
     try:
         stack.start()
         monitor = Monitor(NS, name='it_monitor')
-        assert monitor.wait_ready(5, 120.0, stack), \
+        assert monitor.wait_ready(3, 120.0, stack), \
             'stack did not come up: ' + str(stack.dead()) + _tails(stack)
         yield stack, monitor
     finally:

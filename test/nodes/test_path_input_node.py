@@ -58,6 +58,7 @@ class Rig:
         self.odom_pub = self.peer.create_publisher(Odometry, 'odom', STATE_QOS)
         self.path_pub = self.peer.create_publisher(Path, 'goal_path', INPUT_QOS)
         self.pose_pub = self.peer.create_publisher(PoseStamped, 'goal_pose', INPUT_QOS)
+        self._odom_timer = None
 
     def _on_diag(self, msg):
         self.diags.extend(msg.status)
@@ -71,6 +72,14 @@ class Rig:
         return False
 
     def odom(self, x=0.0, y=0.0, quat=(0.0, 0.0, 0.0, 1.0)):
+        """Play a robot at rest at (x, y): odometry every 20 ms (read only on a goal)."""
+        self._pose = (x, y, quat)
+        if self._odom_timer is None:
+            self._odom_timer = self.peer.create_timer(0.02, self._publish_odom)
+        self._publish_odom()
+
+    def _publish_odom(self):
+        x, y, quat = self._pose
         msg = Odometry()
         msg.header.frame_id = 'odom'
         msg.header.stamp = self.node.get_clock().now().to_msg()
@@ -78,7 +87,6 @@ class Rig:
         o = msg.pose.pose.orientation
         o.x, o.y, o.z, o.w = quat
         self.odom_pub.publish(msg)
-        self.spin_until(lambda: self.node._odom is not None, 2.0)
 
     def send_path(self, points, frame='odom'):
         pts = np.asarray(points, dtype=float).reshape(-1, 2)

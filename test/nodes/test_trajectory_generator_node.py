@@ -112,7 +112,6 @@ class Rig:
 @pytest.fixture
 def rig(ros_context):
     r = Rig(ros_context)
-    assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
     yield r
     r.close()
 
@@ -148,7 +147,6 @@ def test_new_path_while_moving_keeps_the_current_segment(ros_context):
     r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0),
                                     Parameter('replan_margin_s', value=0.0)])
     try:
-        assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
         old, old_start = r.send([[0.0, 0.0], [0.5, 0.0], [0.8, 0.3]])
         rest_ns = r.node._schedule.rest_points_ns()  # start, end of segment 0, end
         assert len(rest_ns) == 3
@@ -176,7 +174,6 @@ def test_planning_slower_than_every_rest_point_is_refused(ros_context, monkeypat
     r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0),
                                     Parameter('replan_margin_s', value=0.0)])
     try:
-        assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
         # 8 segments of about 1 s: still rolling after three slow plans (4.5 s)
         r.send([[0.0, 0.0]] + [[0.3 * k, 0.3 * (k % 2)] for k in range(1, 9)])
         before = list(r.node._schedule.pieces)
@@ -202,7 +199,6 @@ def test_unreachable_path_is_refused_and_the_last_plan_kept(ros_context):
     r = Rig(ros_context, overrides=[Parameter('limits.max_duration_s', value=0.5),
                                     Parameter('limits.max_swings', value=1)])
     try:
-        assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
         r.send([[0.0, 0.0], [0.05, 0.0]])
         good = r.joints[-1]
         status = r.send([[0.0, 0.0], [0.6, 0.0]], expect_plan=False)
@@ -280,7 +276,6 @@ def test_swing_shape_parameter_selects_the_swing(ros_context):
         r = Rig(ros_context, overrides=[Parameter('reference.swing_shape', value=shape)])
         try:
             assert r.node._options.value.swing_shape == shape
-            assert r.spin_until(lambda: r.node._state_is_fresh(r.node._now_ns()), 5.0)
             traj, _ = r.send(points)
             np.testing.assert_allclose(traj.sample(traj.duration).position, [0.6, 0.0],
                                        atol=1e-6)
