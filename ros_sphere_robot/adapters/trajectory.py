@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.adapters.paths import ns_to_stamp, stamp_to_ns, xy_to_path
+from ros_sphere_robot.adapters.plan_wire import JointTrajectoryArrays, ShellTrajectoryArrays
 from ros_sphere_robot.adapters.state import JOINT_NAMES
 from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.kinematics import centre_velocities
@@ -60,7 +61,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 __all__ = ['JOINT_NAMES', 'SHELL_JOINT', 'PATH_MARKER_NS', 'sample_times',
            'trajectory_to_joint_trajectory', 'trajectory_to_shell_trajectory',
-           'messages_to_trajectory', 'trajectory_to_path', 'path_marker']
+           'messages_to_trajectory', 'arrays_to_trajectory', 'trajectory_to_path',
+           'path_marker']
 
 SHELL_JOINT = 'shell'
 PATH_MARKER_NS = 'planned_path'
@@ -175,6 +177,74 @@ def messages_to_trajectory(joints: JointTrajectory,
     Returns
     -------
     trajectory : SampledTrajectory
+        As :func:`arrays_to_trajectory`.
+    start_ns : int
+        Header stamp of the pair: the time of ``t = 0`` [ns].
+
+    Raises
+    ------
+    InvalidInputError
+        As :func:`arrays_to_trajectory`.
+
+    """
+    return arrays_to_trajectory(_joint_arrays(joints), _shell_arrays(shell))
+
+
+def _joint_arrays(msg: JointTrajectory) -> JointTrajectoryArrays:
+    names = tuple(msg.joint_names)
+    n, k_n = len(names), len(msg.points)
+    values = np.empty((4, k_n, n))
+    t = np.empty(k_n)
+    for k, p in enumerate(msg.points):
+        t[k] = _seconds(p.time_from_start)
+        for f, attr in enumerate(('positions', 'velocities', 'accelerations', 'effort')):
+            v = getattr(p, attr)
+            if len(v) != n:
+                raise InvalidInputError(f'planned_trajectory point {k} has {len(v)} {attr} '
+                                        f'for {n} joints')
+            values[f, k] = v
+    return JointTrajectoryArrays(stamp_to_ns(msg.header.stamp), msg.header.frame_id, names, t,
+                                 values[0], values[1], values[2], values[3])
+
+
+def _shell_arrays(msg: MultiDOFJointTrajectory) -> ShellTrajectoryArrays:
+    names = tuple(msg.joint_names)
+    n, k_n = len(names), len(msg.points)
+    tf, vel, acc = np.empty((k_n, n, 7)), np.empty((k_n, n, 6)), np.empty((k_n, n, 6))
+    t = np.empty(k_n)
+    for k, p in enumerate(msg.points):
+        t[k] = _seconds(p.time_from_start)
+        if not (len(p.transforms) == n and len(p.velocities) == n
+                and len(p.accelerations) == n):
+            raise InvalidInputError(f'planned_shell_trajectory point {k} lacks a transform, '
+                                    'velocity or acceleration for a joint')
+        for i in range(n):
+            a, b, c = p.transforms[i], p.velocities[i], p.accelerations[i]
+            tf[k, i] = (a.translation.x, a.translation.y, a.translation.z, a.rotation.x,
+                        a.rotation.y, a.rotation.z, a.rotation.w)
+            vel[k, i] = b.linear.x, b.linear.y, b.linear.z, b.angular.x, b.angular.y, b.angular.z
+            acc[k, i] = c.linear.x, c.linear.y, c.linear.z, c.angular.x, c.angular.y, c.angular.z
+    return ShellTrajectoryArrays(stamp_to_ns(msg.header.stamp), msg.header.frame_id, names, t,
+                                 tf, vel, acc)
+
+
+def arrays_to_trajectory(joints: JointTrajectoryArrays,
+                         shell: ShellTrajectoryArrays) -> tuple[SampledTrajectory, int]:
+    """
+    Rebuild a core trajectory from decoded ``planned_trajectory`` / ``planned_shell_trajectory``.
+
+    Parameters
+    ----------
+    joints : JointTrajectoryArrays
+        Joints :data:`JOINT_NAMES` (any order) with positions, velocities, accelerations and
+        effort at every point (``adapters.plan_wire.decode_joint_trajectory``).
+    shell : ShellTrajectoryArrays
+        Joint :data:`SHELL_JOINT` with a transform, velocity and acceleration at every point
+        (``adapters.plan_wire.decode_shell_trajectory``).
+
+    Returns
+    -------
+    trajectory : SampledTrajectory
         Interpolates the samples; holds the last one after the end. The messages carry
         neither the shell-equation residual nor the segment index: both are zero, and
         ``segment_boundaries`` is ``[0, duration]``. The radius is the centre height.
@@ -185,64 +255,50 @@ def messages_to_trajectory(joints: JointTrajectory,
     ------
     InvalidInputError
         The two messages do not belong together (stamps, point counts or times differ), a
-        joint is missing, a point lacks a field, or a value is not finite.
+        joint is missing, or a value is not finite.
 
     """
-    start_ns = stamp_to_ns(joints.header.stamp)
-    if stamp_to_ns(shell.header.stamp) != start_ns:
+    start_ns = joints.stamp_ns
+    if shell.stamp_ns != start_ns:
         raise InvalidInputError('planned_trajectory and planned_shell_trajectory have '
                                 'different stamps: they are not from the same plan')
-    if len(joints.points) != len(shell.points) or not joints.points:
-        raise InvalidInputError(f'planned_trajectory has {len(joints.points)} points and '
-                                f'planned_shell_trajectory {len(shell.points)}: they must '
+    k_n = joints.t.size
+    if k_n != shell.t.size or not k_n:
+        raise InvalidInputError(f'planned_trajectory has {k_n} points and '
+                                f'planned_shell_trajectory {shell.t.size}: they must '
                                 'have the same, non-zero number')
     try:
-        idx = [list(joints.joint_names).index(n) for n in JOINT_NAMES]
+        idx = [joints.joint_names.index(n) for n in JOINT_NAMES]
     except ValueError:
         raise InvalidInputError(f'planned_trajectory must name joints {list(JOINT_NAMES)}, '
                                 f'got {list(joints.joint_names)}') from None
     if SHELL_JOINT not in shell.joint_names:
         raise InvalidInputError(f'planned_shell_trajectory must name joint {SHELL_JOINT!r}, '
                                 f'got {list(shell.joint_names)}')
-    j = list(shell.joint_names).index(SHELL_JOINT)
-    k_n = len(joints.points)
-    t = np.empty(k_n)
-    arrays = {name: np.empty((k_n, 2)) for name in ('q', 'q_dot', 'q_ddot', 'tau_ff')}
-    pos, quat = np.empty((k_n, 2)), np.empty((k_n, 4))
-    w, wd = np.empty((k_n, 3)), np.empty((k_n, 3))
-    fields = (('q', 'positions'), ('q_dot', 'velocities'), ('q_ddot', 'accelerations'),
-              ('tau_ff', 'effort'))
-    for k, (jp, sp) in enumerate(zip(joints.points, shell.points)):
-        t[k] = _seconds(jp.time_from_start)
-        if abs(_seconds(sp.time_from_start) - t[k]) > 1e-9:
-            raise InvalidInputError(f'point {k}: time_from_start differs between the joint '
-                                    'and the shell trajectory')
-        for name, attr in fields:
-            values = getattr(jp, attr)
-            if len(values) != len(joints.joint_names):
-                raise InvalidInputError(f'planned_trajectory point {k} has {len(values)} '
-                                        f'{attr} for {len(joints.joint_names)} joints')
-            arrays[name][k] = [values[i] for i in idx]
-        if not (len(sp.transforms) > j and len(sp.velocities) > j
-                and len(sp.accelerations) > j):
-            raise InvalidInputError(f'planned_shell_trajectory point {k} lacks a transform, '
-                                    'velocity or acceleration for the shell')
-        tf, vel, acc = sp.transforms[j], sp.velocities[j], sp.accelerations[j]
-        pos[k] = tf.translation.x, tf.translation.y
-        quat[k] = tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w
-        w[k] = vel.angular.x, vel.angular.y, vel.angular.z
-        wd[k] = acc.angular.x, acc.angular.y, acc.angular.z
+    j = shell.joint_names.index(SHELL_JOINT)
+    t = joints.t
+    bad = np.flatnonzero(np.abs(shell.t - t) > 1e-9)
+    if bad.size:
+        raise InvalidInputError(f'point {int(bad[0])}: time_from_start differs between the '
+                                'joint and the shell trajectory')
     if np.any(np.diff(t) <= 0.0):
         raise InvalidInputError('trajectory times must increase strictly')
+    arrays = {'q': joints.positions[:, idx], 'q_dot': joints.velocities[:, idx],
+              'q_ddot': joints.accelerations[:, idx], 'tau_ff': joints.effort[:, idx]}
+    pos = shell.transforms[:, j, 0:2]
+    quat = shell.transforms[:, j, 3:7]
+    w, wd = shell.velocities[:, j, 3:6], shell.accelerations[:, j, 3:6]
     for name, arr in [('time', t), ('position', pos), ('quaternion', quat), ('omega', w),
                       ('omega_dot', wd)] + list(arrays.items()):
         if not np.all(np.isfinite(arr)):
             raise InvalidInputError(f'trajectory {name} holds NaN or Inf')
-    radius = shell.points[0].transforms[j].translation.z
+    radius = float(shell.transforms[0, j, 2])
     if not (math.isfinite(radius) and radius > 0.0):
         raise InvalidInputError(f'planned_shell_trajectory centre height {radius!r} is not a '
                                 'shell radius (> 0)')
-    samples = ReferenceArrays(t=t, position=pos, quaternion=quat, omega=w, omega_dot=wd,
+    samples = ReferenceArrays(t=t.copy(), position=np.ascontiguousarray(pos),
+                              quaternion=np.ascontiguousarray(quat),
+                              omega=np.ascontiguousarray(w), omega_dot=np.ascontiguousarray(wd),
                               q=arrays['q'], q_dot=arrays['q_dot'], q_ddot=arrays['q_ddot'],
                               tau_ff=arrays['tau_ff'], residual=np.zeros((k_n, 3)),
                               segment=np.zeros(k_n, dtype=np.int64))

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 
 from ros_sphere_robot.core.errors import InvalidInputError
 
-__all__ = ['OdometryEncoder', 'JointStateEncoder', 'encode_effort', 'decode_effort',
+__all__ = ['CdrReader', 'OdometryEncoder', 'JointStateEncoder', 'encode_effort', 'decode_effort',
            'decode_stamp_ns', 'decode_odometry', 'decode_joint_state', 'state_array',
            'OdometryFields', 'JointStateFields']
 
@@ -203,7 +203,7 @@ class JointStateEncoder:
                          a, pack(*q), b, pack(*q_dot), c, pack(*effort)))
 
 
-class _Reader:
+class CdrReader:
     """Read CDR fields from serialized bytes (either byte order)."""
 
     __slots__ = ('data', 'pos', 'end')
@@ -244,7 +244,7 @@ class _Reader:
 
 def decode_stamp_ns(data: bytes) -> int:
     """Return the header stamp [ns] of a serialized message that starts with a Header."""
-    r = _Reader(data)
+    r = CdrReader(data)
     sec, nanosec = r.unpack('iI', 8, 4)
     return sec * _NS + nanosec
 
@@ -266,7 +266,7 @@ def decode_odometry(data: bytes) -> OdometryFields:
         Not a (complete) serialized Odometry.
 
     """
-    r = _Reader(data)
+    r = CdrReader(data)
     sec, nanosec = r.unpack('iI', 8, 4)
     frame_id = r.string()
     child = r.string()
@@ -288,7 +288,7 @@ def decode_joint_state(data: bytes) -> JointStateFields:
         ``(stamp_ns, frame_id, names, position, velocity, effort)`` (tuples).
 
     """
-    r = _Reader(data)
+    r = CdrReader(data)
     sec, nanosec = r.unpack('iI', 8, 4)
     frame_id = r.string()
     (n,) = r.unpack('I', 4, 4)
@@ -408,7 +408,7 @@ def decode_effort(data: bytes) -> FloatArray:
         When the message is malformed or does not hold exactly two finite numbers.
 
     """
-    r = _Reader(data)
+    r = CdrReader(data)
     (n_dim,) = r.unpack('I', 4, 4)
     if n_dim > len(data):
         raise InvalidInputError('malformed CDR sequence')

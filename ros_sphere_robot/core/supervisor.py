@@ -103,7 +103,9 @@ class SupervisorParams:
     * ``rate_window_s`` 0.5 s: 100 periods at 200 Hz; a drop to 40 Hz is seen within it.
     * ``max_gap_s`` 0.1 s: 20 periods; with the torque held (zero-order hold) that long, a
       swing's 1.5 N m lean command moves the pendulum by about a radian, so a longer stall
-      cannot be ridden out. ``max_state_age_s`` 0.05 s likewise for a stale state.
+      cannot be ridden out. ``max_state_age_s`` 0.1 s likewise for a stale state (0.05 s stopped
+      an idle wall-clock stack on the 2-core machine when planning a goal delayed one state by
+      51 ms: a delay the loop rides out, like a gap of that length).
     * ``late_periods_limit`` 25: periods longer than 1 / ``min_rate_hz`` filling about half of
       the window (25 of them take at least 0.25 s of its 0.5 s) mean the loop spends half its
       time at an unsafe rate even when the average passes. Sporadic late periods are harmless
@@ -134,7 +136,7 @@ class SupervisorParams:
     max_gap_s: float = param(0.1, unit='s', low=1e-4, high=60.0,
                              description='Longest gap between two updates (a stall) before '
                                          'the robot is stopped.')
-    max_state_age_s: float = param(0.05, unit='s', low=1e-4, high=60.0,
+    max_state_age_s: float = param(0.1, unit='s', low=1e-4, high=60.0,
                                    description='Oldest state (node clock minus its stamp) the '
                                                'loop may use.')
     late_periods_limit: int = param(25, unit='-', low=0, high=100000,

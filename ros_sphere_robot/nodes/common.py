@@ -25,6 +25,8 @@ profile              policy                                                  use
 ``COMMAND_QOS``      reliable, volatile, keep_last 20                        effort_cmd
 ``DIAGNOSTICS_QOS``  reliable, volatile, keep_last 10                        diagnostics
 ``MARKERS_QOS``      reliable, volatile, keep_last 5                         markers
+``MODE_QOS``         reliable, transient_local, keep_last 10                 control_mode (every
+                                                                             transition kept)
 ``CLOCK_QOS``        reliable, volatile, keep_last 10 (matches rclpy's        /clock
                      best-effort ``/clock`` subscriber as well)
 =================== ======================================================= ==================
@@ -74,7 +76,8 @@ from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STAL
                                                    status_to_msg, WARN)
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
-           'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin', 'limit_blas_threads',
+           'MODE_QOS', 'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin',
+           'limit_blas_threads',
            'StalenessWatchdog', 'StatePairing', 'StateRequest', 'RateStats', 'RateMonitor',
            'DurationWindow', 'NodeDiagnostics', 'Status']
 
@@ -91,6 +94,7 @@ STATE_QOS = _reliable(20)
 COMMAND_QOS = _reliable(20)
 DIAGNOSTICS_QOS = _reliable(10)
 MARKERS_QOS = _reliable(5)
+MODE_QOS = _reliable(10, latched=True)
 CLOCK_QOS = _reliable(10)
 
 _NS = 1_000_000_000

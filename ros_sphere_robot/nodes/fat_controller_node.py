@@ -50,7 +50,7 @@ joint_states                sensor_msgs/JointState                      sub   ST
 planned_trajectory          trajectory_msgs/JointTrajectory             sub   LATCHED_QOS
 planned_shell_trajectory    trajectory_msgs/MultiDOFJointTrajectory     sub   LATCHED_QOS
 effort_cmd                  std_msgs/Float64MultiArray [tau1, tau2]     pub   COMMAND_QOS
-control_mode                std_msgs/String                             pub   LATCHED_QOS
+control_mode                std_msgs/String                             pub   MODE_QOS
 diagnostics                 diagnostic_msgs/DiagnosticArray             pub   DIAGNOSTICS_QOS
 stop                        std_srvs/Trigger                            srv   brake to rest
 ========================== =========================================== ===== ===============
@@ -75,8 +75,11 @@ import numpy as np
 from numpy.typing import NDArray
 from rclpy.node import Node
 
+from ros_sphere_robot.adapters.plan_wire import (decode_joint_trajectory,
+                                                 decode_shell_trajectory, JointTrajectoryArrays,
+                                                 ShellTrajectoryArrays)
 from ros_sphere_robot.adapters.state import EFFORT_LABEL, JOINT_NAMES
-from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
+from ros_sphere_robot.adapters.trajectory import arrays_to_trajectory
 from ros_sphere_robot.adapters.wire import (decode_joint_state, decode_odometry,
                                             decode_stamp_ns, encode_effort, state_array)
 from ros_sphere_robot.core.braking import BrakeLimits, BrakeReference, plan_brake
@@ -90,7 +93,7 @@ from ros_sphere_robot.core.supervisor import (LoopSupervisor, stop_controller_pa
                                               SupervisorMode, SupervisorParams,
                                               tracking_sample)
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, LATCHED_QOS,
-                                           NodeDiagnostics, OK, RateMonitor, run_node,
+                                           MODE_QOS, NodeDiagnostics, OK, RateMonitor, run_node,
                                            StalenessWatchdog, STATE_QOS, StatePairing, Status,
                                            WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
@@ -173,8 +176,8 @@ class FatControllerNode(Node):
         self._joints_stamp_ns = 0
         self._odom_dog = StalenessWatchdog(cfg.state_timeout_s)
         self._joints_dog = StalenessWatchdog(cfg.state_timeout_s)
-        self._joint_traj: JointTrajectory | None = None
-        self._shell_traj: MultiDOFJointTrajectory | None = None
+        self._joint_traj: JointTrajectoryArrays | None = None
+        self._shell_traj: ShellTrajectoryArrays | None = None
         self._trajectory: SampledTrajectory | None = None
         self._trajectory_start_ns = 0
         self._hold: HoldReference | None = None
@@ -201,14 +204,16 @@ class FatControllerNode(Node):
         self._pairing = StatePairing()         # trigger_on_state: odom + joint_states pairs
 
         self._cmd_pub = self.create_publisher(Float64MultiArray, 'effort_cmd', COMMAND_QOS)
-        self._mode_pub = self.create_publisher(String, 'control_mode', LATCHED_QOS)
+        self._mode_pub = self.create_publisher(String, 'control_mode', MODE_QOS)
         self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS, raw=True)
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, STATE_QOS,
                                  raw=True)
+        # Plans raw too: decoded straight into arrays (adapters.plan_wire) in ~30 ms instead of
+        # rclpy's ~230 ms of message objects, a stall the supervisor would have to stop.
         self.create_subscription(JointTrajectory, 'planned_trajectory', self._on_joint_traj,
-                                 LATCHED_QOS)
+                                 LATCHED_QOS, raw=True)
         self.create_subscription(MultiDOFJointTrajectory, 'planned_shell_trajectory',
-                                 self._on_shell_traj, LATCHED_QOS)
+                                 self._on_shell_traj, LATCHED_QOS, raw=True)
         self.create_service(Trigger, 'stop', self._on_stop)
         if not cfg.trigger_on_state:
             self.create_timer(self._period_s, self._on_tick)
@@ -285,13 +290,26 @@ class FatControllerNode(Node):
         if self._odom_dog.is_stale(now_ns) or self._joints_dog.is_stale(now_ns):
             self._on_tick()
 
-    def _on_joint_traj(self, msg: JointTrajectory) -> None:
-        self._joint_traj = msg
+    def _on_joint_traj(self, data: bytes) -> None:
+        try:
+            self._joint_traj = decode_joint_trajectory(data)
+        except SphereRobotError as exc:
+            self._refuse_plan(exc)
+            return
         self._rebuild_trajectory()
 
-    def _on_shell_traj(self, msg: MultiDOFJointTrajectory) -> None:
-        self._shell_traj = msg
+    def _on_shell_traj(self, data: bytes) -> None:
+        try:
+            self._shell_traj = decode_shell_trajectory(data)
+        except SphereRobotError as exc:
+            self._refuse_plan(exc)
+            return
         self._rebuild_trajectory()
+
+    def _refuse_plan(self, exc: Exception) -> None:
+        self._trajectory_error = str(exc)
+        self.get_logger().error(f'planned trajectory rejected: {exc}; keeping the previous '
+                                'reference')
 
     def _on_stop(self, _request: Trigger.Request, response: Trigger.Response
                  ) -> Trigger.Response:
@@ -306,19 +324,17 @@ class FatControllerNode(Node):
     def _rebuild_trajectory(self) -> None:
         """Adopt the planned trajectory once both halves of the same plan have arrived."""
         j, s = self._joint_traj, self._shell_traj
-        if j is None or s is None or j.header.stamp != s.header.stamp:
+        if j is None or s is None or j.stamp_ns != s.stamp_ns:
             return
-        if not j.points and not s.points:
+        if not j.t.size and not s.t.size:
             self._trajectory = None        # an empty plan cancels: hold where the robot is
             self._hold = None
             self.get_logger().info('empty planned trajectory: holding at rest')
             return
         try:
-            trajectory, start_ns = messages_to_trajectory(j, s)
+            trajectory, start_ns = arrays_to_trajectory(j, s)
         except SphereRobotError as exc:
-            self._trajectory_error = str(exc)
-            self.get_logger().error(f'planned trajectory rejected: {exc}; keeping the previous '
-                                    'reference')
+            self._refuse_plan(exc)
             return
         self._trajectory_error = ''
         if self._brake is not None:
@@ -332,7 +348,7 @@ class FatControllerNode(Node):
                 return
             self._end_stop('a new plan released the stop')
         self._trajectory, self._trajectory_start_ns = trajectory, start_ns
-        self.get_logger().info(f'new planned trajectory: {len(j.points)} points, '
+        self.get_logger().info(f'new planned trajectory: {j.t.size} points, '
                                f'{self._trajectory.duration:.3g} s')
 
     # -- control -------------------------------------------------------------------------

@@ -77,8 +77,9 @@ from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
                                              warm_up)
 from ros_sphere_robot.core.schedule import TrajectorySchedule
-from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, NodeDiagnostics,
-                                           OK, run_node, StateRequest, Status, WARN)
+from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, MODE_QOS,
+                                           NodeDiagnostics, OK, run_node, StateRequest, Status,
+                                           WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 from sensor_msgs.msg import JointState
@@ -185,7 +186,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._pub_path = self.create_publisher(Path, 'planned_path', LATCHED_QOS)
         self._pub_markers = self.create_publisher(MarkerArray, 'markers', MARKERS_QOS)
         self.create_subscription(Path, 'contact_path', self._on_contact_path, LATCHED_QOS)
-        self.create_subscription(String, 'control_mode', self._on_control_mode, LATCHED_QOS)
+        self.create_subscription(String, 'control_mode', self._on_control_mode, MODE_QOS)
         self._diag = NodeDiagnostics(self, 'trajectory generator', self._collect,
                                      cfg.diagnostics_rate_hz)
         warm_up(self._robot.value, self._limits.value, self._options.value)
@@ -218,10 +219,13 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._serve_pending(fresh_state=False)
 
     def _on_control_mode(self, msg: String) -> None:
+        was = self._controller_mode
         mode = self._controller_mode = msg.data
         now = self._now_ns()
-        if mode.startswith('stopping'):
-            self._external_stop = mode.startswith('stopping: stop requested')
+        in_stop = was.startswith(('stopping', 'stopped'))
+        if mode.startswith(('stopping', 'stopped')) and not in_stop:
+            # 'stopped' without 'stopping': a transition missed (history) counts the same.
+            self._external_stop = ': stop requested' in mode
             # A requested stop ends the goal; a fault's stop resumes the rest of it.
             self._remaining = (None if self._external_stop or not self._schedule
                                or self._schedule.end_ns <= now
@@ -232,7 +236,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
             self._counts['safe_stops'] += 1
             self._publish_empty(now)
             left = 0 if self._remaining is None else len(self._remaining)
-            text = (f'controller safe stop ({mode[len("stopping: "):]}): plan dropped, '
+            text = (f'controller safe stop ({mode.split(": ", 1)[-1]}): plan dropped, '
                     f'{left} vertices left to plan on resume')
             self.get_logger().warning(text)
             self._status = Status(WARN, text, {})

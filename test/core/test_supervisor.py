@@ -125,10 +125,13 @@ def test_the_default_rules_catch_the_same_drop_within_the_window():
 def test_stale_state_stops():
     sup = LoopSupervisor()
     _, t = _feed(sup, 0, 5 * MS, 50, MOVING, age_ns=2 * MS)
-    # the stamps still advance, but the state arrives 60 ms late (a delayed transport)
+    # the stamps still advance, but the state arrives 60 ms late: ridden out (like a gap)
     d = sup.update(stamp_ns=t - 2 * MS, now_ns=t + 58 * MS, tracking=MOVING)
+    assert d.mode is not SupervisorMode.STOPPING, d.cause
+    # 120 ms late: stale, the robot is stopped
+    d = sup.update(stamp_ns=t + 3 * MS, now_ns=t + 123 * MS, tracking=MOVING)
     assert d.mode is SupervisorMode.STOPPING
-    assert d.cause == 'state is 0.06 s old when used (> max_state_age_s 0.05 s)'
+    assert d.cause == 'state is 0.12 s old when used (> max_state_age_s 0.1 s)'
 
 
 @pytest.mark.parametrize('which', ['clock', 'stamp'])

@@ -44,7 +44,7 @@ from ros_sphere_robot.adapters.trajectory import (trajectory_to_joint_trajectory
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.reference import ReferenceArrays
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS,
-                                           STATE_QOS)
+                                           MODE_QOS, STATE_QOS)
 from ros_sphere_robot.nodes.fat_controller_node import FatControllerNode
 
 from rosgraph_msgs.msg import Clock
@@ -418,7 +418,7 @@ def _mode_rig(rig, *overrides):
              *overrides], supervised=True)
     modes = []
     r.node.create_subscription(String, 'control_mode', lambda m: modes.append(m.data),
-                               LATCHED_QOS)
+                               MODE_QOS)
     return r, modes
 
 
