@@ -134,6 +134,7 @@ class PathInputNode(ReportedParameters, Node):
         if self.parameter_errors:
             self._status = Status(ERROR, self.parameter_errors[-1], {})
         warm_up(self._robot.value, self._plan_limits.value)
+        self.get_logger().info('path_input ready: goals on goal_path and goal_pose')
 
     # --- callbacks -------------------------------------------------------------------------
 
@@ -195,6 +196,7 @@ class PathInputNode(ReportedParameters, Node):
         now = self._now_ns()
         if self._odom is None:
             # The robot's current position, asked for now (a later goal replaces this one).
+            self.get_logger().info(f'{source} received: reading the robot\'s position')
             self._pending = (source, make)
             self._state.request(now)
             return

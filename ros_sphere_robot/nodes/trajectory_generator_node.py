@@ -190,6 +190,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._diag = NodeDiagnostics(self, 'trajectory generator', self._collect,
                                      cfg.diagnostics_rate_hz)
         warm_up(self._robot.value, self._limits.value, self._options.value)
+        self.get_logger().info('trajectory_generator ready: plans contact_path')
         if self.parameter_errors:
             self._status = Status(ERROR, self.parameter_errors[-1], {})
 

@@ -397,20 +397,30 @@ class Monitor:
     def wait_ready(self, n_odom_subscribers: int, timeout_s: float = 90.0,
                    stack: Stack | None = None) -> bool:
         """
-        Wait until odometry flows and the nodes are subscribed (goal_path, contact_path, odom).
+        Wait until odometry flows and each node of the stack subscribes to its input.
 
-        ``n_odom_subscribers`` counts the 200 Hz subscribers of ``odom``: the controller, this
-        monitor and the recorder (path_input and trajectory_generator read the state only on
-        demand, so their readiness is their goal and contact_path subscriptions).
+        Readiness is by node: ``path_input`` on ``goal_path`` and ``goal_pose``,
+        ``trajectory_generator`` on ``contact_path``, ``fat_controller`` on ``odom`` (counts
+        of subscribers would be met by the recorder, which subscribes to every topic it
+        sees). ``n_odom_subscribers`` is the least number of ``odom`` subscribers: the
+        controller, this monitor and the recorder when recording.
         """
+        wanted = {'goal_path': 'path_input', 'goal_pose': 'path_input',
+                  'contact_path': 'trajectory_generator', 'odom': 'fat_controller'}
+        if stack is not None:
+            wanted = {t: n for t, n in wanted.items() if n in stack.executables}
+
+        def subscribed(topic: str, node: str) -> bool:
+            infos = self.node.get_subscriptions_info_by_topic(f'{self.namespace}/{topic}')
+            return any(i.node_name == node for i in infos)
+
         def ready() -> bool:
             if stack is not None and stack.dead():
                 return True
             return (bool(self.odom) and self.path_pub.get_subscription_count() > 0
-                    and self.pose_pub.get_subscription_count() > 0
-                    and self.node.count_subscribers(self.namespace + '/contact_path') > 0
                     and self.node.count_subscribers(self.namespace + '/odom')
-                    >= n_odom_subscribers)
+                    >= n_odom_subscribers
+                    and all(subscribed(t, n) for t, n in wanted.items()))
         return self.spin_until(ready, timeout_s) and not (stack and stack.dead())
 
     # --- goals -------------------------------------------------------------------------
@@ -420,6 +430,27 @@ class Monitor:
         from ros_sphere_robot.adapters.paths import xy_to_path
         self.path_pub.publish(xy_to_path(list(points), frame_id,
                                          self.node.get_clock().now().nanoseconds))
+
+    def deliver(self, send: Callable[[], None], tries: int = 3, wait_s: float = 3.0) -> int:
+        """
+        Send a goal until path_input answers it; return the number of sends (0: no answer).
+
+        path_input answers every goal at once with a diagnostic (contact path published,
+        refused, or already there). A goal published the instant the publisher matched can
+        still be lost while the reader has not matched the writer yet (volatile QoS keeps no
+        history for it), so an unanswered goal is sent again after ``wait_s``.
+        """
+        for attempt in range(1, tries + 1):
+            n0 = len(self.diag_log)
+            send()
+
+            def answered() -> bool:
+                return any('path_input' in st.name and (
+                    'contact path' in st.message or 'rejected' in st.message
+                    or 'already at the goal' in st.message) for st in self.diag_log[n0:])
+            if self.spin_until(answered, wait_s):
+                return attempt
+        return 0
 
     def send_pose(self, xy: Sequence[float], quaternion: Sequence[float],
                   frame_id: str = 'odom') -> None:
@@ -600,11 +631,14 @@ def run(args: argparse.Namespace) -> int:
         since = time.monotonic()
         if args.pose is not None:
             _print(f'stack up; sending goal pose {args.pose} on {stack.namespace}/goal_pose')
-            monitor.send_pose(goal_xy, goal_q)
+            sends = monitor.deliver(lambda: monitor.send_pose(goal_xy, goal_q))
         else:
             _print(f'stack up; sending a goal path of {len(points)} poses on '
                    f'{stack.namespace}/goal_path')
-            monitor.send_path(points)
+            sends = monitor.deliver(lambda: monitor.send_path(points))
+        if sends != 1:
+            _print('path_input did not answer the goal' if not sends
+                   else f'the goal was answered after {sends} sends')
         scale = 1.0 / (rtf or 1.0)  # wall seconds per second of the stack's clock
         reached = monitor.spin_until(
             lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
