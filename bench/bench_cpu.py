@@ -19,9 +19,11 @@ Starts the real stack as ``run_stack --wall-clock`` does (plant_sim, fat_control
 trajectory_generator, path_input and mcap_recorder, each its own process, own
 ``ROS_DOMAIN_ID``, localhost discovery), waits until it is up, then measures each process's
 CPU time (user + system from ``/proc/<pid>/stat``, in % of one core) over ``--idle`` seconds
-with no goal, sends the embedded default path and measures again while the robot rolls (from
-the goal to the robot at rest at the goal). The measuring process (the run_stack monitor) is
-reported on its own line and not counted in the stack's total.
+with no goal and nothing else subscribed (the readiness monitor is closed first: a 200 Hz
+subscriber of its own would load the publishers), then starts a monitor, sends the embedded
+default path and measures again while the robot rolls (from the goal to the robot at rest at
+the goal). The monitor is reported on its own line and not counted in the stack's total; its
+subscriptions to odom and effort_cmd do load their publishers during the rolling phase.
 
 Budget (issue 11): idle stack <= 50 % of one core, rolling <= 70 %. The script prints
 figures; it is not a pass/fail test.
@@ -74,12 +76,17 @@ def one_run(idle_s: float, timeout_s: float, base: Path) -> tuple[dict, dict, st
         monitor = Monitor('bench_cpu', name='bench_cpu_monitor')
         if not monitor.wait_ready(3, 180.0, stack):
             raise SystemExit(f'the stack did not come up: {stack.dead()}')
-        monitor.spin_for(3.0)                       # let start-up transients pass
+        monitor.close()
+        monitor = None
+        time.sleep(3.0)                             # let start-up transients pass
         t0, c0 = time.monotonic(), snapshot(stack)
-        monitor.spin_for(idle_s)
+        time.sleep(idle_s)
         idle = usage(c0, snapshot(stack), time.monotonic() - t0)
+        monitor = Monitor('bench_cpu', name='bench_cpu_monitor')
+        if not monitor.wait_ready(3, 60.0, stack):
+            raise SystemExit(f'the stack went down: {stack.dead()}')
         since = time.monotonic()
-        monitor.send_path([list(p) for p in DEFAULT_PATH])
+        monitor.deliver(lambda: monitor.send_path([list(p) for p in DEFAULT_PATH]))
         t0, c0 = time.monotonic(), snapshot(stack)
         goal = DEFAULT_PATH[-1]
         reached = monitor.spin_until(

@@ -8,7 +8,7 @@
   ros__parameters:
     publish_rate_hz: 200.0        # odom + joint_states tick [Hz]
     integration_step_s: 0.001     # RK4 step: 1 kHz of simulated time [s]
-    markers_rate_hz: 20.0         # [Hz], 0.0 disables the markers
+    markers_rate_hz: 10.0         # [Hz], 0.0 disables the markers (display only: 0.7 ms each)
     diagnostics_rate_hz: 1.0      # [Hz]
     command_timeout_s: 0.1        # effort_cmd older than this -> zero torque [s]
     frame_id: 'odom'

@@ -102,7 +102,7 @@ class PlantSimParams:
     integration_step_s: float = param(1e-3, unit='s', low=1e-5, high=0.01, read_only=True,
                                       description='Fixed RK4 step of the simulation '
                                                   '(1 ms = 1 kHz of simulated time).')
-    markers_rate_hz: float = param(20.0, unit='Hz', low=0.0, high=200.0, read_only=True,
+    markers_rate_hz: float = param(10.0, unit='Hz', low=0.0, high=200.0, read_only=True,
                                    description='Rate of the markers topic (0 disables it).')
     diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=50.0, read_only=True,
                                        description='Rate of the diagnostics topic.')

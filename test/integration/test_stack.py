@@ -34,6 +34,7 @@ import math
 import os
 import signal
 import subprocess
+import time
 
 import pytest
 
@@ -56,7 +57,9 @@ GOAL_TIMEOUT_S = 30.0 * SCALE
 @pytest.fixture(scope='module')
 def rig(tmp_path_factory):
     base = tmp_path_factory.mktemp('stack')
-    stack = Stack(NS, base / 'logs', record=True, bag_path=base / 'bag', real_time_factor=RTF)
+    # Lockstep on simulated time: the loop is the in-process one whatever the load (issue 13).
+    stack = Stack(NS, base / 'logs', record=True, bag_path=base / 'bag', real_time_factor=RTF,
+                  lockstep=True)
     monitor = None
     try:
         stack.start()
@@ -365,3 +368,38 @@ def test_main_job_runs_the_stack_to_the_goal_and_exits_0(tmp_path):
         assert line in out, f'summary line {line!r} missing:\n{out}'
     bag = [ln.split('bag: ', 1)[1] for ln in out.splitlines() if 'bag: ' in ln][0]
     assert os.path.isfile(os.path.join(bag, 'metadata.yaml')), 'the bag was written'
+
+
+def test_wall_clock_stack_reaches_the_goal(tmp_path):
+    """
+    The real executables on wall-clock time, as on the robot, reach the goal (issue 11).
+
+    Asserts the goal, never a speed: on a loaded machine the controller's supervisor may stop
+    the robot safely and resume (the generator then plans the rest from where it stopped), so
+    what must hold is that the robot ends at rest at the goal and the plant never blew up.
+    """
+    ns = f'{NS}_wall'
+    stack = Stack(ns, tmp_path / 'logs', record=False)
+    monitor = None
+    try:
+        stack.start()
+        monitor = Monitor(ns, name='wall_monitor')
+        assert monitor.wait_ready(2, 120.0, stack), 'stack did not come up' + _tails(stack)
+        since = time.monotonic()
+        goal = (0.6, 0.0)
+        assert monitor.deliver(lambda: monitor.send_path([(0.0, 0.0), goal])), \
+            'path_input did not answer the goal'
+        reached = monitor.spin_until(
+            lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
+                goal, 0.005, REST_MPS, 0.5, since)), 240.0)
+        blown = [s.message for s in monitor.diag_log if 'simulation stopped' in s.message]
+        assert not blown, f'the plant blew up: {blown}'
+        s = monitor.summary(goal, since)
+        assert reached and not stack.dead(), (
+            f'not at rest within 5 mm of {goal} on wall clock: final error '
+            f'{s.final_error_m * 1e3:.1f} mm, {s.diagnostics}' + _tails(stack))
+        assert stack.stop(), stack.return_codes
+    finally:
+        if monitor is not None:
+            monitor.close()
+        stack.stop()
