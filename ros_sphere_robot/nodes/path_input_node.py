@@ -196,7 +196,7 @@ class PathInputNode(ReportedParameters, Node):
         now = self._now_ns()
         if self._odom is None:
             # The robot's current position, asked for now (a later goal replaces this one).
-            self.get_logger().info(f'{source} received: reading the robot\'s position')
+            self.get_logger().info(f"{source} received: reading the robot's position")
             self._pending = (source, make)
             self._state.request(now)
             return
