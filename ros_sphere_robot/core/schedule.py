@@ -116,6 +116,10 @@ class TrajectorySchedule:
             rest.append(np.asarray(traj.vertices, dtype=float)[keep])
         return np.concatenate(rest).reshape(-1, 2)
 
+    def final_vertex(self) -> NDArray[np.float64]:
+        """Return the last vertex of the schedule (its goal), shape (2,) [m]."""
+        return np.asarray(self.pieces[-1][1].vertices, dtype=float)[-1].copy()
+
     def _piece_index(self, t_ns: NDArray[np.int64]) -> NDArray[np.int64]:
         starts = np.array([s for s, _ in self.pieces], dtype=np.int64)
         return np.clip(np.searchsorted(starts, t_ns, side='right') - 1, 0, len(starts) - 1)

@@ -63,7 +63,7 @@ import numpy as np
 from numpy.typing import NDArray
 from rclpy.node import Node
 
-from ros_sphere_robot.adapters.paths import ns_to_stamp, path_to_poses, xy_to_path
+from ros_sphere_robot.adapters.paths import ns_to_stamp, path_to_poses
 from ros_sphere_robot.adapters.state import state_from_messages
 from ros_sphere_robot.adapters.trajectory import (path_marker,
                                                   trajectory_to_joint_trajectory,
@@ -168,7 +168,8 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._state = StateRequest(self, {'odom': Odometry, 'joint_states': JointState},
                                    self._on_state)
         self._last_state: tuple[Odometry, JointState] | None = None
-        self._pending: Path | None = None
+        # A contact path, or (after a safe stop) the vertices still to visit (M, 2).
+        self._pending: Path | NDArray[np.float64] | None = None
         self._remaining: NDArray[np.float64] | None = None   # ahead at a safe stop
         self._controller_mode = 'nominal'
         self._external_stop = False
@@ -227,10 +228,14 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         if mode.startswith(('stopping', 'stopped')) and not in_stop:
             # 'stopped' without 'stopping': a transition missed (history) counts the same.
             self._external_stop = ': stop requested' in mode
-            # A requested stop ends the goal; a fault's stop resumes the rest of it.
-            self._remaining = (None if self._external_stop or not self._schedule
-                               or self._schedule.end_ns <= now
-                               else self._schedule.remaining_vertices(now))
+            # A requested stop ends the goal; a fault's stop resumes the rest of it. The goal
+            # itself stays even when the plan's time is up: the brake may have left the robot
+            # short of it (a plan that has ended is not a robot that has arrived).
+            if self._external_stop or not self._schedule:
+                self._remaining = None
+            else:
+                ahead = self._schedule.remaining_vertices(now)
+                self._remaining = ahead if len(ahead) else self._schedule.final_vertex()[None]
             self._schedule = TrajectorySchedule()
             self._pending = None
             self._state.cancel()
@@ -242,14 +247,11 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
             self.get_logger().warning(text)
             self._status = Status(WARN, text, {})
         elif mode == 'resume' and self._remaining is not None and len(self._remaining):
-            # Pose 0 of a contact path is where it was made; the robot rolls from its state.
-            path = xy_to_path(np.vstack([self._remaining[:1], self._remaining]),
-                              self._cfg.value.frame_id, now)
-            self._remaining = None
+            targets, self._remaining = self._remaining, None
             self._counts['resumed'] += 1
             self.get_logger().info('controller resumed: planning the rest of the path from '
                                    'where the robot stopped')
-            self._pending = path
+            self._pending = targets          # vertices to visit: planned from the state
             self._serve_pending(fresh_state=False)
 
     # --- planning --------------------------------------------------------------------------
@@ -286,10 +288,11 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         points, _ = validate_path(poses.positions, self._path_limits.value)
         return points
 
-    def _plan(self, msg: Path, now_ns: int,
+    def _plan(self, msg: Path | NDArray[np.float64], now_ns: int,
               state_msgs: tuple[Odometry, JointState] | None) -> None:
         cfg = self._cfg.value
-        points = self._path_points(msg)
+        # Pose 0 of a contact path is where it was made; the robot rolls from `start`.
+        targets = msg if isinstance(msg, np.ndarray) else self._path_points(msg)[1:]
         moving = bool(self._schedule) and self._schedule.end_ns > now_ns
         earliest = now_ns + int(round(cfg.replan_margin_s * _NS))
         for _ in range(_MAX_CUT_TRIES):
@@ -306,7 +309,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 start = SphereState.at_rest(float(state.position[0]),
                                             float(state.position[1]), state.quaternion)
             # Pose 0 of a contact path is where it was made; the robot rolls from `start`.
-            vertices, _ = contact_path(start.position, points[1:], self._path_limits.value)
+            vertices, _ = contact_path(start.position, targets, self._path_limits.value)
             if len(vertices) < 2:
                 self.get_logger().info('the contact path ends where the robot will be at '
                                        'rest: nothing to plan')

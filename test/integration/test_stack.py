@@ -270,11 +270,16 @@ def test_watchdogs_zero_torque_when_a_stream_stops(rig):
     try:
         _reset_plant(monitor)
         n0 = len(monitor.diag_log)
-        assert monitor.spin_until(
-            lambda: (st := _status(monitor, 'plant_sim', n0)) is not None
-            and _level(st) == WARN and 'effort_cmd' in st.message, 10.0)
-        applied = values_from_status(_status(monitor, 'plant_sim', n0))['applied_torque_nm']
-        assert [float(v) for v in applied.split(',')] == [0.0, 0.0]
+
+        def zero_and_reported():
+            # In lockstep the plant steps once per lockstep timeout without a command: the
+            # report and the zero torque of the next step come in either order.
+            st = _status(monitor, 'plant_sim', n0)
+            return (st is not None and _level(st) == WARN and 'effort_cmd' in st.message
+                    and [float(v) for v in values_from_status(st)['applied_torque_nm']
+                         .split(',')] == [0.0, 0.0])
+        assert monitor.spin_until(zero_and_reported, 20.0), \
+            'a silent controller: the plant applies zero torque and reports it'
     finally:
         stack.procs['fat_controller'].send_signal(signal.SIGCONT)
     monitor.spin_for(1.0)

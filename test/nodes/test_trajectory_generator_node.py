@@ -37,10 +37,11 @@ from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
 from ros_sphere_robot.nodes import trajectory_generator_node as tgn
-from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
+from ros_sphere_robot.nodes.common import LATCHED_QOS, MODE_QOS, STATE_QOS
 from ros_sphere_robot.nodes.trajectory_generator_node import TrajectoryGeneratorNode
 
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -293,3 +294,46 @@ def test_swing_shape_parameter_selects_the_swing(ros_context):
     q_opt = np.array([opt.sample(tt).q for tt in t])
     q_beta = np.array([beta.sample(tt).q for tt in t])
     assert np.abs(q_opt - q_beta).max() > 1e-3, 'the two shapes give different pendulum paths'
+
+
+def _min_distance(traj, point):
+    t = np.linspace(0.0, traj.duration, 2000)
+    pos = np.array([traj.sample(v).position for v in t])
+    return float(np.min(np.hypot(pos[:, 0] - point[0], pos[:, 1] - point[1])))
+
+
+@pytest.mark.parametrize('when', ['mid_plan', 'after_the_plan_ended'])
+def test_a_safe_stop_drops_the_plan_and_resume_plans_the_rest_from_the_robot(ros_context,
+                                                                             when):
+    r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0)])
+    mode = r.peer.create_publisher(String, 'control_mode', MODE_QOS)
+    try:
+        traj, start_ns = r.send([[0.0, 0.0], [0.5, 0.0], [0.8, 0.3]])
+        if when == 'mid_plan':
+            stop_ns = start_ns + int(0.3 * traj.segment_boundaries[-1] * 1e9)
+        else:
+            stop_ns = start_ns + int(traj.duration * 1e9) + 1_000_000
+        assert r.spin_until(lambda: r.node._now_ns() >= stop_ns, 30.0)
+        n = len(r.joints)
+        mode.publish(String(data='stopping: test fault'))
+        assert r.spin_until(lambda: len(r.joints) > n, 5.0), 'the dropped plan is replaced'
+        assert not r.joints[-1].points, 'by an empty (latched) plan: nothing runs it again'
+        # The brake left the robot somewhere short of the rest of the path; it resumes.
+        r.state = SphereState.at_rest(0.3, 0.05) if when == 'mid_plan' else \
+            SphereState.at_rest(0.75, 0.25)
+        n = len(r.joints)
+        mode.publish(String(data='stopped: test fault'))
+        mode.publish(String(data='resume'))
+        assert r.spin_until(lambda: len(r.joints) > n and r.joints[-1].points and r.shells
+                            and r.shells[-1].header.stamp == r.joints[-1].header.stamp,
+                            20.0), 'resume plans the rest of the path'
+        new, _ = messages_to_trajectory(r.joints[-1], r.shells[-1])
+        np.testing.assert_allclose(new.sample(0.0).position, r.state.position, atol=1e-9,
+                                   err_msg='planned from where the robot stopped')
+        np.testing.assert_allclose(new.sample(new.duration).position, [0.8, 0.3], atol=1e-6,
+                                   err_msg='to the goal of the interrupted path')
+        if when == 'mid_plan':
+            assert _min_distance(new, (0.5, 0.0)) < 1e-3, \
+                'the vertex that was still ahead is visited, not cut'
+    finally:
+        r.close()
