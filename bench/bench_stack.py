@@ -34,8 +34,8 @@ state->command p99 <= 1 ms. The script prints figures; it is not a pass/fail tes
 Usage::
 
     . scripts/env.sh
-    python bench/bench_stack.py --duration 60
-    python bench/bench_stack.py --duration 60 --trigger state   # compute on every state
+    python bench/bench_stack.py --duration 60                   # compute on every state
+    python bench/bench_stack.py --duration 60 --trigger timer   # the controller's timer
     python bench/bench_stack.py --duration 60 --sim-time        # plant drives /clock
     python bench/bench_stack.py --duration 60 --sim-time --lockstep
 """
@@ -123,8 +123,7 @@ def run(duration, trigger, sim_time, warmup, start_timeout=180.0, lockstep=False
     if sim_time:
         plant_args += ['-p', 'publish_clock:=true', '-p', f'lockstep:={str(lockstep).lower()}']
         ctrl_args += ['-p', 'use_sim_time:=true']
-    if trigger == 'state':
-        ctrl_args += ['-p', 'trigger_on_state:=true']
+    ctrl_args += ['-p', f'trigger_on_state:={"true" if trigger == "state" else "false"}']
     log_dir = tempfile.mkdtemp(prefix='bench_stack_')
     plant = _start('plant_sim', ns, plant_args, log_dir)
     ctrl = _start('fat_controller', ns, ctrl_args, log_dir)
@@ -230,8 +229,9 @@ def main(argv=None):
     parser.add_argument('--duration', type=float, default=60.0, help='seconds measured')
     parser.add_argument('--warmup', type=float, default=3.0,
                         help='seconds run before measuring')
-    parser.add_argument('--trigger', choices=('timer', 'state'), default='timer',
-                        help='controller trigger: its 200 Hz timer or every joint_states')
+    parser.add_argument('--trigger', choices=('timer', 'state'), default='state',
+                        help='controller trigger: every joint_states (the default of the node) '
+                             'or its 200 Hz timer')
     parser.add_argument('--sim-time', action='store_true',
                         help='plant publishes /clock, controller uses sim time')
     parser.add_argument('--lockstep', action='store_true',
