@@ -231,11 +231,16 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
             # A requested stop ends the goal; a fault's stop resumes the rest of it. The goal
             # itself stays even when the plan's time is up: the brake may have left the robot
             # short of it (a plan that has ended is not a robot that has arrived).
-            if self._external_stop or not self._schedule:
+            if self._external_stop:
                 self._remaining = None
-            else:
+            elif self._pending is not None:
+                # A goal still waiting for the robot's state (only when idle): keep it whole.
+                self._remaining = self._targets(self._pending)
+            elif self._schedule:
                 ahead = self._schedule.remaining_vertices(now)
                 self._remaining = ahead if len(ahead) else self._schedule.final_vertex()[None]
+            else:
+                self._remaining = None
             self._schedule = TrajectorySchedule()
             self._pending = None
             self._state.cancel()
@@ -255,6 +260,15 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
             self._serve_pending(fresh_state=False)
 
     # --- planning --------------------------------------------------------------------------
+
+    def _targets(self, pending: Path | NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """Return the vertices a pending goal asks to visit (None if it is malformed)."""
+        if isinstance(pending, np.ndarray):
+            return pending
+        try:
+            return self._path_points(pending)[1:]
+        except (SphereRobotError, ValueError):
+            return None
 
     def _serve_pending(self, fresh_state: bool = True) -> None:
         """Plan the pending contact path: at once while moving, else from a fresh state."""

@@ -337,3 +337,26 @@ def test_a_safe_stop_drops_the_plan_and_resume_plans_the_rest_from_the_robot(ros
                 'the vertex that was still ahead is visited, not cut'
     finally:
         r.close()
+
+
+def test_a_goal_waiting_for_the_state_when_a_stop_comes_is_planned_on_resume(ros_context):
+    r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0)])
+    mode = r.peer.create_publisher(String, 'control_mode', MODE_QOS)
+    try:
+        r.state_timer.cancel()                    # the robot's state stops for a moment
+        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        r.path_pub.publish(xy_to_path(np.array([[0.0, 0.0], [0.4, 0.0]]), 'odom', 0))
+        assert r.spin_until(lambda: r.node._pending is not None, 5.0), 'waiting for the state'
+        mode.publish(String(data='stopping: test stall'))
+        assert r.spin_until(lambda: r.node._pending is None, 5.0)
+        r.state_timer.reset()
+        n = len(r.joints)
+        mode.publish(String(data='stopped: test stall'))
+        mode.publish(String(data='resume'))
+        assert r.spin_until(lambda: len(r.joints) > n and r.joints[-1].points and r.shells
+                            and r.shells[-1].header.stamp == r.joints[-1].header.stamp,
+                            20.0), 'the goal that was waiting is planned on resume, not lost'
+        new, _ = messages_to_trajectory(r.joints[-1], r.shells[-1])
+        np.testing.assert_allclose(new.sample(new.duration).position, [0.4, 0.0], atol=1e-6)
+    finally:
+        r.close()
