@@ -27,6 +27,7 @@ the parameter and runs on the documented default.
 
 from __future__ import annotations
 
+import array
 import typing
 from typing import Any, Callable, Generic, TypeVar
 
@@ -90,6 +91,18 @@ def _to_ros_value(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
+def _from_ros_value(value: Any) -> Any:
+    """
+    Return a parameter value as the dataclasses hold it: arrays as tuples.
+
+    A ``double[]`` set at run time arrives as ``array('d', ...)`` (from a YAML file at start:
+    a list); the dataclass fields are tuples.
+    """
+    if isinstance(value, (list, tuple, array.array)):
+        return tuple(value)
+    return value
+
+
 class DataclassParameters(Generic[T]):
     """
     ROS parameters of one node, declared from a parameter dataclass.
@@ -131,7 +144,7 @@ class DataclassParameters(Generic[T]):
                 p = node.declare_parameter(full, _to_ros_value(default), desc,
                                            ignore_override=True)
             self._names.append(full)
-            values[name] = p.value
+            values[name] = _from_ros_value(p.value)
         try:
             self.value: T = from_flat(cls, values)
         except ParameterError as exc:
@@ -148,7 +161,7 @@ class DataclassParameters(Generic[T]):
         touched = False
         for p in params:
             if p.name.startswith(self._prefix) and p.name in self._names:
-                flat[p.name[len(self._prefix):]] = p.value
+                flat[p.name[len(self._prefix):]] = _from_ros_value(p.value)
                 touched = True
         return from_flat(self._cls, flat) if touched else None
 

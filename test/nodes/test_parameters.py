@@ -19,6 +19,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 
@@ -76,5 +77,25 @@ def test_runtime_change_validated_then_applied(ros_context):
         cross = node.set_parameters([Parameter('pendulum_com', value=0.2)])[0]
         assert not cross.successful and 'shell_radius' in cross.reason
         assert params.value.pendulum_com == SphereParams().pendulum_com
+    finally:
+        node.destroy_node()
+
+
+def test_array_parameters_set_at_run_time_are_accepted(ros_context):
+    """A double[] set through the parameter service arrives as array('d'): it must apply."""
+    node = _node(ros_context)
+    try:
+        params = DataclassParameters(node, Perturbations)
+        # As `ros2 param set` delivers it: through a rcl_interfaces Parameter message.
+        msg = Parameter('disturbance.bias', value=[0.0, 0.01, 0.0]).to_parameter_msg()
+        received = Parameter.from_parameter_msg(msg)
+        assert type(received.value).__name__ == 'array'
+        result = node.set_parameters([received])[0]
+        assert result.successful, result.reason
+        assert params.value.disturbance.bias == (0.0, 0.01, 0.0)
+        bad = node.set_parameters([Parameter.from_parameter_msg(
+            Parameter('disturbance.bias', value=[0.0, 1e9, 0.0]).to_parameter_msg())])[0]
+        assert not bad.successful, 'out of range is still refused'
+        assert params.value.disturbance.bias == (0.0, 0.01, 0.0), 'the last good value kept'
     finally:
         node.destroy_node()
