@@ -238,11 +238,21 @@ def _check_vec(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
     return arr
 
 
+#: Largest |norm - 1| of a quaternion accepted as a unit one (then normalised).
+UNIT_NORM_TOLERANCE = 0.01
+
+
 def unit_quaternion(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    """Return a (nearly) unit quaternion normalised; ``InvalidInputError`` naming ``name``."""
+    """
+    Return a (nearly) unit quaternion normalised; ``InvalidInputError`` naming ``name``.
+
+    "Nearly" is within 1 % of unit norm, the tolerance of tf2's denormalised-quaternion check:
+    rounding in a sender is normalised away, a quaternion that is not one (e.g. (0, 0, 0.5,
+    0.5), norm 0.71) is refused rather than silently reinterpreted.
+    """
     q = _check_vec(name, value, 4)
     norm = float(np.linalg.norm(q))
-    if not 0.5 < norm < 1.5:
+    if not abs(norm - 1.0) <= UNIT_NORM_TOLERANCE:
         raise InvalidInputError(f'{name} must be a (nearly) unit quaternion (x, y, z, w), '
                                 f'got norm {norm:.3g}')
     return q / norm

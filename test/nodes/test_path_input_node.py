@@ -286,3 +286,13 @@ def test_config_file_applies_to_a_namespaced_node(ros_context):
         assert not r.node.parameter_errors, r.node.parameter_errors
     finally:
         r.close()
+
+
+def test_a_non_unit_goal_quaternion_is_refused(rig):
+    """(0, 0, 0.5, 0.5) is not a rotation (norm 0.71): refused, as docs/operation.md says."""
+    rig.send_path([[0.0, 0.0], [0.5, 0.0]])
+    status, paths = rig.send_pose((0.3, 0.1), (0.0, 0.0, 0.5, 0.5))
+    _assert_refused(rig, status, paths, 'unit quaternion')
+    # A quaternion off unit only by a sender's rounding is normalised and accepted.
+    status, paths = rig.send_pose((0.3, 0.1), (0.0, 0.0, 0.38268, 0.92388))
+    assert _level(status) == OK and len(paths) == 1, status.message
