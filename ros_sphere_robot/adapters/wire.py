@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ros_sphere_robot.core.errors import InvalidInputError
+from ros_sphere_robot.core.kinematics import quat_matrix_scalar
 
 __all__ = ['CdrReader', 'OdometryEncoder', 'JointStateEncoder', 'encode_effort', 'decode_effort',
            'decode_stamp_ns', 'decode_odometry', 'decode_joint_state', 'state_array',
@@ -138,14 +139,7 @@ class OdometryEncoder:
         qx, qy, qz, qw = float(x[2]), float(x[3]), float(x[4]), float(x[5])
         wx, wy, wz = float(x[6]), float(x[7]), float(x[8])
         # R^T of the (normalised) quaternion applied to omega and to v = R (w_y, -w_x, 0).
-        n = qx * qx + qy * qy + qz * qz + qw * qw
-        s = 2.0 / n if n > 0.0 else 0.0
-        xx, yy, zz = qx * qx * s, qy * qy * s, qz * qz * s
-        xy, xz, yz = qx * qy * s, qx * qz * s, qy * qz * s
-        wxq, wyq, wzq = qw * qx * s, qw * qy * s, qw * qz * s
-        r00, r01, r02 = 1.0 - (yy + zz), xy - wzq, xz + wyq
-        r10, r11, r12 = xy + wzq, 1.0 - (xx + zz), yz - wxq
-        r20, r21, r22 = xz - wyq, yz + wxq, 1.0 - (xx + yy)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_matrix_scalar(qx, qy, qz, qw)
         vx, vy = self.radius * wy, -self.radius * wx
         twist = (r00 * vx + r10 * vy, r01 * vx + r11 * vy, r02 * vx + r12 * vy,
                  r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz,
@@ -344,18 +338,15 @@ def state_array(odom: OdometryFields, joints: JointStateFields,
     _, _, names, position, velocity, _ = joints
     q = _joint_values(position, names, 'position', joint_names)
     q_dot = _joint_values(velocity, names, 'velocity', joint_names)
-    s = 2.0 / n
-    xx, yy, zz = qx * qx * s, qy * qy * s, qz * qz * s
-    xy, xz, yz = qx * qy * s, qx * qz * s, qy * qz * s
-    wxq, wyq, wzq = qw * qx * s, qw * qy * s, qw * qz * s
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_matrix_scalar(qx, qy, qz, qw)
     bx, by, bz = twist[3], twist[4], twist[5]
     out = np.empty(13)
     out[0], out[1] = x, y
     k = 1.0 / math.sqrt(n)                 # stored unit, as SphereState does
     out[2], out[3], out[4], out[5] = qx * k, qy * k, qz * k, qw * k
-    out[6] = (1.0 - (yy + zz)) * bx + (xy - wzq) * by + (xz + wyq) * bz
-    out[7] = (xy + wzq) * bx + (1.0 - (xx + zz)) * by + (yz - wxq) * bz
-    out[8] = (xz - wyq) * bx + (yz + wxq) * by + (1.0 - (xx + yy)) * bz
+    out[6] = r00 * bx + r01 * by + r02 * bz
+    out[7] = r10 * bx + r11 * by + r12 * bz
+    out[8] = r20 * bx + r21 * by + r22 * bz
     out[9], out[10] = q
     out[11], out[12] = q_dot
     if not all(math.isfinite(v) for v in (*q, *q_dot)):

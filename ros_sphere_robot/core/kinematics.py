@@ -47,7 +47,8 @@ from ros_sphere_robot.core.errors import InvalidInputError
 
 __all__ = ['rot_x', 'rot_y', 'rot_z', 'quat_to_matrix', 'matrix_to_quat', 'quat_multiply',
            'quat_conjugate', 'quat_from_rotvec', 'quat_to_rotvec', 'quat_derivative',
-           'quats_to_matrices', 'quats_multiply', 'quats_conjugate', 'quats_from_rotvecs',
+           'quats_to_matrices', 'quat_matrix_scalar', 'quats_multiply', 'quats_conjugate',
+           'quats_from_rotvecs',
            'quats_to_rotvecs', 'matrix_to_quat_unchecked', 'orientation_error', 'wrap_angle',
            'pendulum_direction_shell', 'pendulum_axis', 'gimbal_axes', 'gimbal_from_direction',
            'contact_coordinates', 'contact_to_pose', 'montana_rates', 'centre_velocity',
@@ -162,6 +163,25 @@ def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
 
 
 # -- unchecked, vectorised versions (hot loops of the planner and the reference) -----------
+def quat_matrix_scalar(qx: float, qy: float, qz: float, qw: float
+                       ) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """
+    Return ``R`` of a quaternion (x, y, z, w) as 9 floats, row by row (normalised implicitly).
+
+    Plain float arithmetic for the per-message paths (about 1 us; numpy's small-array calls
+    cost more than the arithmetic): ``v_floor = R @ v_shell`` as :func:`quat_to_matrix`. A zero
+    quaternion gives the identity (callers that must refuse it check the norm first).
+    """
+    n = qx * qx + qy * qy + qz * qz + qw * qw
+    k = 2.0 / n if n > 0.0 else 0.0
+    xx, yy, zz = qx * qx * k, qy * qy * k, qz * qz * k
+    xy, xz, yz = qx * qy * k, qx * qz * k, qy * qz * k
+    xw, yw, zw = qx * qw * k, qy * qw * k, qz * qw * k
+    return (1.0 - yy - zz, xy - zw, xz + yw,
+            xy + zw, 1.0 - xx - zz, yz - xw,
+            xz - yw, yz + xw, 1.0 - xx - yy)
+
+
 def quats_to_matrices(quat: NDArray[np.float64]) -> NDArray[np.float64]:
     """
     Return the rotation matrices of unit quaternions, broadcasting over leading axes.

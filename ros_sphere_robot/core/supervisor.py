@@ -65,6 +65,7 @@ from numpy.typing import ArrayLike
 
 from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
+from ros_sphere_robot.core.kinematics import quat_matrix_scalar
 from ros_sphere_robot.core.model import STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
 
@@ -272,13 +273,7 @@ def tracking_sample(state: ArrayLike, position_error_m: float, saturated: bool,
     n = qx * qx + qy * qy + qz * qz + qw * qw
     if n < 1e-12:
         raise InvalidInputError('state quaternion must be non-zero')
-    k = 2.0 / n
-    xx, yy, zz, xy, xz, yz = qx * qx * k, qy * qy * k, qz * qz * k, qx * qy * k, qx * qz * k, \
-        qy * qz * k
-    xw, yw, zw = qx * qw * k, qy * qw * k, qz * qw * k
-    r00, r01, r02 = 1.0 - yy - zz, xy - zw, xz + yw
-    r10, r11, r12 = xy + zw, 1.0 - xx - zz, yz - xw
-    r20, r21, r22 = xz - yw, yz + xw, 1.0 - xx - yy
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_matrix_scalar(qx, qy, qz, qw)
     s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
     d0, d1, d2 = -s1 * c2, s2, -c1 * c2
     ex, ey, ez = (r00 * d0 + r01 * d1 + r02 * d2, r10 * d0 + r11 * d1 + r12 * d2,

@@ -176,3 +176,11 @@ def test_orientation_error_keeps_small_angles_and_wrap_angle():
     assert kin.orientation_error(q.as_quat(), -q.as_quat()) == pytest.approx(0.0, abs=1e-12)
     np.testing.assert_allclose(kin.wrap_angle([math.pi, -math.pi, 3 * math.pi / 2, 0.1]),
                                [-math.pi, -math.pi, -math.pi / 2, 0.1], atol=1e-15)
+
+
+def test_scalar_quaternion_matrix_equals_the_vectorised_one():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = rng.normal(size=4) * rng.uniform(0.5, 2.0)    # not unit: normalised implicitly
+        np.testing.assert_allclose(np.reshape(kin.quat_matrix_scalar(*q), (3, 3)),
+                                   kin.quat_to_matrix(q), atol=1e-14)
