@@ -20,10 +20,17 @@ Every ``discovery_period_s`` the node looks at the ROS graph; each topic that ma
 adapted to the publishers' offers (reliable / transient_local when all of them offer it, so
 latched plans are received even when published before the recorder started). Topics that
 appear later are picked up the same way. Messages are written by
-:class:`ros_sphere_robot.core.recording.BagWriter` with ``log_time`` = receive time [ns] (the
-node's clock when ``use_sim_time`` is true); ``publish_time`` is the same instant (the node runs
-on the events executor, whose callbacks in rclpy 7.1.6 get the message without its
-``MessageInfo``, so the publisher's source time is not known here).
+:class:`ros_sphere_robot.core.recording.BagWriter`, as rosbag2 writes them:
+
+* on wall-clock time the subscriptions are polled (:class:`ros_sphere_robot.nodes.polling.
+  PolledReader`): every ``take_period_s`` the queued messages of all topics are taken, in the
+  order they were received, with ``log_time`` = the middleware's reception time and
+  ``publish_time`` = the publisher's source time [ns]. Taking in batches costs about half of what
+  an executor callback per message does (docs/operation.md, "CPU budget"); ``queue_depth`` must
+  hold what a topic publishes in one period (the default holds 5 s at 200 Hz);
+* with ``use_sim_time`` each message is written in its callback with ``log_time`` =
+  ``publish_time`` = the node's (simulated) clock at receipt: the middleware's timestamps are
+  wall-clock time.
 
 A new bag directory ``output_dir/<bag_prefix>_YYYY_MM_DD-HH_MM_SS`` per run (never an existing
 one), or exactly ``bag_name`` if given (refused if it exists). SIGINT / SIGTERM finish the bag
@@ -37,7 +44,8 @@ and ``/clock``); publishes nothing.
 Parameters (:class:`RecorderParams`, all read-only)
 ---------------------------------------------------
 ``topics``, ``exclude``, ``output_dir``, ``bag_name``, ``bag_prefix``, ``chunk_size``,
-``flush_interval_s``, ``compression``, ``fsync``, ``discovery_period_s``, ``queue_depth``.
+``flush_interval_s``, ``compression``, ``fsync``, ``discovery_period_s``, ``queue_depth``,
+``take_period_s``.
 Command-line options (``mcap_recorder --help``) set the same parameters.
 """
 
@@ -50,6 +58,7 @@ import time
 from typing import Any, Callable, Sequence
 
 import rclpy
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -61,6 +70,7 @@ from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.recording import (BagWriter, BagWriterOptions, new_bag_dir,
                                              topic_selected)
 from ros_sphere_robot.nodes.common import spin
+from ros_sphere_robot.nodes.polling import PolledReader
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 
 __all__ = ['RecorderParams', 'McapRecorderNode', 'main']
@@ -98,6 +108,10 @@ class RecorderParams:
                                                   'topics')
     queue_depth: int = param(1000, unit='-', low=1, high=100000, read_only=True,
                              description='Subscription history depth (keep_last)')
+    take_period_s: float = param(0.02, unit='s', low=0.001, high=1.0, read_only=True,
+                                 description='On wall-clock time, how often the queued '
+                                             'messages are taken and written (queue_depth '
+                                             'must hold one period of every topic)')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -131,12 +145,16 @@ class McapRecorderNode(Node):
         self.writer = BagWriter(bag_dir, options, custom_data={
             'recorder': self.get_fully_qualified_name()})
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self._reader = None if self._sim_time else PolledReader(self)
         self._recorded: dict[str, Any] = {}
+        self._polled: list[tuple[int, Any]] = []
         self._failed: set[str] = set()
         self.get_logger().info(f'recording to {self.writer.path}')
         self._discover_timer = self.create_timer(p.discovery_period_s, self._on_discover)
         self._flush_timer = self.create_timer(min(0.1, p.flush_interval_s / 5.0),
                                               self._on_flush)
+        if self._reader is not None:
+            self._take_timer = self.create_timer(p.take_period_s, self._on_take)
         self._on_discover()
 
     @property
@@ -146,16 +164,44 @@ class McapRecorderNode(Node):
 
     def _callback(self, channel_id: int) -> Callable[[bytes], None]:
         write = self.writer.write
-        if self._sim_time:
-            clock = self.get_clock()
+        clock = self.get_clock()
 
-            def on_sim_message(data: bytes) -> None:
-                write(channel_id, data, clock.now().nanoseconds)
-            return on_sim_message
+        def on_sim_message(data: bytes) -> None:
+            write(channel_id, data, clock.now().nanoseconds)
+        return on_sim_message
 
-        def on_message(data: bytes) -> None:
-            write(channel_id, data, time.time_ns())
-        return on_message
+    def _subscribe(self, msg_type: type, name: str, channel_id: int, qos: Any) -> Any:
+        if self._reader is None:
+            return self.create_subscription(msg_type, name, self._callback(channel_id), qos,
+                                            raw=True)
+        sub = self._reader.subscribe(msg_type, name, qos)
+        self._polled.append((channel_id, sub))
+        return sub
+
+    def _on_take(self) -> None:
+        """Write every queued message of every polled topic, in the order of reception."""
+        take = PolledReader.take
+        batch = []
+        for cid, sub in self._polled:
+            while (got := take(sub)) is not None:
+                batch.append((got.received_ns, got.source_ns, cid, got.data))
+        batch.sort(key=_received)
+        write = self.writer.write
+        for received_ns, source_ns, cid, data in batch:
+            write(cid, data, received_ns, source_ns)
+
+    def take_pending(self) -> None:
+        """
+        Write what the polled subscriptions still hold (before the bag is finished).
+
+        Their queues outlive a shut-down context (after SIGINT), so the last period is kept.
+        """
+        if self._reader is None:
+            return
+        try:
+            self._on_take()
+        except (RuntimeError, InvalidHandle) as exc:
+            print(f'mcap_recorder: the last queued messages were lost: {exc}', file=sys.stderr)
 
     def _on_discover(self) -> None:
         p = self.params
@@ -179,18 +225,25 @@ class McapRecorderNode(Node):
                 self._failed.add(name)
                 self.get_logger().error(f'not recording {name} ({type_name}): {exc}')
                 continue
-            self._recorded[name] = self.create_subscription(
-                msg_type, name, self._callback(cid), request_qos(offers, p.queue_depth),
-                raw=True)
+            self._recorded[name] = self._subscribe(msg_type, name, cid,
+                                                   request_qos(offers, p.queue_depth))
             self.get_logger().info(f'recording {name} [{type_name}]')
 
     def _on_flush(self) -> None:
         self.writer.flush_if_due(time.monotonic_ns())
 
+    def destroy_reader(self) -> None:
+        """Destroy the polled subscriptions' node (call before ``destroy_node``)."""
+        if self._reader is not None:
+            self._reader.destroy()
+            self._reader = None
+            self._polled = []
+
     def finish(self) -> None:
         """Finish the bag (summary, statistics, metadata.yaml); idempotent."""
         if self.writer.closed:
             return
+        self.take_pending()
         info = self.writer.close()
         counts = ', '.join(f'{t.name}: {t.message_count}' for t in info.topics)
         text = f'bag {info.path} closed: {info.message_count} messages ({counts})'
@@ -198,6 +251,10 @@ class McapRecorderNode(Node):
             self.get_logger().info(text)
         else:  # after SIGINT/SIGTERM the context (and /rosout) is already shut down
             print(f'mcap_recorder: {text}', file=sys.stderr)
+
+
+def _received(item: tuple[int, int, int, bytes]) -> int:
+    return item[0]
 
 
 def _valid_hash(digest: str) -> bool:
@@ -260,6 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if node is not None:
             node.finish()
+            node.destroy_reader()
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -217,6 +217,10 @@ def test_stack_topics_are_recorded_and_read_back_intact_by_two_readers(ros_conte
         (1_000_000 + i * 5_000_000) % 10**9 for i in range(n)], 'header stamps intact'
     assert odom[-1][1].pose.pose.position.x == pytest.approx(0.001 * (n - 1))
     assert all(m.log_time >= prev.log_time for (prev, _), (m, _) in zip(odom, odom[1:]))
+    # On wall clock, as rosbag2: log_time = reception, publish_time = the publisher's source time.
+    messages = [m for stream in decoded.values() for m, _ in stream]
+    assert all(0 < m.publish_time <= m.log_time for m in messages)
+    assert any(m.publish_time < m.log_time for m in messages), 'two distinct timestamps'
     joints = list(decoded[f'{ns}/planned_trajectory'][0][1].joint_names)
     assert joints == ['pendulum_q1', 'pendulum_q2']
     assert qos[f'{ns}/contact_path'][0].latched, 'the latched offer must be stored'
