@@ -26,7 +26,12 @@ lockstep (the plant applies each command over the step after the state it answer
 trajectory the reference holds the robot at rest where it was when the state (re)appeared.
 
 The 200 Hz messages are taken and sent as serialized CDR (raw subscriptions,
-``adapters.wire``): message objects would cost more CPU than the control law itself.
+``adapters.wire``): message objects would cost more CPU than the control law itself. Only
+joint_states has a callback; odom (published by the plant just before it) is taken from a
+polled subscription when joint_states arrives (``nodes.polling``), waiting at most
+``odom_wait_s`` for it (counted in the diagnostics as ``odom_waits`` / ``odom_misses``). A
+source that sends odom after joint_states (three times in a row) makes the node give odom its
+own callback: the update then runs at whichever of the two comes last.
 
 Supervision (``core.supervisor.LoopSupervisor``, parameters ``supervisor.*``): every update is
 checked for timing faults (control rate below ``supervisor.min_rate_hz``, a stall, a stale
@@ -97,6 +102,7 @@ from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, L
                                            StalenessWatchdog, STATE_QOS, StatePairing, Status,
                                            WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.polling import PolledReader
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -106,6 +112,8 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 __all__ = ['FatControllerParams', 'HoldReference', 'FatControllerNode', 'main']
 
 _NS = 1_000_000_000
+_ODOM_POLL_S = 1e-4      # poll interval while a joint_states waits for its odom [s]
+_ODOM_MISSES_TO_SWITCH = 3  # joint_states in a row before their odom: odom gets a callback
 
 
 @dataclass(frozen=True)
@@ -125,6 +133,11 @@ class FatControllerParams:
                                                'timer at rate_hz.')
     diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=50.0, read_only=True,
                                        description='Rate of the diagnostics topic.')
+    odom_wait_s: float = param(0.002, unit='s', low=0.0, high=0.02,
+                               description='With trigger_on_state, how long a joint_states '
+                                           'that came before its odom waits for it (then '
+                                           'the next state answers; 3 in a row: odom gets '
+                                           'its own callback).')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -205,7 +218,13 @@ class FatControllerNode(Node):
 
         self._cmd_pub = self.create_publisher(Float64MultiArray, 'effort_cmd', COMMAND_QOS)
         self._mode_pub = self.create_publisher(String, 'control_mode', MODE_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS, raw=True)
+        # odom is taken when joint_states (published right after it) arrives, not dispatched:
+        # one executor callback per state instead of two (nodes.polling).
+        self._polled = PolledReader(self)
+        self._odom_sub = self._polled.subscribe(Odometry, 'odom', STATE_QOS)
+        self._odom_waits = 0                   # joint_states that arrived before their odom
+        self._odom_misses = 0                  # ... whose odom did not come within the wait
+        self._misses_in_row = 0
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, STATE_QOS,
                                  raw=True)
         # Plans raw too: decoded straight into arrays (adapters.plan_wire) in ~30 ms instead of
@@ -228,6 +247,11 @@ class FatControllerNode(Node):
             'fat_controller ready: '
             f'{"on every joint_states" if cfg.trigger_on_state else f"{cfg.rate_hz:g} Hz"}, '
             f'FAT {"on" if self._law.value.adaptive else "off"}')
+
+    def destroy_node(self) -> None:
+        """Destroy the node and the node of its polled subscriptions."""
+        self._polled.destroy()
+        super().destroy_node()
 
     # -- parameters ------------------------------------------------------------------
     def _on_config(self, cfg: FatControllerParams) -> None:
@@ -261,16 +285,44 @@ class FatControllerNode(Node):
         self.get_logger().error(f'malformed {topic} ignored ({self._rejected} so far): {exc}',
                                 throttle_duration_sec=5.0)
 
-    def _on_odom(self, data: bytes) -> None:
+    def _take_odom(self, now_ns: int) -> bool:
+        """Take the newest queued odom; return whether it completes a waiting joint_states."""
+        if self._odom_sub is None:
+            return False                       # odom has its own callback (see _odom_late)
+        got = PolledReader.take_newest(self._odom_sub)
+        if got is None:
+            return False
+        return self._accept_odom(got.data, now_ns)
+
+    def _accept_odom(self, data: bytes, now_ns: int) -> bool:
         try:
             stamp = decode_stamp_ns(data)
         except SphereRobotError as exc:
             self._reject('odom', exc)
-            return
+            return False
         self._odom = data
-        self._odom_dog.feed(self.get_clock().now().nanoseconds)
-        if self._cfg.value.trigger_on_state and self._pairing.odom(stamp):
+        self._odom_dog.feed(now_ns)
+        return self._pairing.odom(stamp)
+
+    def _on_odom(self, data: bytes) -> None:
+        if self._accept_odom(data, self.get_clock().now().nanoseconds) \
+                and self._cfg.value.trigger_on_state:
             self._on_tick()
+
+    def _odom_late(self) -> None:
+        """
+        Give odom its own callback: a source that publishes it after joint_states.
+
+        After ``_ODOM_MISSES_TO_SWITCH`` joint_states in a row whose odom did not come within
+        ``odom_wait_s``, waiting would skip every update; with a callback the update runs at
+        whichever of the two arrives last (``StatePairing``), at one callback more per state.
+        """
+        self._polled.node.destroy_subscription(self._odom_sub)
+        self._odom_sub = None
+        self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS, raw=True)
+        self.get_logger().warning(
+            f'odom came after joint_states {self._misses_in_row} times in a row: odom now has '
+            'its own callback (one more callback per state)')
 
     def _on_joint_states(self, data: bytes) -> None:
         try:
@@ -282,12 +334,45 @@ class FatControllerNode(Node):
         self._joints_stamp_ns = stamp
         self._joints_ns = self.get_clock().now().nanoseconds
         self._joints_dog.feed(self._joints_ns)
-        if self._cfg.value.trigger_on_state and self._pairing.joints(stamp):
+        self._take_odom(self._joints_ns)
+        if not self._cfg.value.trigger_on_state:
+            return
+        if self._pairing.joints(stamp):
+            self._misses_in_row = 0
             self._on_tick()
+        elif self._odom_sub is not None:
+            if self._wait_for_odom():
+                self._misses_in_row = 0
+                self._on_tick()
+            else:
+                self._misses_in_row += 1
+                if self._misses_in_row >= _ODOM_MISSES_TO_SWITCH:
+                    self._odom_late()
+
+    def _wait_for_odom(self) -> bool:
+        """
+        Wait a little for the odom of the joint_states just in; return whether it came.
+
+        The plant publishes odom first, so it is nearly always queued already; when it is not
+        (two writers, two deliveries), it follows within microseconds. After
+        ``odom_wait_s`` the update waits for the next state (counted); a lasting absence is
+        the watchdog's (zero torque), a source that always sends odom last gets an odom
+        callback (:meth:`_odom_late`).
+        """
+        self._odom_waits += 1
+        deadline = time.perf_counter() + self._cfg.value.odom_wait_s
+        while True:
+            if self._take_odom(self.get_clock().now().nanoseconds):
+                return True
+            if time.perf_counter() >= deadline:
+                self._odom_misses += 1
+                return False
+            time.sleep(_ODOM_POLL_S)
 
     def _on_watchdog(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
-        if self._odom_dog.is_stale(now_ns) or self._joints_dog.is_stale(now_ns):
+        if self._take_odom(now_ns) or self._odom_dog.is_stale(now_ns) \
+                or self._joints_dog.is_stale(now_ns):
             self._on_tick()
 
     def _on_joint_traj(self, data: bytes) -> None:
@@ -354,6 +439,8 @@ class FatControllerNode(Node):
     # -- control -------------------------------------------------------------------------
     def _on_tick(self) -> None:
         start = time.perf_counter()
+        if not self._cfg.value.trigger_on_state:
+            self._take_odom(self.get_clock().now().nanoseconds)
         now_ns = self._tick_time_ns()
         self._rate.tick(now_ns)
         if self._t0_ns is None or now_ns < self._t0_ns:
@@ -510,6 +597,8 @@ class FatControllerNode(Node):
             'torque_nm': f'{self._last_tau[0]:.6g}, {self._last_tau[1]:.6g}',
             'control_errors': self._errors,
             'rejected_messages': self._rejected,
+            'odom_waits': self._odom_waits,
+            'odom_misses': self._odom_misses,
         }
         d = self._last_diag
         if d is not None:

@@ -70,8 +70,8 @@ from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.recording import (BagWriter, BagWriterOptions, new_bag_dir,
                                              topic_selected)
 from ros_sphere_robot.nodes.common import spin
-from ros_sphere_robot.nodes.polling import PolledReader
 from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.polling import PolledReader
 
 __all__ = ['RecorderParams', 'McapRecorderNode', 'main']
 

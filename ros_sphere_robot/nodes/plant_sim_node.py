@@ -29,6 +29,11 @@ the state of that instant; the other nodes then run with ``use_sim_time:=true``.
 ``effort_cmd`` has arrived after the last published state: the closed loop is then the exact
 sampled-data loop of the in-process harness, whatever the load of the machine.
 
+Commands: without ``publish_clock`` each tick takes the newest queued ``effort_cmd`` from a
+polled subscription (``nodes.polling``: no executor callback per command) and holds it over
+the step; with ``publish_clock`` a callback takes each command as it arrives (lockstep waits
+for it). Either way the command of a tick is the newest that arrived before it.
+
 Topics (relative names: one namespace per robot)
 ------------------------------------------------
 ============== ================================ ===== =================================
@@ -80,6 +85,7 @@ from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DurationWindo
                                            run_node, StalenessWatchdog, STATE_QOS, Status,
                                            WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.polling import PolledReader
 
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -224,8 +230,16 @@ class PlantSimNode(Node):
         self._clock_pub = (self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
                            if cfg.publish_clock else None)
         self._markers_pub = self.create_publisher(MarkerArray, 'markers', MARKERS_QOS)
-        self.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort_cmd,
-                                 COMMAND_QOS, raw=True)
+        # On wall clock the tick takes the newest effort_cmd (nodes.polling): one executor
+        # callback fewer per period. Lockstep steps when the command arrives: a callback.
+        self._polled = None if cfg.publish_clock else PolledReader(self)
+        self._effort_sub = None
+        if self._polled is None:
+            self.create_subscription(Float64MultiArray, 'effort_cmd', self._on_effort_cmd,
+                                     COMMAND_QOS, raw=True)
+        else:
+            self._effort_sub = self._polled.subscribe(Float64MultiArray, 'effort_cmd',
+                                                      COMMAND_QOS)
         self._joints_encoder = JointStateEncoder(JOINT_NAMES)
         self._odom_encoder: OdometryEncoder | None = None
         self._odom_encoder_key: tuple | None = None
@@ -248,6 +262,12 @@ class PlantSimNode(Node):
             f'plant_sim: {cfg.publish_rate_hz:g} Hz publication, '
             f'{1.0 / cfg.integration_step_s:g} Hz RK4 integration'
             + (', publishing /clock' if cfg.publish_clock else ''))
+
+    def destroy_node(self) -> None:
+        """Destroy the node and the node of its polled subscription."""
+        if self._polled is not None:
+            self._polled.destroy()
+        super().destroy_node()
 
     # -- construction and parameter changes --------------------------------------------
     def _make_plant(self, state: SphereState | np.ndarray, t: float = 0.0) -> SpherePlant:
@@ -281,6 +301,10 @@ class PlantSimNode(Node):
 
     def _on_tick(self) -> None:
         start = time.perf_counter()
+        if self._effort_sub is not None:
+            got = PolledReader.take_newest(self._effort_sub)
+            if got is not None:
+                self._on_effort_cmd(got.data)
         now_ns = self.get_clock().now().nanoseconds
         self._rate.tick(now_ns)
         if self._t_ns is None or now_ns < self._t_ns:

@@ -199,7 +199,13 @@ def test_state_triggered_mode_still_zeroes_torque_when_the_state_goes_stale(rig)
 
 
 def test_state_triggered_mode_updates_once_per_state_on_its_odom_and_joint_states(rig):
-    """Either arrival order: one command per state, computed when both halves are in."""
+    """
+    One command per state, computed when both halves are in.
+
+    odom first (as the plant sends it): taken at the joint_states, no wait. A source that
+    sends joint_states first: after three such states odom gets its own callback, and from
+    then on either order gives exactly one update per pair.
+    """
     r = rig([Parameter('trigger_on_state', value=True), Parameter('state_timeout_s', value=30.0)])
     state = SphereState(position=[0.3, -0.2], q=[0.2, 0.0])
 
@@ -211,12 +217,36 @@ def test_state_triggered_mode_updates_once_per_state_on_its_odom_and_joint_state
     def updates():  # the watchdog's zero commands (no state yet) are not updates
         return sum(1 for c in r.cmds if abs(c[0]) > 1e-3)
 
+    def pair(k):
+        stamp = ns_to_stamp(t0_ns + k * 5_000_000)
+        return odometry_from_state(state, stamp, R), joint_state_from_state(state, [0.0, 0.0],
+                                                                            stamp)
+
     spin_for(0.3)
     t0_ns = r.node.get_clock().now().nanoseconds
-    for k in range(4):
-        stamp = ns_to_stamp(t0_ns + k * 5_000_000)
-        odom = odometry_from_state(state, stamp, R)
-        joints = joint_state_from_state(state, [0.0, 0.0], stamp)
+    for k in range(3):
+        odom, joints = pair(k)
+        n = updates()
+        r.odom.publish(odom)
+        spin_for(0.15)
+        assert updates() == n, 'odom alone: no update'
+        r.joints.publish(joints)
+        spin_for(0.15)
+        assert updates() == n + 1, f'state {k}: exactly one update, at its joint_states'
+    values = values_from_status(r.status())
+    assert (values['odom_waits'], values['odom_misses']) == ('0', '0')
+
+    n = updates()
+    for k in range(3, 6):
+        odom, joints = pair(k)
+        r.joints.publish(joints)
+        spin_for(0.15)
+        r.odom.publish(odom)
+        spin_for(0.15)
+    assert values_from_status(r.status())['odom_misses'] == '3'
+    spin_for(0.5)                       # the new odom subscription matches
+    for k in range(6, 10):
+        odom, joints = pair(k)
         n = updates()
         first, second = ((r.joints, joints), (r.odom, odom)) if k % 2 == 0 else \
             ((r.odom, odom), (r.joints, joints))

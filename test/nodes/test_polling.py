@@ -22,9 +22,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import Int32
-
 from ros_sphere_robot.nodes.polling import PolledReader
+from std_msgs.msg import Int32
 
 pytestmark = pytest.mark.ros
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
