@@ -85,14 +85,14 @@ from dataclasses import dataclass, field
 import math
 from typing import Protocol
 
-from numba import njit
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core import _fat_kernels as K
+from ros_sphere_robot.core._fat_kernels import REF_SIZE
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.fat import FatEstimator, FatParams
-from ros_sphere_robot.core.kinematics import orientation_error, wrap_angle
 from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.reduced import HoopPendulum
@@ -101,10 +101,6 @@ __all__ = ['ControllerParams', 'ControllerDiagnostics', 'ReferenceLike', 'FatTra
            'backstepping_gains', 'hoop_coefficients', 'reference_array']
 
 FloatArray = NDArray[np.float64]
-
-# Packed reference layout used by the kernel (see reference_array).
-REF_SIZE = 18
-N_DIAG = 22
 
 
 @dataclass(frozen=True)
@@ -326,19 +322,8 @@ def backstepping_gains(a: float, c: tuple[float, float, float, float]
     return k_u, z2
 
 
-def reference_array(reference: ReferenceLike) -> FloatArray:
-    """
-    Pack a reference sample for the kernel.
-
-    Layout (18,): position (2), quaternion (4), omega (3), omega_dot (3), q (2), q_dot (2),
-    q_ddot (2).
-
-    Raises
-    ------
-    InvalidInputError
-        If a field is missing, has the wrong shape, or is not finite.
-
-    """
+def _reference_fields(reference: ReferenceLike) -> FloatArray:
+    """Return the fields of ``reference`` packed (REF_SIZE,); shapes checked, values not."""
     out = np.empty(REF_SIZE)
     i = 0
     for name, n in (('position', 2), ('quaternion', 4), ('omega', 3), ('omega_dot', 3),
@@ -352,6 +337,23 @@ def reference_array(reference: ReferenceLike) -> FloatArray:
                                     f'got {value.shape}')
         out[i:i + n] = value
         i += n
+    return out
+
+
+def reference_array(reference: ReferenceLike) -> FloatArray:
+    """
+    Pack a reference sample for the kernel.
+
+    Layout (18,): position (2), quaternion (4), omega (3), omega_dot (3), q (2), q_dot (2),
+    q_ddot (2).
+
+    Raises
+    ------
+    InvalidInputError
+        If a field is missing, has the wrong shape, or is not finite.
+
+    """
+    out = _reference_fields(reference)
     if not np.all(np.isfinite(out)):
         raise InvalidInputError('reference holds non-finite values')
     qn = out[2:6] @ out[2:6]
@@ -359,241 +361,6 @@ def reference_array(reference: ReferenceLike) -> FloatArray:
         raise InvalidInputError('reference.quaternion must be (nearly) unit')
     out[2:6] /= math.sqrt(qn)
     return out
-
-
-# --------------------------------------------------------------------------- compiled kernel
-@njit(cache=True)
-def _rotation(qx: float, qy: float, qz: float, qw: float,
-              rot: FloatArray) -> None:  # pragma: no cover
-    s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw)
-    rot[0, 0] = 1.0 - s * (qy * qy + qz * qz)
-    rot[0, 1] = s * (qx * qy - qz * qw)
-    rot[0, 2] = s * (qx * qz + qy * qw)
-    rot[1, 0] = s * (qx * qy + qz * qw)
-    rot[1, 1] = 1.0 - s * (qx * qx + qz * qz)
-    rot[1, 2] = s * (qy * qz - qx * qw)
-    rot[2, 0] = s * (qx * qz - qy * qw)
-    rot[2, 1] = s * (qy * qz + qx * qw)
-    rot[2, 2] = 1.0 - s * (qx * qx + qy * qy)
-
-
-@njit(cache=True)
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:  # pragma: no cover
-    out = np.empty(3)
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
-
-
-@njit(cache=True)
-def _solve(A: FloatArray, B: FloatArray) -> FloatArray:  # pragma: no cover
-    """Return X with A X = B (n x n, n x m) by Gaussian elimination with partial pivoting."""
-    n = A.shape[0]
-    m = B.shape[1]
-    a = A.copy()
-    x = B.copy()
-    for c in range(n):
-        piv = c
-        best = abs(a[c, c])
-        for r in range(c + 1, n):
-            if abs(a[r, c]) > best:
-                best = abs(a[r, c])
-                piv = r
-        if piv != c:
-            for j in range(n):
-                tmp = a[c, j]
-                a[c, j] = a[piv, j]
-                a[piv, j] = tmp
-            for j in range(m):
-                tmp = x[c, j]
-                x[c, j] = x[piv, j]
-                x[piv, j] = tmp
-        inv = 1.0 / a[c, c] if a[c, c] != 0.0 else np.nan
-        for r in range(c + 1, n):
-            f = a[r, c] * inv
-            for j in range(c, n):
-                a[r, j] -= f * a[c, j]
-            for j in range(m):
-                x[r, j] -= f * x[c, j]
-    for c in range(n - 1, -1, -1):
-        for j in range(m):
-            acc = x[c, j]
-            for k in range(c + 1, n):
-                acc -= a[c, k] * x[k, j]
-            x[c, j] = acc / a[c, c]
-    return x
-
-
-@njit(cache=True)
-def _pendulum_kinematics(quat: FloatArray, omega: FloatArray, q: FloatArray,
-                         q_dot: FloatArray) -> tuple:  # pragma: no cover
-    """Return (e, omega_p, e_dot, E (3, 2), beta) in floor axes."""
-    rot = np.empty((3, 3))
-    _rotation(quat[0], quat[1], quat[2], quat[3], rot)
-    c1 = math.cos(q[0])
-    s1 = math.sin(q[0])
-    c2 = math.cos(q[1])
-    s2 = math.sin(q[1])
-    d = np.array([-s1 * c2, s2, -c1 * c2])
-    e = rot @ d
-    E = np.empty((3, 2))
-    E[:, 0] = rot[:, 1]
-    E[:, 1] = c1 * rot[:, 0] - s1 * rot[:, 2]
-    w_rel = E[:, 0] * q_dot[0] + E[:, 1] * q_dot[1]
-    omega_p = omega + w_rel
-    e_dot = _cross(omega_p, e)
-    beta = _cross(omega, w_rel) + _cross(E[:, 0], E[:, 1]) * (q_dot[0] * q_dot[1])
-    return e, omega_p, e_dot, E, beta
-
-
-@njit(cache=True)
-def _control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray,
-                    k_u: FloatArray, k_a: FloatArray, b: float, radius: float,
-                    d_hat: FloatArray, torque_limit: float, lean_limit: float,
-                    tau: FloatArray, diag: FloatArray) -> None:  # pragma: no cover
-    """
-    Evaluate the control law; fill ``tau`` (2,) and ``diag`` (N_DIAG,).
-
-    diag: e_phi (2), e_omega (2), e_sigma (2), e_sigma_dot (2), tau_a (2), tau_unsat (2),
-    q_ddot_cmd (2), saturated flag, |omega_z error| placeholder.
-    """
-    quat = x[2:6]
-    omega = x[6:9]
-    q = x[9:11]
-    q_dot = x[11:13]
-    e, omega_p, e_dot, E, beta = _pendulum_kinematics(quat, omega, q, q_dot)
-    er, omega_pr, e_dot_r, Er, beta_r = _pendulum_kinematics(ref[2:6], ref[6:9], ref[12:14],
-                                                             ref[14:16])
-    # reference lean and its derivatives (pure kinematics of the consistent reference)
-    omega_p_dot_r = ref[9:12] + Er[:, 0] * ref[16] + Er[:, 1] * ref[17] + beta_r
-    e_ddot_r = _cross(omega_p_dot_r, er) + _cross(omega_pr, e_dot_r)
-    # partial feedback linearisation through the shell rows: omega_dot = -G q_ddot - g0
-    Hoo = H[:3, :3].copy()
-    rhs = np.empty((3, 3))
-    rhs[:, 0] = H[:3, 3]
-    rhs[:, 1] = H[:3, 4]
-    rhs[:, 2] = h[:3]
-    sol = _solve(Hoo, rhs)
-    G = sol[:, :2]
-    g0 = sol[:, 2]
-    # sigma_ddot = M q_ddot + n with sigma = P e, P = [[0, 1, 0], [-1, 0, 0]]
-    Bq = E - G
-    c0 = beta - g0
-    centripetal = _cross(omega_p, e_dot)
-    M = np.empty((2, 2))
-    n = np.empty(2)
-    for k in range(2):
-        col = _cross(Bq[:, k], e)
-        M[0, k] = col[1]
-        M[1, k] = -col[0]
-    base = _cross(c0, e) + centripetal
-    n[0] = base[1]
-    n[1] = -base[0]
-    # errors per floor axis (x, y)
-    e_phi0 = -(x[1] - ref[1]) / radius
-    e_phi1 = (x[0] - ref[0]) / radius
-    e_w0 = omega[0] - ref[6]
-    e_w1 = omega[1] - ref[7]
-    s0 = e[1] - er[1]
-    s1 = -(e[0] - er[0])
-    sd0 = e_dot[1] - e_dot_r[1]
-    sd1 = -(e_dot[0] - e_dot_r[0])
-    sdd_r0 = e_ddot_r[1]
-    sdd_r1 = -e_ddot_r[0]
-    # d_hat rows: estimate, its first and second time derivatives; columns: shell
-    # acceleration (x, y), lean acceleration (x, y). zeta_ddot gets d_w - b d_s.
-    v0 = np.empty(7)
-    v1 = np.empty(7)
-    v0[0] = e_phi0 - b * s0
-    v0[1] = e_w0 - b * sd0
-    v0[2] = s0
-    v0[3] = sd0
-    v1[0] = e_phi1 - b * s1
-    v1[1] = e_w1 - b * sd1
-    v1[2] = s1
-    v1[3] = sd1
-    for k in range(3):
-        v0[4 + k] = d_hat[k, 0] - b * d_hat[k, 2]
-        v1[4 + k] = d_hat[k, 1] - b * d_hat[k, 3]
-    u0 = 0.0
-    u1 = 0.0
-    ta0 = 0.0
-    ta1 = 0.0
-    for k in range(7):
-        u0 += k_u[k] * v0[k]
-        u1 += k_u[k] * v1[k]
-        ta0 += k_a[k] * v0[k]
-        ta1 += k_a[k] * v1[k]
-    cmd = np.array([sdd_r0 + u0 - d_hat[0, 2], sdd_r1 + u1 - d_hat[0, 3]])
-    # Lean barrier: the pendulum angle lam from the vertical (cos lam = -e_z) may not be
-    # accelerated outwards faster than lam_ddot_max = -100 (lam - lam_max) - 20 lam_dot, a
-    # critically damped (10 rad/s) approach to lean_limit; only the radial part of the command
-    # is clipped (sigma_r = sin lam, sigma_r_ddot = cos lam lam_ddot - sin lam lam_dot^2).
-    r = math.sqrt(e[0] * e[0] + e[1] * e[1])
-    if r > 1e-9:
-        lam = math.acos(max(-1.0, min(1.0, -e[2])))
-        lam_dot = e_dot[2] / r
-        lam_ddot_max = -100.0 * (lam - lean_limit) - 20.0 * lam_dot
-        radial_max = max(math.cos(lam), 0.05) * lam_ddot_max - r * lam_dot * lam_dot
-        ux = e[1] / r
-        uy = -e[0] / r
-        radial = ux * cmd[0] + uy * cmd[1]
-        if radial > radial_max:
-            cmd[0] += (radial_max - radial) * ux
-            cmd[1] += (radial_max - radial) * uy
-    rhs2 = np.empty((2, 1))
-    rhs2[0, 0] = cmd[0] - n[0]
-    rhs2[1, 0] = cmd[1] - n[1]
-    q_ddot = _solve(M, rhs2)[:, 0]
-    omega_dot = np.empty(3)
-    for r in range(3):
-        omega_dot[r] = -(G[r, 0] * q_ddot[0] + G[r, 1] * q_ddot[1]) - g0[r]
-    tau_u = np.empty(2)
-    for r in range(2):
-        tau_u[r] = (H[3 + r, 0] * omega_dot[0] + H[3 + r, 1] * omega_dot[1]
-                    + H[3 + r, 2] * omega_dot[2] + H[3 + r, 3] * q_ddot[0]
-                    + H[3 + r, 4] * q_ddot[1] + h[3 + r])
-    sat = 0.0
-    for k in range(2):
-        tau[k] = tau_u[k]
-        if tau[k] > torque_limit:
-            tau[k] = torque_limit
-            sat = 1.0
-        elif tau[k] < -torque_limit:
-            tau[k] = -torque_limit
-            sat = 1.0
-    diag[0] = e_phi0
-    diag[1] = e_phi1
-    diag[2] = e_w0
-    diag[3] = e_w1
-    diag[4] = s0
-    diag[5] = s1
-    diag[6] = sd0
-    diag[7] = sd1
-    diag[8] = ta0
-    diag[9] = ta1
-    diag[10] = tau_u[0]
-    diag[11] = tau_u[1]
-    diag[12] = q_ddot[0]
-    diag[13] = q_ddot[1]
-    diag[14] = sat
-    diag[15] = omega[2] - ref[8]
-    # the model's shell acceleration under the applied (clipped) torque, for the FAT observer
-    rhs5 = np.empty((5, 1))
-    for k in range(3):
-        rhs5[k, 0] = -h[k]
-    rhs5[3, 0] = tau[0] - h[3]
-    rhs5[4, 0] = tau[1] - h[4]
-    acc = _solve(H, rhs5)[:, 0]
-    omega_p_dot = acc[:3] + E[:, 0] * acc[3] + E[:, 1] * acc[4] + beta
-    e_ddot = _cross(omega_p_dot, e) + centripetal
-    diag[16] = acc[0]
-    diag[17] = acc[1]
-    diag[18] = e_ddot[1]
-    diag[19] = -e_ddot[0]
-    diag[20] = e_dot[1]
-    diag[21] = -e_dot[0]
 
 
 class FatTrackingController:
@@ -627,16 +394,26 @@ class FatTrackingController:
                                             gain=p.fat_bias_gain, leakage=0.0,
                                             weight_bound=p.fat_weight_bound,
                                             enabled=p.adaptive), n_outputs=4)
-        self._H = np.empty((5, 5))
-        self._h = np.empty(5)
-        self._tau = np.zeros(2)
-        self._diag = np.zeros(N_DIAG)
-        self._radius = p.model.shell_radius
-        self._d_hat = np.zeros((3, 4))
-        self._filt = np.zeros((2, 4))
-        self._filter_ready = False
-        self._rates_hat = np.zeros(4)
-        self._observer_ready = False
+        # the compiled update (core/_fat_kernels.py) works on the estimators' live weights
+        self._w_fat, fat_spec = self._fat._kernel_arrays()
+        self._w_bias, bias_spec = self._bias._kernel_arrays()
+        cfg = np.zeros(K.CFG_SIZE)
+        cfg[K.CFG_MODEL:K.CFG_MODEL + 6] = self._model.p
+        cfg[K.CFG_GRAVITY:K.CFG_GRAVITY + 3] = self._model.g
+        cfg[K.CFG_K_U:K.CFG_K_U + 7] = self._k_u
+        cfg[K.CFG_K_A:K.CFG_K_A + 7] = self._k_a
+        cfg[K.CFG_B] = self._b
+        cfg[K.CFG_RADIUS] = p.model.shell_radius
+        cfg[K.CFG_TORQUE_LIMIT] = p.torque_limit
+        cfg[K.CFG_LEAN_LIMIT] = p.lean_command_limit
+        cfg[K.CFG_OBSERVER_GAIN] = p.observer_gain
+        cfg[K.CFG_FILTER_W] = 2.0 * math.pi * p.derivative_filter_hz
+        cfg[K.CFG_ADAPTIVE] = 1.0 if p.adaptive else 0.0
+        cfg[K.CFG_FAT:K.CFG_FAT + K.EST_SIZE] = fat_spec
+        cfg[K.CFG_BIAS:K.CFG_BIAS + K.EST_SIZE] = bias_spec
+        self._cfg = cfg
+        # derivative filter (2, 4), observer rates (4), ready flags (layout: _fat_kernels MEM_*)
+        self._mem = np.zeros(K.MEM_SIZE)
 
     @property
     def params(self) -> ControllerParams:
@@ -667,61 +444,53 @@ class FatTrackingController:
         """Forget the adaptive state (FAT weights to zero, observer re-initialised)."""
         self._fat.reset()
         self._bias.reset()
-        self._rates_hat[:] = 0.0
-        self._observer_ready = False
-        self._filt[:] = 0.0
-        self._filter_ready = False
-        self._d_hat[:] = 0.0
+        self._mem[:] = 0.0
 
-    def _disturbance_with_derivatives(self, d: FloatArray, dt: float) -> None:
+    def _packed_reference(self, reference: ReferenceLike) -> FloatArray | None:
         """
-        Fill the chain's disturbance d and its first two time derivatives (rows of _d_hat).
+        Return the reference packed for ``controller_step``, or None if it needs the slow path.
 
-        The weights move fast (the estimate of a constant is a constant only because W_hat
-        cancels the oscillation of z), so the derivatives of W^T z with W frozen are wrong;
-        the derivatives come from a critically damped second-order filter of d with
-        bandwidth ``derivative_filter_hz`` (exact zero-order-hold step, closed form).
+        Fast path: every field an ndarray of the right shape (values are checked in the
+        kernel). The shell residual (3,) is appended when it is fed forward.
         """
-        self._d_hat[0] = d
-        if not self._filter_ready:
-            self._filt[0] = d
-            self._filt[1] = 0.0
-            self._filter_ready = True
-        elif dt > 0.0:
-            # exact ZOH step of y'' = w^2 (d - y) - 2 w y' (double pole at -w):
-            # x(t + dt) = Phi(dt) (x - (d, 0)) + (d, 0), Phi = e^(-w dt) [[1 + w dt, dt],
-            # [-w^2 dt, 1 - w dt]] (closed form: cheap for any dt, no matrix exponential)
-            w = 2.0 * math.pi * self._params.derivative_filter_hz
-            decay = math.exp(-w * dt)
-            y = self._filt[0] - d
-            yd = self._filt[1].copy()
-            self._filt[0] = decay * ((1.0 + w * dt) * y + dt * yd) + d
-            self._filt[1] = decay * (-w * w * dt * y + (1.0 - w * dt) * yd)
-        w = 2.0 * math.pi * self._params.derivative_filter_hz
-        self._d_hat[1] = self._filt[1]
-        self._d_hat[2] = w * w * (d - self._filt[0]) - 2.0 * w * self._filt[1]
+        try:
+            parts = (reference.position, reference.quaternion, reference.omega,
+                     reference.omega_dot, reference.q, reference.q_dot, reference.q_ddot)
+            if not (parts[0].shape == (2,) and parts[1].shape == (4,)
+                    and parts[2].shape == (3,) and parts[3].shape == (3,)
+                    and parts[4].shape == (2,) and parts[5].shape == (2,)
+                    and parts[6].shape == (2,)):
+                return None
+            if self._params.residual_feedforward:
+                residual = getattr(reference, 'residual', None)
+                if residual is not None:
+                    r = np.asarray(residual, dtype=float)
+                    if r.shape != (3,):
+                        return None
+                    parts = parts + (r,)
+            return np.concatenate(parts, dtype=float)
+        except (AttributeError, TypeError, ValueError):
+            return None
 
-    def _reference_disturbance(self, reference: ReferenceLike) -> FloatArray:
+    def _check_inputs(self, x: FloatArray, reference: ReferenceLike) -> None:
         """
-        Return the known shell-acceleration shortfall of an inexact reference (4,).
+        Run the input checks of :meth:`update` one by one and raise the first failure.
 
-        A reference with a shell residual r = H_oo omega_dot_ref + H_op q_ddot_ref + h_o != 0
-        (rolling through curves) asks for a shell acceleration the pendulum rows do not
-        produce: under the model the shell falls short by -H_oo^-1 r. It is fed forward like
-        d_hat (the pendulum pre-leans against its horizontal part; the vertical part, a spin
-        moment, cannot be produced).
+        The slow path, taken only when the fast checks fail: it names the offending input.
         """
-        out = np.zeros(4)
+        if x.shape != (STATE_SIZE,) or not np.all(np.isfinite(x)):
+            raise InvalidInputError(f'state must be a finite array of shape ({STATE_SIZE},)')
+        qn = float(x[2:6] @ x[2:6])
+        if not 0.25 < qn < 4.0:
+            raise InvalidInputError('state quaternion must be (nearly) unit')
+        if abs(math.cos(x[10])) < 1e-3:
+            raise InvalidInputError(f'q2 = {x[10]:.4g} rad is at the gimbal singularity')
+        reference_array(reference)
         residual = getattr(reference, 'residual', None)
-        if residual is None or not self._params.residual_feedforward:
-            return out
-        r = np.asarray(residual, dtype=float)
-        if r.shape != (3,) or not np.all(np.isfinite(r)):
-            raise InvalidInputError('reference.residual must be 3 finite values [N m]')
-        if r @ r == 0.0:
-            return out
-        out[:2] = -np.linalg.solve(self._H[:3, :3], r)[:2]
-        return out
+        if residual is not None and self._params.residual_feedforward:
+            r = np.asarray(residual, dtype=float)
+            if r.shape != (3,) or not np.all(np.isfinite(r)):
+                raise InvalidInputError('reference.residual must be 3 finite values [N m]')
 
     def update(self, t: float, dt: float, state: ArrayLike, reference: ReferenceLike
                ) -> tuple[FloatArray, ControllerDiagnostics]:
@@ -758,48 +527,33 @@ class FatTrackingController:
         if not (math.isfinite(t) and math.isfinite(dt) and dt >= 0.0):
             raise InvalidInputError(f't and dt must be finite with dt >= 0, got {t!r}, {dt!r}')
         x = np.ascontiguousarray(state, dtype=float)
-        if x.shape != (STATE_SIZE,) or not np.all(np.isfinite(x)):
-            raise InvalidInputError(f'state must be a finite array of shape ({STATE_SIZE},)')
-        qn = float(x[2:6] @ x[2:6])
-        if not 0.25 < qn < 4.0:
-            raise InvalidInputError('state quaternion must be (nearly) unit')
-        if abs(math.cos(x[10])) < 1e-3:
-            raise InvalidInputError(f'q2 = {x[10]:.4g} rad is at the gimbal singularity')
-        ref = reference_array(reference)
-        p = self._params
-        self._model.blocks_into(x, self._H, self._h)
-        if p.adaptive:
-            d_hat = self._fat.estimate(t) + self._bias.estimate(t)
-        else:
-            d_hat = np.zeros(4)
-        self._disturbance_with_derivatives(d_hat + self._reference_disturbance(reference), dt)
-        _control_kernel(x, ref, self._H, self._h, self._k_u, self._k_a, self._b, self._radius,
-                        self._d_hat, p.torque_limit, p.lean_command_limit, self._tau,
-                        self._diag)
-        dg = self._diag
-        # FAT observer of the rates r = (omega_x, omega_y, sigma_dot_x, sigma_dot_y):
-        # r_hat_dot = r_dot_model(x, tau) + d_hat + L (r - r_hat); the prediction error drives W
-        rates = np.concatenate([x[6:8], dg[20:22]])
-        if not self._observer_ready:
-            self._rates_hat[:] = rates
-            self._observer_ready = True
-        tau_a = rates - self._rates_hat
-        if dt > 0.0:
-            self._rates_hat += dt * (dg[16:20] + d_hat + p.observer_gain * tau_a)
-        if p.adaptive and dt > 0.0:
-            self._fat.update(t, dt, tau_a)
-            self._bias.update(t, dt, tau_a)
+        ref = self._packed_reference(reference)
+        if ref is None or x.shape != (STATE_SIZE,):
+            self._check_inputs(x, reference)
+            ref = _reference_fields(reference)
+            residual = getattr(reference, 'residual', None)
+            if residual is not None and self._params.residual_feedforward:
+                ref = np.concatenate([ref, np.asarray(residual, dtype=float)])
+        # one compiled call: value checks, estimate, filter, law, observer, weight update
+        out = np.empty(K.OUT_SIZE)
+        status = K.controller_step(float(t), float(dt), x, ref, self._cfg, self._w_fat,
+                                   self._w_bias, self._mem, out)
+        if status != K.OK:
+            self._check_inputs(x, reference)
+            raise InvalidInputError('the FAT observer error is not finite (the model '
+                                    'diverged); reset the controller')
+        # views of one fresh array (layout: _fat_kernels OUT_*)
         diag = ControllerDiagnostics(
-            position_error=x[0:2] - ref[0:2],
-            omega_error=np.array([dg[2], dg[3], dg[15]]),
-            lean_error=dg[4:6].copy(),
-            q_error=wrap_angle(x[9:11] - ref[12:14]),
-            orientation_error=orientation_error(x[2:6], ref[2:6]),
-            disturbance_estimate=np.array(d_hat, dtype=float),
-            adaptation_error=tau_a,
-            weight_norm=self.weight_norm,
-            torque_unsaturated=dg[10:12].copy(),
-            saturated=bool(dg[14] > 0.0),
-            q_ddot_command=dg[12:14].copy(),
-            velocity_error=dg[8:10].copy())
-        return self._tau.copy(), diag
+            position_error=out[2:4],
+            omega_error=out[4:7],
+            lean_error=out[7:9],
+            q_error=out[9:11],
+            orientation_error=float(out[11]),
+            disturbance_estimate=out[12:16],
+            adaptation_error=out[16:20],
+            weight_norm=float(out[20]),
+            torque_unsaturated=out[21:23],
+            saturated=bool(out[23] > 0.0),
+            q_ddot_command=out[24:26],
+            velocity_error=out[26:28])
+        return out[0:2], diag

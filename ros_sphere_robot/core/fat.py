@@ -464,6 +464,22 @@ class FatEstimator:
         self._w += (drive * gamma) * np.outer(z, e)
         self._project()
 
+    def _kernel_arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """
+        Return (W_hat, spec) for the compiled controller kernels (``core/_fat_kernels.py``).
+
+        W_hat is the live weight array (size, n_outputs), not a copy: every method here
+        changes it in place and never rebinds it, so a caller may keep it and advance it
+        with ``_fat_kernels.zoh_weight_update`` (the same law as :meth:`update`). ``spec``
+        (EST_SIZE,) holds the basis kind (0 fourier, 1 legendre), order, window [s], gain,
+        leakage [1/s] and weight bound (``enabled`` is the caller's business).
+        """
+        p = self._params
+        kind = 0.0 if isinstance(self._basis, FourierBasis) else 1.0
+        spec = np.array([kind, float(p.basis_order), self._basis.window_s, p.gain, p.leakage,
+                         p.weight_bound])
+        return self._w, spec
+
     def _project(self) -> None:
         norm = float(np.linalg.norm(self._w))
         bound = self._params.weight_bound
