@@ -35,10 +35,18 @@ Rules (measurements in ``docs/control.md``, "Supervisor and safe stop")
 Timing faults (each starts a stop): the control rate measured over ``rate_window_s`` below
 ``min_rate_hz``; one gap between updates longer than ``max_gap_s``; a state older than
 ``max_state_age_s`` when it is used; more than ``late_periods_limit`` periods in the window
-longer than 1 / ``min_rate_hz``; a clock or a stamp running backwards. Tracking faults: the
+longer than 1 / ``min_rate_hz``. Tracking faults: the
 position error above ``position_error_limit_m``; the torque saturated continuously for
 ``saturation_time_limit_s``; the pendulum's angle from the vertical above ``lean_limit_rad``; its
 angular rate above ``pendulum_rate_limit_rad_s``.
+
+Discontinuities (a rebooted plant, a relocalised or swapped state source): the node clock or
+the state stamps running backwards, the position jumping between consecutive states by more
+than ``max_position_jump_m`` beyond what the measured speed explains over their interval, the
+state's frame changing. The robot is not where the plan and the controller's memory think it
+is: a stop starts at once (a new one even during a stop, braking from the new state), its
+cause starts with ``state discontinuity:``, the decision says ``discontinuity``, and like an
+external stop it never resumes by itself (the goal is over; the next plan releases it).
 
 Sticky semantics: STOPPING lasts until the robot has been at rest (speed below
 ``rest_speed_mps``, pendulum rate below ``rest_pendulum_rate_rad_s``) for ``rest_time_s``,
@@ -164,6 +172,10 @@ class SupervisorParams:
     resume_after_s: float = param(1.0, unit='s', low=0.0, high=600.0,
                                   description='Healthy timing needed after the last timing '
                                               'fault before a stop may resume.')
+    max_position_jump_m: float = param(0.05, unit='m', low=1e-4, high=100.0,
+                                       description='Largest jump of the position between two '
+                                                   'consecutive states beyond speed x '
+                                                   'interval; more is a state discontinuity.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -195,6 +207,8 @@ class TrackingSample:
         Whether the torque was clipped (``ControllerDiagnostics.saturated``).
     speed_mps : float
         Shell centre speed R |omega_xy| [m/s].
+    x_m, y_m : float
+        Measured position of the shell centre [m] (NaN: unknown, no jump check).
 
     """
 
@@ -203,6 +217,8 @@ class TrackingSample:
     pendulum_rate_rad_s: float = 0.0
     saturated: bool = False
     speed_mps: float = 0.0
+    x_m: float = math.nan
+    y_m: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -227,6 +243,9 @@ class SupervisorDecision:
         ``resume_after_s`` and the robot is at rest (the node requests a replan).
     started_stop : bool
         True on the update that entered STOPPING (the node plans the brake from this state).
+    discontinuity : bool
+        True on the update that found a state discontinuity (then ``started_stop`` too): the
+        node drops its plan for good and its controller's memory of the old state.
 
     """
 
@@ -236,6 +255,7 @@ class SupervisorDecision:
     rate_hz: float
     may_resume: bool = False
     started_stop: bool = False
+    discontinuity: bool = False
 
 
 def tracking_sample(state: ArrayLike, position_error_m: float, saturated: bool,
@@ -286,7 +306,8 @@ def tracking_sample(state: ArrayLike, position_error_m: float, saturated: bool,
                           lean_rad=math.acos(max(-1.0, min(1.0, -ez))),
                           pendulum_rate_rad_s=math.sqrt(edx * edx + edy * edy + edz * edz),
                           saturated=bool(saturated),
-                          speed_mps=float(radius * math.hypot(wx, wy)))
+                          speed_mps=float(radius * math.hypot(wx, wy)),
+                          x_m=float(x[0]), y_m=float(x[1]))
 
 
 def stop_controller_params(params: ControllerParams, rate_hz: float) -> ControllerParams:
@@ -380,6 +401,8 @@ class LoopSupervisor:
         self._late.clear()
         self._last_now: int | None = None
         self._last_stamp: int | None = None
+        self._last_xy: tuple[float, float, float] | None = None   # x, y [m], speed [m/s]
+        self._last_frame: str | None = None
         self._mode = SupervisorMode.NOMINAL
         self._cause = ''
         self._external = False
@@ -440,14 +463,15 @@ class LoopSupervisor:
         span = self._times[-1] - self._times[0]
         return (n - 1) * 1e9 / span if span > 0 else self._p.nominal_rate_hz
 
-    def _timing(self, stamp_ns: int, now_ns: int) -> tuple[str, str, float, float]:
-        """Update the windows; return (fault, degradation, dt_s, rate_hz)."""
+    def _timing(self, stamp_ns: int, now_ns: int) -> tuple[str, str, str, float, float]:
+        """Update the windows; return (discontinuity, fault, degradation, dt_s, rate_hz)."""
         p = self._p
+        jump = ''
         fault = ''
         degraded = ''
         if self._last_now is not None and now_ns < self._last_now:
-            fault = (f'clock ran backwards by {(self._last_now - now_ns) * _NS:.3g} s '
-                     f'(node clock reset?)')
+            jump = (f'clock ran backwards by {(self._last_now - now_ns) * _NS:.3g} s '
+                    f'(node clock reset?)')
             self._times.clear()
             self._late.clear()
         elif self._last_now is not None:
@@ -459,13 +483,14 @@ class LoopSupervisor:
         dt = self.interval(stamp_ns)
         if self._last_stamp is not None:
             ds = stamp_ns - self._last_stamp
-            if ds < 0 and not fault:
-                fault = f'state stamp ran backwards by {-ds * _NS:.3g} s'
-            if ds * _NS > p.max_gap_s and not fault:
+            if ds < 0 and not jump:
+                jump = f'state stamp ran backwards by {-ds * _NS:.3g} s'
+            if ds * _NS > p.max_gap_s and not (fault or jump):
                 fault = f'state stall of {ds * _NS:.3g} s (> max_gap_s {p.max_gap_s:g} s)'
         self._times.append(now_ns)
         self._last_now = now_ns
-        if self._last_stamp is None or stamp_ns >= self._last_stamp:
+        if self._last_stamp is None or stamp_ns >= self._last_stamp or jump:
+            # after a discontinuity the new time base is the reference (reported once)
             self._last_stamp = stamp_ns
         start = now_ns - self._window_ns
         while self._times and self._times[0] < start:
@@ -477,7 +502,7 @@ class LoopSupervisor:
         # the rate needs a full window of history to be a measurement
         full = (len(self._times) >= 2
                 and (self._times[-1] - self._times[0]) >= 0.5 * self._window_ns)
-        if fault:
+        if fault or jump:
             pass
         elif age > p.max_state_age_s:
             fault = (f'state is {age:.3g} s old when used (> max_state_age_s '
@@ -493,7 +518,30 @@ class LoopSupervisor:
         elif self._late:
             degraded = (f'{len(self._late)} periods longer than {1.0 / p.min_rate_hz:.3g} s in '
                         f'the last {p.rate_window_s:g} s')
-        return fault, degraded, dt, rate
+        return jump, fault, degraded, dt, rate
+
+    def _continuity(self, tracking: TrackingSample, frame_id: str | None, dt: float) -> str:
+        """Return the position or frame discontinuity of this state ('' if none)."""
+        p = self._p
+        found = ''
+        if frame_id is not None:
+            if self._last_frame is not None and frame_id != self._last_frame:
+                found = f"state frame changed from '{self._last_frame}' to '{frame_id}'"
+            self._last_frame = frame_id
+        x, y, v = tracking.x_m, tracking.y_m, tracking.speed_mps
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return found
+        if self._last_xy is not None and not found:
+            lx, ly, lv = self._last_xy
+            moved = math.hypot(x - lx, y - ly)
+            # what the measured speed explains over the stamp interval is motion, not a jump
+            explained = max(v, lv) * dt if math.isfinite(v) else 0.0
+            if moved - explained > p.max_position_jump_m:
+                found = (f'position jumped {moved:.3g} m between two states (> '
+                         f'max_position_jump_m {p.max_position_jump_m:g} m beyond '
+                         f'{explained:.3g} m of motion)')
+        self._last_xy = (x, y, v)
+        return found
 
     def _tracking(self, tracking: TrackingSample, now_ns: int) -> str:
         p = self._p
@@ -521,7 +569,8 @@ class LoopSupervisor:
                         f'{p.saturation_time_limit_s:g} s)')
         return ''
 
-    def update(self, stamp_ns: int, now_ns: int, tracking: TrackingSample) -> SupervisorDecision:
+    def update(self, stamp_ns: int, now_ns: int, tracking: TrackingSample,
+               frame_id: str | None = None) -> SupervisorDecision:
         """
         Account one control update and return the decision.
 
@@ -534,6 +583,8 @@ class LoopSupervisor:
             stamps).
         tracking : TrackingSample
             Tracking figures of this update.
+        frame_id : str, optional
+            Frame of the state (odom's ``header.frame_id``); a change is a discontinuity.
 
         Returns
         -------
@@ -551,9 +602,11 @@ class LoopSupervisor:
         if not isinstance(tracking, TrackingSample):
             raise InvalidInputError('tracking must be a TrackingSample')
         p = self._p
-        fault, degraded, dt, rate = self._timing(stamp_ns, now_ns)
-        if fault or self._healthy_since is None:
-            self._healthy_since = None if fault else now_ns
+        jump, fault, degraded, dt, rate = self._timing(stamp_ns, now_ns)
+        moved = self._continuity(tracking, frame_id, dt)   # always: it keeps the last state
+        jump = jump or moved
+        if fault or jump or self._healthy_since is None:
+            self._healthy_since = None if (fault or jump) else now_ns
         tracking_fault = self._tracking(tracking, now_ns)
         at_rest = (tracking.speed_mps < p.rest_speed_mps
                    and tracking.pendulum_rate_rad_s < p.rest_pendulum_rate_rad_s)
@@ -564,7 +617,11 @@ class LoopSupervisor:
             cause = self._pending_external
             self._pending_external = ''
             self._external = True
-        if cause and self._mode in (SupervisorMode.NOMINAL, SupervisorMode.DEGRADED):
+        if jump:
+            # a new stop even during one: the brake of the old state is meaningless now
+            cause = f'state discontinuity: {jump}'
+            self._external = True
+        if cause and (jump or self._mode in (SupervisorMode.NOMINAL, SupervisorMode.DEGRADED)):
             self._mode = SupervisorMode.STOPPING
             self._cause = cause
             self._rest_since = None
@@ -591,4 +648,5 @@ class LoopSupervisor:
             out_cause = degraded
             self._mode = SupervisorMode.DEGRADED if degraded else SupervisorMode.NOMINAL
         return SupervisorDecision(mode=self._mode, cause=out_cause, dt_s=dt, rate_hz=rate,
-                                  may_resume=may_resume, started_stop=started)
+                                  may_resume=may_resume, started_stop=started,
+                                  discontinuity=bool(jump))

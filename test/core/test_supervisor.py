@@ -145,6 +145,65 @@ def test_time_running_backwards_stops(which):
     assert d.dt_s == 0.0 or which == 'clock'
 
 
+def _rolling(sup, x0, speed, t_ns, n, frame='odom'):
+    """Feed n states of a robot rolling along +x at ``speed`` from x0; return (last, t, x)."""
+    x = x0
+    d = None
+    for _ in range(n):
+        d = sup.update(stamp_ns=t_ns, now_ns=t_ns,
+                       tracking=TrackingSample(speed_mps=speed, x_m=x, y_m=0.0),
+                       frame_id=frame)
+        t_ns += 5 * MS
+        x += speed * 0.005
+    return d, t_ns, x
+
+
+def test_rolling_fast_is_motion_not_a_discontinuity():
+    # 1.5 m/s (the stack's top speed) moves 7.5 mm per 5 ms state: the speed explains it
+    d, _, _ = _rolling(LoopSupervisor(), 0.0, 1.5, 0, 400)
+    assert d.mode is SupervisorMode.NOMINAL and not d.discontinuity, d.cause
+
+
+@pytest.mark.parametrize('kind', ['jump', 'frame', 'reboot'])
+def test_a_state_discontinuity_stops_for_good_and_is_reported_once(kind):
+    sup = LoopSupervisor()
+    _, t, x = _rolling(sup, 1.0, 0.5, 10_000 * MS, 100)
+    if kind == 'jump':          # a relocalised or swapped state source: 0.3 m in one step
+        d = sup.update(stamp_ns=t, now_ns=t, frame_id='odom',
+                       tracking=TrackingSample(speed_mps=0.5, x_m=x + 0.3, y_m=0.0))
+        want = 'position jumped'
+        x += 0.3
+    elif kind == 'frame':
+        d = sup.update(stamp_ns=t, now_ns=t, frame_id='map',
+                       tracking=TrackingSample(speed_mps=0.5, x_m=x, y_m=0.0))
+        want = "frame changed from 'odom' to 'map'"
+    else:                       # the plant rebooted: its clock and its pose back at 0
+        t, x = 0, 0.0
+        d = sup.update(stamp_ns=t, now_ns=t, frame_id='odom',
+                       tracking=TrackingSample(x_m=x, y_m=0.0))
+        want = 'ran backwards'
+    assert d.started_stop and d.discontinuity and d.mode is SupervisorMode.STOPPING
+    assert d.cause.startswith('state discontinuity: ') and want in d.cause, d.cause
+    # the new time base and position are the reference now: reported once, not every state
+    frame = 'map' if kind == 'frame' else 'odom'
+    rest = [sup.update(stamp_ns=t + k * 5 * MS, now_ns=t + k * 5 * MS, frame_id=frame,
+                       tracking=TrackingSample(x_m=x, y_m=0.0)) for k in range(1, 400)]
+    assert not any(r.discontinuity or r.started_stop for r in rest)
+    assert rest[-1].mode is SupervisorMode.STOPPED and rest[-1].cause == d.cause
+    assert not any(r.may_resume for r in rest), (
+        'after a discontinuity the goal is over: the stop never resumes by itself')
+
+
+def test_a_discontinuity_during_a_stop_restarts_the_stop_from_the_new_state():
+    sup = LoopSupervisor()
+    _, t, x = _rolling(sup, 0.0, 0.5, 0, 50)
+    sup.stop('stop requested (test)')
+    d, t, x = _rolling(sup, x, 0.5, t, 5)
+    assert d.mode is SupervisorMode.STOPPING
+    d = sup.update(stamp_ns=t, now_ns=t, tracking=TrackingSample(x_m=x - 1.0, y_m=0.0))
+    assert d.started_stop and d.discontinuity, 'the brake planned from the old state is void'
+
+
 def test_stop_is_sticky_until_at_rest_then_may_resume_exactly_once():
     p = SupervisorParams()
     sup = LoopSupervisor(p)

@@ -1,0 +1,210 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Goal lifecycle bookkeeping: ids, acceptance stamps, the status of each goal (pure).
+
+A goal (a ``goal_path`` or ``goal_pose``) gets a 16-byte id (a UUID, as ``action_msgs/GoalInfo``)
+and its acceptance stamp [ns], which is also the header stamp of its ``contact_path``: the stamp
+is how the trajectory generator finds a contact path's goal in ``goal_status``. Its life::
+
+    accepted -> executing -> succeeded
+        |           |------> aborted   (refused by the planner, a state discontinuity)
+        |           '------> canceled  (superseded by a newer goal, the stop service)
+        '------> aborted / canceled
+    rejected (never accepted: a bad input; reported as ABORTED)
+
+Terminal states are final: a late or repeated event never revives a goal, which is what lets
+every node ignore the latched work of a goal that has ended. Status codes are those of
+``action_msgs/GoalStatus``; a rejected goal, which an action server would never list, is listed
+as ABORTED, its event (``goal_events``) saying ``rejected``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+import enum
+import uuid
+
+from ros_sphere_robot.core.errors import InvalidInputError
+
+__all__ = ['GoalEvent', 'GoalRecord', 'GoalBook', 'EVENT_STATUS', 'TERMINAL_STATUSES',
+           'STATUS_NAMES', 'new_goal_id', 'format_goal_id', 'format_event', 'parse_event']
+
+
+class GoalEvent(str, enum.Enum):
+    """A transition of a goal, as its word on ``goal_events``."""
+
+    ACCEPTED = 'accepted'
+    REJECTED = 'rejected'
+    EXECUTING = 'executing'
+    SUCCEEDED = 'succeeded'
+    ABORTED = 'aborted'
+    CANCELED = 'canceled'
+    SUPERSEDED = 'superseded'
+
+
+# action_msgs/GoalStatus codes
+_ACCEPTED, _EXECUTING, _SUCCEEDED, _CANCELED, _ABORTED = 1, 2, 4, 5, 6
+
+#: Status code (``action_msgs/GoalStatus.status``) each event leads to.
+EVENT_STATUS = {GoalEvent.ACCEPTED: _ACCEPTED, GoalEvent.EXECUTING: _EXECUTING,
+                GoalEvent.SUCCEEDED: _SUCCEEDED, GoalEvent.CANCELED: _CANCELED,
+                GoalEvent.SUPERSEDED: _CANCELED, GoalEvent.ABORTED: _ABORTED,
+                GoalEvent.REJECTED: _ABORTED}
+#: Codes after which a goal never changes again.
+TERMINAL_STATUSES = frozenset({_SUCCEEDED, _CANCELED, _ABORTED})
+#: Readable names of the codes.
+STATUS_NAMES = {0: 'unknown', _ACCEPTED: 'accepted', _EXECUTING: 'executing', 3: 'canceling',
+                _SUCCEEDED: 'succeeded', _CANCELED: 'canceled', _ABORTED: 'aborted'}
+
+
+def new_goal_id() -> bytes:
+    """Return a new random goal id (16 bytes, UUID version 4)."""
+    return uuid.uuid4().bytes
+
+
+def format_goal_id(goal_id: bytes) -> str:
+    """Return the canonical text of a 16-byte goal id (``8-4-4-4-12`` hex digits)."""
+    return str(uuid.UUID(bytes=bytes(goal_id)))
+
+
+def format_event(goal_id: bytes, event: GoalEvent, reason: str = '') -> str:
+    """Return the ``goal_events`` line ``'<uuid> <event>[: <reason>]'``."""
+    text = f'{format_goal_id(goal_id)} {GoalEvent(event).value}'
+    return f'{text}: {reason}' if reason else text
+
+
+def parse_event(text: str) -> tuple[bytes, GoalEvent, str]:
+    """
+    Parse a ``goal_events`` line into (goal id, event, reason).
+
+    Raises
+    ------
+    InvalidInputError
+        Not of the form ``'<uuid> <event>[: <reason>]'`` with a known event.
+
+    """
+    head, _, reason = str(text).partition(': ')
+    parts = head.split(' ')
+    try:
+        if len(parts) != 2:
+            raise ValueError('expected "<uuid> <event>"')
+        return uuid.UUID(parts[0]).bytes, GoalEvent(parts[1]), reason
+    except ValueError as exc:
+        raise InvalidInputError(f'goal event {text!r} is not "<uuid> <event>[: <reason>]" '
+                                f'({exc})') from None
+
+
+@dataclass(frozen=True)
+class GoalRecord:
+    """
+    One goal: its id, acceptance stamp and current status.
+
+    Attributes
+    ----------
+    goal_id : bytes
+        16-byte UUID.
+    stamp_ns : int
+        Acceptance (or rejection) stamp on the node clock [ns]; the header stamp of the
+        goal's ``contact_path``.
+    status : int
+        ``action_msgs/GoalStatus`` code.
+    reason : str
+        Why it has this status ('' if nothing to say).
+
+    """
+
+    goal_id: bytes
+    stamp_ns: int
+    status: int
+    reason: str = ''
+
+    @property
+    def terminal(self) -> bool:
+        """Return whether the goal has ended (succeeded, canceled or aborted)."""
+        return self.status in TERMINAL_STATUSES
+
+
+class GoalBook:
+    """
+    The goals of one robot, newest last, at most ``history`` of them.
+
+    Parameters
+    ----------
+    history : int
+        Goals kept (older ones are forgotten; an action server keeps ended goals for a while
+        for the same reason: late joiners see how the recent ones ended).
+
+    """
+
+    def __init__(self, history: int = 20) -> None:
+        if not (isinstance(history, int) and history >= 1):
+            raise InvalidInputError(f'history must be a positive int, got {history!r}')
+        self._history = history
+        self._goals: dict[bytes, GoalRecord] = {}
+        self._last_stamp_ns = -1
+
+    def __len__(self) -> int:
+        """Return the number of goals kept."""
+        return len(self._goals)
+
+    def records(self) -> list[GoalRecord]:
+        """Return the goals kept, oldest first."""
+        return list(self._goals.values())
+
+    def get(self, goal_id: bytes) -> GoalRecord | None:
+        """Return the record of ``goal_id``, if kept."""
+        return self._goals.get(bytes(goal_id))
+
+    def open(self, stamp_ns: int, event: GoalEvent = GoalEvent.ACCEPTED,
+             reason: str = '') -> GoalRecord:
+        """
+        Add a new goal with a fresh id, accepted (or rejected) at ``stamp_ns``.
+
+        The stamps of the goals are kept strictly increasing (a clock that stands still or
+        steps back gets the last stamp + 1 ns), so that a stamp names one goal.
+        """
+        if event not in (GoalEvent.ACCEPTED, GoalEvent.REJECTED):
+            raise InvalidInputError(f'a new goal is accepted or rejected, not {event!r}')
+        stamp = max(int(stamp_ns), self._last_stamp_ns + 1)
+        self._last_stamp_ns = stamp
+        record = GoalRecord(new_goal_id(), stamp, EVENT_STATUS[event], reason)
+        self._goals[record.goal_id] = record
+        while len(self._goals) > self._history:
+            del self._goals[next(iter(self._goals))]
+        return record
+
+    def apply(self, goal_id: bytes, event: GoalEvent, reason: str = '') -> GoalRecord | None:
+        """
+        Apply a transition; return the changed record, or None if nothing changed.
+
+        Unknown goals, ended goals and repeated events change nothing; ``accepted`` and
+        ``rejected`` only come from :meth:`open`.
+        """
+        record = self._goals.get(bytes(goal_id))
+        event = GoalEvent(event)
+        if record is None or record.terminal or event in (GoalEvent.ACCEPTED,
+                                                          GoalEvent.REJECTED):
+            return None
+        status = EVENT_STATUS[event]
+        if status == record.status:
+            return None
+        record = replace(record, status=status, reason=reason)
+        self._goals[record.goal_id] = record
+        return record
+
+    def active(self) -> list[GoalRecord]:
+        """Return the goals not yet ended, oldest first."""
+        return [r for r in self._goals.values() if not r.terminal]
