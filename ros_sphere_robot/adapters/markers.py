@@ -31,22 +31,25 @@ Each marker has a lifetime, so the robot disappears from RViz when the simulator
 
 from __future__ import annotations
 
+import math
+from typing import Sequence
+
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
-import numpy as np
 
-from ros_sphere_robot.core.kinematics import pendulum_axis, quat_to_matrix
+from ros_sphere_robot.core.kinematics import quat_matrix_scalar
 from ros_sphere_robot.core.model import SphereParams, SphereState
 
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-__all__ = ['MARKER_NAMESPACE', 'markers_from_state']
+__all__ = ['MARKER_NAMESPACE', 'marker_points', 'markers_from_state']
 
 MARKER_NAMESPACE = 'sphere_robot'
+Point3 = tuple[float, float, float]
 
 
-def _point(v: np.ndarray) -> Point:
+def _point(v: Sequence[float]) -> Point:
     return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
 
@@ -60,6 +63,28 @@ def _marker(marker_id: int, kind: int, stamp: Time, frame_id: str, lifetime_s: f
     sec = int(lifetime_s)
     m.lifetime = Duration(sec=sec, nanosec=int(round((lifetime_s - sec) * 1e9)))
     return m
+
+
+def marker_points(position: Sequence[float], quaternion: Sequence[float],
+                  q: Sequence[float], params: SphereParams) -> tuple[Point3, Point3, Point3]:
+    """
+    Return the markers' points [m], floor frame: shell centre, stripe tip, pendulum COM.
+
+    ``position`` is the contact point (x, y), ``quaternion`` the shell orientation (x, y, z, w)
+    and ``q`` the gimbal angles (q1, q2) [rad]. Scalar arithmetic (the plant draws at 10 Hz):
+    the stripe is the shell's body x axis, the pendulum axis is ``R @ d(q)`` with
+    ``d = (-sin q1 cos q2, sin q2, -cos q1 cos q2)`` (``core.kinematics``).
+    """
+    r, lc = params.shell_radius, params.pendulum_com
+    cx, cy, cz = float(position[0]), float(position[1]), r
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_matrix_scalar(*map(float, quaternion))
+    q1, q2 = float(q[0]), float(q[1])
+    dx, dy, dz = -math.sin(q1) * math.cos(q2), math.sin(q2), -math.cos(q1) * math.cos(q2)
+    tip = (cx + r * r00, cy + r * r10, cz + r * r20)
+    com = (cx + lc * (r00 * dx + r01 * dy + r02 * dz),
+           cy + lc * (r10 * dx + r11 * dy + r12 * dz),
+           cz + lc * (r20 * dx + r21 * dy + r22 * dz))
+    return (cx, cy, cz), tip, com
 
 
 def markers_from_state(state: SphereState, params: SphereParams, stamp: Time,
@@ -87,16 +112,15 @@ def markers_from_state(state: SphereState, params: SphereParams, stamp: Time,
 
     """
     r = params.shell_radius
-    centre = np.array([state.position[0], state.position[1], r])
+    centre, tip, com = marker_points(state.position, state.quaternion, state.q, params)
     shell = _marker(0, Marker.SPHERE, stamp, frame_id, lifetime_s, (0.6, 0.8, 1.0, 0.35))
     shell.pose.position = _point(centre)
     shell.scale.x = shell.scale.y = shell.scale.z = 2.0 * r
 
     stripe = _marker(1, Marker.ARROW, stamp, frame_id, lifetime_s, (1.0, 0.3, 0.1, 1.0))
-    stripe.points = [_point(centre), _point(centre + r * quat_to_matrix(state.quaternion)[:, 0])]
+    stripe.points = [_point(centre), _point(tip)]
     stripe.scale.x, stripe.scale.y, stripe.scale.z = 0.08 * r, 0.16 * r, 0.2 * r
 
-    com = centre + params.pendulum_com * pendulum_axis(state.quaternion, state.q)
     rod = _marker(2, Marker.LINE_LIST, stamp, frame_id, lifetime_s, (0.2, 0.2, 0.2, 1.0))
     rod.points = [_point(centre), _point(com)]
     rod.scale.x = 0.06 * r
