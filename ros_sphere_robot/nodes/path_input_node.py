@@ -23,10 +23,18 @@ Subscribed (relative names, one namespace per robot)
     ``odom`` (nav_msgs/Odometry, ``STATE_QOS``): the robot's position and orientation,
     subscribed only while a goal waits for it (``nodes.common.StateRequest``: no 200 Hz
     traffic through this node between goals).
+    ``goal_events`` (std_msgs/String, ``nodes.goals.GOAL_EVENTS_QOS``): the transitions other
+    nodes know (the trajectory generator: executing, succeeded, aborted, canceled), folded
+    into ``goal_status``.
 Published
     ``contact_path`` (nav_msgs/Path, latched: reliable + transient_local, depth 1): polyline
     from the robot's position (pose 0) to the goal, z = 0, identity orientations; the robot
-    stops at every pose.
+    stops at every pose. Its header stamp is the goal's acceptance stamp (``GoalInfo.stamp``).
+    ``goal_status`` (action_msgs/GoalStatusArray, latched, depth 1): every goal gets an id (a
+    UUID) and its acceptance stamp; the status of the last ``nodes.goals.GOAL_HISTORY`` goals,
+    newest last. This node is the only writer (docs/operation.md, "Goal lifecycle").
+    ``goal_events`` (std_msgs/String): the transitions this node knows, with their reasons:
+    ``accepted``, ``rejected: <reason>``, ``superseded: by <uuid>``.
     ``diagnostics`` (diagnostic_msgs/DiagnosticArray): status at ``diagnostics_rate_hz`` and
     immediately after every input.
 ROS parameters
@@ -49,15 +57,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from action_msgs.msg import GoalStatusArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from ros_sphere_robot.adapters.goal_status import records_to_status_array
 from ros_sphere_robot.adapters.paths import (odometry_to_poses, path_to_poses,
                                              pose_stamped_to_poses, StampedPoses, xy_to_path)
 from ros_sphere_robot.core.errors import PathError, SphereRobotError
+from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalBook, GoalEvent,
+                                         GoalRecord, parse_event, STATUS_NAMES)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -67,7 +79,10 @@ from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_to_pose, warm_up
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
                                            StateRequest, Status, WARN)
+from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_HISTORY, GOAL_STATUS_QOS
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
+
+from std_msgs.msg import String
 
 __all__ = ['PathInputParams', 'PathInputNode', 'INPUT_QOS', 'main']
 
@@ -126,7 +141,13 @@ class PathInputNode(ReportedParameters, Node):
         self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0}
         self._last_vertices: np.ndarray | None = None
         self._last_error = ''
+        self._goals = GoalBook(GOAL_HISTORY)
+        self._last_goal: GoalRecord | None = None
         self._pub = self.create_publisher(Path, 'contact_path', LATCHED_QOS)
+        self._status_pub = self.create_publisher(GoalStatusArray, 'goal_status',
+                                                 GOAL_STATUS_QOS)
+        self._events_pub = self.create_publisher(String, 'goal_events', GOAL_EVENTS_QOS)
+        self.create_subscription(String, 'goal_events', self._on_goal_event, GOAL_EVENTS_QOS)
         self.create_subscription(Path, 'goal_path', self._on_goal_path, INPUT_QOS)
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal_pose, INPUT_QOS)
         self._diag = NodeDiagnostics(self, 'path input', self._collect,
@@ -144,6 +165,18 @@ class PathInputNode(ReportedParameters, Node):
             source, make = self._pending
             self._pending = None
             self._process(source, make)
+
+    def _on_goal_event(self, msg: String) -> None:
+        try:
+            goal_id, event, reason = parse_event(msg.data)
+        except SphereRobotError as exc:
+            self.get_logger().warning(f'goal_events: {exc}', throttle_duration_sec=5.0)
+            return
+        # Events of ended goals, repeated events and this node's own change nothing.
+        record = self._goals.apply(goal_id, event, reason)
+        if record is not None:
+            self._last_goal = record
+            self._publish_goal_status()
 
     def _on_goal_path(self, msg: Path) -> None:
         self._counts['goal_paths'] += 1
@@ -197,6 +230,11 @@ class PathInputNode(ReportedParameters, Node):
         if self._odom is None:
             # The robot's current position, asked for now (a later goal replaces this one).
             self.get_logger().info(f"{source} received: reading the robot's position")
+            if self._pending is not None:
+                # Not silently lost: it gets an id and an answer.
+                self._open(GoalEvent.REJECTED, now, f'{self._pending[0]} superseded by a '
+                                                    "newer goal before the robot's position "
+                                                    'was read')
             self._pending = (source, make)
             self._state.request(now)
             return
@@ -207,15 +245,22 @@ class PathInputNode(ReportedParameters, Node):
             self._reject(source, str(exc))
             return
         if len(vertices) < 2:
+            goal = self._accept(now)
+            self._goals.apply(goal.goal_id, GoalEvent.SUCCEEDED, 'already at the goal')
+            self._event(goal, GoalEvent.SUCCEEDED, 'already at the goal')
+            self._publish_goal_status()
             self.get_logger().info(f'{source}: the robot is already at the goal; nothing to do')
             self._status = Status(OK, f'{source}: already at the goal', {})
             self._diag.publish()
             return
-        self._pub.publish(xy_to_path(vertices, self._cfg.value.frame_id, now))
+        goal = self._accept(now)
+        # The header stamp names the goal: a restarted generator compares it with goal_status.
+        self._pub.publish(xy_to_path(vertices, self._cfg.value.frame_id, goal.stamp_ns))
+        self._publish_goal_status()
         self._counts['published'] += 1
         self._last_vertices = vertices
         text = (f'{source}: contact path of {len(vertices)} vertices, '
-                f'{path_length(vertices):.3f} m published')
+                f'{path_length(vertices):.3f} m published (goal {format_goal_id(goal.goal_id)})')
         if note:
             # Duplicates and zero-length segments: warn once, use the cleaned path.
             self.get_logger().warning(f'{source}: {note}')
@@ -227,10 +272,38 @@ class PathInputNode(ReportedParameters, Node):
 
     def _reject(self, source: str, reason: str) -> None:
         self._counts['rejected'] += 1
+        self._open(GoalEvent.REJECTED, self._now_ns(), f'{source}: {reason}')
         self._last_error = f'{source} rejected: {reason}'
         self.get_logger().error(f'{self._last_error}; keeping the last good contact path')
         self._status = Status(ERROR, self._last_error, {})
         self._diag.publish()
+
+    # --- goal lifecycle --------------------------------------------------------------------
+
+    def _open(self, event: GoalEvent, now_ns: int, reason: str = '') -> GoalRecord:
+        """Give a new goal its id and stamp, accepted or rejected; publish both topics."""
+        goal = self._goals.open(now_ns, event, reason)
+        self._last_goal = goal
+        self._event(goal, event, reason)
+        if event is GoalEvent.REJECTED:
+            self._publish_goal_status()
+        return goal
+
+    def _accept(self, now_ns: int) -> GoalRecord:
+        """Accept a new goal: every goal still open is superseded by it (latest wins)."""
+        older = self._goals.active()
+        goal = self._open(GoalEvent.ACCEPTED, now_ns)
+        for old in older:
+            reason = f'by {format_goal_id(goal.goal_id)}'
+            if self._goals.apply(old.goal_id, GoalEvent.SUPERSEDED, reason) is not None:
+                self._event(old, GoalEvent.SUPERSEDED, reason)
+        return goal
+
+    def _event(self, goal: GoalRecord, event: GoalEvent, reason: str = '') -> None:
+        self._events_pub.publish(String(data=format_event(goal.goal_id, event, reason)))
+
+    def _publish_goal_status(self) -> None:
+        self._status_pub.publish(records_to_status_array(self._goals.records()))
 
     # --- diagnostics -----------------------------------------------------------------------
 
@@ -253,6 +326,10 @@ class PathInputNode(ReportedParameters, Node):
                                            else path_length(self._last_vertices))
         values['last_error'] = self._last_error
         values['parameter_errors'] = len(self.parameter_errors)
+        goal = self._last_goal and self._goals.get(self._last_goal.goal_id)
+        values['last_goal_id'] = format_goal_id(goal.goal_id) if goal else ''
+        values['last_goal_status'] = STATUS_NAMES[goal.status] if goal else ''
+        values['last_goal_reason'] = goal.reason if goal else ''
         return Status(status.level, status.message, values)
 
     def _now_ns(self) -> int:

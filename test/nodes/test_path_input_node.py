@@ -23,6 +23,7 @@ import math
 from pathlib import Path as FsPath
 import time
 
+from action_msgs.msg import GoalStatus, GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
@@ -33,10 +34,15 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ros_sphere_robot.adapters.diagnostics import ERROR, OK, values_from_status, WARN
-from ros_sphere_robot.adapters.paths import path_to_poses, xy_to_path
+from ros_sphere_robot.adapters.goal_status import status_array_to_records
+from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
+from ros_sphere_robot.core.goals import format_event, GoalEvent, parse_event
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
 from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
+from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
 from ros_sphere_robot.nodes.path_input_node import INPUT_QOS, PathInputNode
+
+from std_msgs.msg import String
 
 pytestmark = pytest.mark.ros
 CONFIG = FsPath(__file__).resolve().parents[2] / 'config' / 'path_input.yaml'
@@ -56,6 +62,12 @@ class Rig:
         self.peer.create_subscription(Path, 'contact_path', self.paths.append, LATCHED_QOS)
         self.peer.create_subscription(DiagnosticArray, 'diagnostics', self._on_diag, 10)
         self.odom_pub = self.peer.create_publisher(Odometry, 'odom', STATE_QOS)
+        self.goal_status, self.events = [], []
+        self.peer.create_subscription(GoalStatusArray, 'goal_status', self.goal_status.append,
+                                      GOAL_STATUS_QOS)
+        self.peer.create_subscription(String, 'goal_events',
+                                      lambda m: self.events.append(m.data), GOAL_EVENTS_QOS)
+        self.event_pub = self.peer.create_publisher(String, 'goal_events', GOAL_EVENTS_QOS)
         self.path_pub = self.peer.create_publisher(Path, 'goal_path', INPUT_QOS)
         self.pose_pub = self.peer.create_publisher(PoseStamped, 'goal_pose', INPUT_QOS)
         self._odom_timer = None
@@ -296,3 +308,47 @@ def test_a_non_unit_goal_quaternion_is_refused(rig):
     # A quaternion off unit only by a sender's rounding is normalised and accepted.
     status, paths = rig.send_pose((0.3, 0.1), (0.0, 0.0, 0.38268, 0.92388))
     assert _level(status) == OK and len(paths) == 1, status.message
+
+
+def _goals(rig):
+    return status_array_to_records(rig.goal_status[-1]) if rig.goal_status else []
+
+
+def test_every_goal_gets_an_id_and_a_status_and_the_latest_supersedes(rig):
+    rig.odom(0.0, 0.0)
+    _, paths = rig.send_path([[0.0, 0.0], [0.5, 0.0]])
+    assert rig.spin_until(lambda: len(_goals(rig)) == 1)
+    first = _goals(rig)[0]
+    assert first.status == GoalStatus.STATUS_ACCEPTED
+    assert stamp_to_ns(paths[0].header.stamp) == first.stamp_ns, (
+        "the contact path's stamp names its goal (GoalInfo.stamp)")
+    rig.send_path([])                                   # refused: an answer with the reason
+    rig.send_pose((0.3, 0.2), (0.0, 0.0, 0.0, 0.0))      # accepted: supersedes the first
+    assert rig.spin_until(lambda: len(_goals(rig)) == 3)
+    old, bad, new = _goals(rig)
+    assert old.goal_id == first.goal_id and old.status == GoalStatus.STATUS_CANCELED
+    assert bad.status == GoalStatus.STATUS_ABORTED and new.status == GoalStatus.STATUS_ACCEPTED
+    assert len({old.goal_id, bad.goal_id, new.goal_id}) == 3
+    assert old.stamp_ns < bad.stamp_ns < new.stamp_ns
+    assert rig.spin_until(lambda: len(rig.events) >= 4)
+    said = [parse_event(e) for e in rig.events]
+    assert (bad.goal_id, GoalEvent.REJECTED) in [(g, e) for g, e, _ in said]
+    reason = next(r for g, e, r in said if g == bad.goal_id)
+    assert 'goal_path: path is empty' in reason, reason
+    superseded = [r for g, e, r in said if g == old.goal_id and e is GoalEvent.SUPERSEDED]
+    assert superseded and superseded[0].startswith('by '), said
+
+
+def test_other_nodes_events_drive_the_status_and_ended_goals_stay_ended(rig):
+    rig.odom(0.0, 0.0)
+    rig.send_path([[0.0, 0.0], [0.5, 0.0]])
+    assert rig.spin_until(lambda: len(_goals(rig)) == 1)
+    goal = _goals(rig)[0]
+    for event in (GoalEvent.EXECUTING, GoalEvent.SUCCEEDED, GoalEvent.ABORTED):
+        # what the trajectory generator says; a late abort must not undo the success
+        rig.event_pub.publish(String(data=format_event(goal.goal_id, event, 'test')))
+        rig.spin_until(lambda: False, 0.3)
+    assert rig.spin_until(lambda: _goals(rig)[0].status == GoalStatus.STATUS_SUCCEEDED)
+    rig.spin_until(lambda: False, 0.3)
+    assert _goals(rig)[0].status == GoalStatus.STATUS_SUCCEEDED
+    assert rig.node._collect().values['last_goal_status'] == 'succeeded'

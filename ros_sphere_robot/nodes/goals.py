@@ -1,0 +1,40 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The goal lifecycle topics shared by path_input and trajectory_generator (docs/operation.md).
+
+``goal_status`` (action_msgs/GoalStatusArray, ``GOAL_STATUS_QOS``: latched, depth 1) has one
+writer, path_input: the state of the recent goals, newest last, so a late joiner (or a
+restarted node) reads the current state in one message. ``goal_events`` (std_msgs/String,
+``GOAL_EVENTS_QOS``: latched, depth 20 per writer) carries each transition with its reason,
+``'<uuid> <event>[: <reason>]'`` (``core.goals.format_event``), from the node that knows it;
+path_input folds the others' events into ``goal_status``.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+__all__ = ['GOAL_STATUS_QOS', 'GOAL_EVENTS_QOS', 'GOAL_HISTORY']
+
+#: Goals listed on goal_status (ended ones stay a while, as an action server's do).
+GOAL_HISTORY = 20
+
+GOAL_STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+GOAL_EVENTS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
