@@ -24,6 +24,13 @@ Subscribed (relative names, one namespace per robot)
     ``control_mode`` (std_msgs/String, latched, from fat_controller): ``stopping: <cause>``
     drops the running plan (an empty plan is published, so no node executes it again) and
     keeps the vertices still ahead; ``resume`` plans those from the robot's measured state.
+    A stop requested by the ``stop`` service cancels the goal, a ``state discontinuity``
+    aborts it (neither resumes).
+    ``goal_status`` (action_msgs/GoalStatusArray, latched, from path_input): a contact path
+    is planned only while the goal its header stamp names (``GoalInfo.stamp``) is
+    ``ACCEPTED``; a contact path whose goal is executing or has ended (a latched one, read
+    again after a restart) is never planned again, and one whose goal is not listed yet waits
+    for it.
 Published (all latched: reliable + transient_local, depth 1, stamp = the plan's t = 0)
     ``planned_trajectory`` (trajectory_msgs/JointTrajectory): pendulum q, q_dot, q_ddot and
     the feedforward torques at ``sample_rate_hz``.
@@ -32,6 +39,9 @@ Published (all latched: reliable + transient_local, depth 1, stamp = the plan's 
     ``planned_path`` (nav_msgs/Path): the planned shell centre at ``path_rate_hz``.
     ``markers`` (visualization_msgs/MarkerArray, namespace ``planned_path``): the path as a
     LINE_STRIP. ``diagnostics``: status at ``diagnostics_rate_hz``.
+    ``goal_events`` (std_msgs/String, ``nodes.goals.GOAL_EVENTS_QOS``): ``executing`` (the
+    contact path became a plan), ``succeeded`` (the plan ran to its end), ``aborted: <cause>``
+    (refused, a state discontinuity), ``canceled: stop requested``.
 ROS parameters
     :class:`GeneratorParams` (no prefix), :class:`~ros_sphere_robot.core.planner.PlanLimits`
     (``limits.``), :class:`~ros_sphere_robot.core.reference.ReferenceOptions`
@@ -58,18 +68,22 @@ import math
 import time
 from typing import Any
 
+from action_msgs.msg import GoalStatusArray
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from numpy.typing import NDArray
 from rclpy.node import Node
 
-from ros_sphere_robot.adapters.paths import ns_to_stamp, path_to_poses
+from ros_sphere_robot.adapters.goal_status import status_array_to_records
+from ros_sphere_robot.adapters.paths import ns_to_stamp, path_to_poses, stamp_to_ns
 from ros_sphere_robot.adapters.state import state_from_messages
 from ros_sphere_robot.adapters.trajectory import (path_marker,
                                                   trajectory_to_joint_trajectory,
                                                   trajectory_to_path,
                                                   trajectory_to_shell_trajectory)
 from ros_sphere_robot.core.errors import PathError, SphereRobotError
+from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalEvent, GoalRecord,
+                                         STATUS_NAMES)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
@@ -80,6 +94,7 @@ from ros_sphere_robot.core.schedule import TrajectorySchedule
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, MODE_QOS,
                                            NodeDiagnostics, OK, run_node, StateRequest, Status,
                                            WARN)
+from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 from sensor_msgs.msg import JointState
@@ -92,6 +107,9 @@ __all__ = ['GeneratorParams', 'TrajectoryGeneratorNode', 'main']
 _NS = 1_000_000_000
 # Rest points tried when planning outlasts the time to the chosen one.
 _MAX_CUT_TRIES = 3
+_ACCEPTED = 1         # action_msgs/GoalStatus.STATUS_ACCEPTED
+# How often a running plan's end is checked for the goal's success [s of the node clock].
+_END_CHECK_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -176,7 +194,11 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._schedule = TrajectorySchedule()
         self._status = Status(OK, 'waiting for a contact path', {})
         self._counts = {'contact_paths': 0, 'plans': 0, 'rejected': 0, 'replans': 0,
-                        'safe_stops': 0, 'resumed': 0}
+                        'safe_stops': 0, 'resumed': 0, 'stale_contact_paths': 0}
+        # Goals by acceptance stamp (goal_status), the goal served, a path waiting for its goal.
+        self._goal_table: dict[int, GoalRecord] = {}
+        self._goal: GoalRecord | None = None
+        self._awaiting: Path | None = None
         self._last_error = ''
         self._last_plan_ms = math.nan
         self._marker: MarkerArray | None = None
@@ -188,6 +210,10 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._pub_markers = self.create_publisher(MarkerArray, 'markers', MARKERS_QOS)
         self.create_subscription(Path, 'contact_path', self._on_contact_path, LATCHED_QOS)
         self.create_subscription(String, 'control_mode', self._on_control_mode, MODE_QOS)
+        self._events_pub = self.create_publisher(String, 'goal_events', GOAL_EVENTS_QOS)
+        self.create_subscription(GoalStatusArray, 'goal_status', self._on_goal_status,
+                                 GOAL_STATUS_QOS)
+        self.create_timer(_END_CHECK_S, self._on_end_check)
         self._diag = NodeDiagnostics(self, 'trajectory generator', self._collect,
                                      cfg.diagnostics_rate_hz)
         warm_up(self._robot.value, self._limits.value, self._options.value)
@@ -201,8 +227,33 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._last_state = (msgs['odom'], msgs['joint_states'])
         self._serve_pending()
 
+    def _on_goal_status(self, msg: GoalStatusArray) -> None:
+        self._goal_table = {r.stamp_ns: r for r in status_array_to_records(msg)}
+        if self._awaiting is not None \
+                and stamp_to_ns(self._awaiting.header.stamp) in self._goal_table:
+            waiting, self._awaiting = self._awaiting, None
+            self._take_contact_path(waiting)
+
     def _on_contact_path(self, msg: Path) -> None:
         self._counts['contact_paths'] += 1
+        if stamp_to_ns(msg.header.stamp) not in self._goal_table:
+            # path_input publishes the path and then its status: the order of two topics is
+            # not kept, and a restarted node reads both latched. Decide when the status comes.
+            self._awaiting = msg
+            return
+        self._take_contact_path(msg)
+
+    def _take_contact_path(self, msg: Path) -> None:
+        """Plan a contact path whose goal is listed, if that goal is still only accepted."""
+        goal = self._goal_table[stamp_to_ns(msg.header.stamp)]
+        if goal.status != _ACCEPTED or (self._goal is not None
+                                        and self._goal.goal_id == goal.goal_id):
+            # Executing, ended, or taken already: latched work is never executed again.
+            self._counts['stale_contact_paths'] += 1
+            self.get_logger().info(f'contact path of goal {format_goal_id(goal.goal_id)} not '
+                                   f'planned: the goal is {STATUS_NAMES[goal.status]}')
+            return
+        self._goal = goal
         if self._controller_mode.startswith('stopping') or (
                 self._controller_mode.startswith('stopped') and not self._external_stop):
             # The controller refuses plans during a safe stop: keep the goal for 'resume'.
@@ -231,8 +282,12 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
             # A requested stop ends the goal; a fault's stop resumes the rest of it. The goal
             # itself stays even when the plan's time is up: the brake may have left the robot
             # short of it (a plan that has ended is not a robot that has arrived).
-            if self._external_stop:
+            ends = self._external_stop or ': state discontinuity' in mode
+            if ends:
+                self._external_stop = True
                 self._remaining = None
+                self._end_goal(GoalEvent.CANCELED if ': stop requested' in mode
+                               else GoalEvent.ABORTED, mode.split(': ', 1)[-1])
             elif self._pending is not None:
                 # A goal still waiting for the robot's state (only when idle): keep it whole.
                 self._remaining = self._targets(self._pending)
@@ -286,8 +341,26 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         except (SphereRobotError, ValueError) as exc:
             self._refuse(exc)
 
+    def _end_goal(self, event: GoalEvent, reason: str = '') -> None:
+        """Report how the goal served ended and forget it."""
+        if self._goal is not None:
+            self._event(self._goal, event, reason)
+        self._goal = None
+
+    def _event(self, goal: GoalRecord, event: GoalEvent, reason: str = '') -> None:
+        self._events_pub.publish(String(data=format_event(goal.goal_id, event, reason)))
+
+    def _on_end_check(self) -> None:
+        """A plan that ran to its end without a stop: its goal succeeded."""
+        if self._goal is None or not self._schedule or self._pending is not None \
+                or self._controller_mode.startswith(('stopping', 'stopped')):
+            return
+        if self._now_ns() >= self._schedule.end_ns:
+            self._end_goal(GoalEvent.SUCCEEDED, 'the plan ran to its end')
+
     def _refuse(self, exc: Exception) -> None:
         self._counts['rejected'] += 1
+        self._end_goal(GoalEvent.ABORTED, f'contact path rejected: {exc}')
         self._last_error = f'contact path rejected: {exc}'
         self.get_logger().error(f'{self._last_error}; keeping the last good plan')
         self._status = Status(ERROR, self._last_error, {})
@@ -328,6 +401,8 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 self.get_logger().info('the contact path ends where the robot will be at '
                                        'rest: nothing to plan')
                 self._status = Status(OK, 'already at the goal of the contact path', {})
+                if not moving:
+                    self._end_goal(GoalEvent.SUCCEEDED, 'already at the goal')
                 return
             wall0 = time.perf_counter()
             traj = plan_polyline(start, vertices, self._robot.value, self._limits.value,
@@ -363,6 +438,8 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 f'{when} (planning {self._last_plan_ms:.0f} ms)')
         self.get_logger().info(text)
         self._status = Status(OK, text, {})
+        if self._goal is not None:
+            self._event(self._goal, GoalEvent.EXECUTING, text)
         self._diag.publish()
 
     def _publish(self, samples: ReferenceArrays, start_ns: int) -> None:
@@ -404,6 +481,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         values['last_planning_ms'] = self._last_plan_ms
         values['last_error'] = self._last_error
         values['parameter_errors'] = len(self.parameter_errors)
+        values['goal'] = format_goal_id(self._goal.goal_id) if self._goal else ''
         values['state_requests'] = self._state.requests
         waited = self._state.waited_s(now)
         values['state_wait_s'] = waited

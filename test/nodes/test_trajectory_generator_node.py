@@ -22,6 +22,7 @@ read back from the published messages with the controller's adapter.
 from pathlib import Path as FsPath
 import time
 
+from action_msgs.msg import GoalStatus, GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -31,13 +32,16 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ros_sphere_robot.adapters.diagnostics import ERROR, OK
+from ros_sphere_robot.adapters.goal_status import records_to_status_array
 from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
+from ros_sphere_robot.core.goals import GoalBook, GoalEvent, parse_event
 from ros_sphere_robot.adapters.state import joint_state_from_state, odometry_from_state
 from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
 from ros_sphere_robot.nodes import trajectory_generator_node as tgn
 from ros_sphere_robot.nodes.common import LATCHED_QOS, MODE_QOS, STATE_QOS
+from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
 from ros_sphere_robot.nodes.trajectory_generator_node import TrajectoryGeneratorNode
 
 from sensor_msgs.msg import JointState
@@ -73,6 +77,14 @@ class Rig:
             Odometry, 'odom', STATE_QOS)
         self.joint_pub = self.peer.create_publisher(JointState, 'joint_states', STATE_QOS)
         self.path_pub = self.peer.create_publisher(Path, 'contact_path', LATCHED_QOS)
+        # The peer plays path_input's goal book too: a contact path is planned only while its
+        # goal (named by the header stamp) is listed as accepted on goal_status.
+        self.book = GoalBook()
+        self.status_pub = self.peer.create_publisher(GoalStatusArray, 'goal_status',
+                                                     GOAL_STATUS_QOS)
+        self.events = []
+        sub(String, 'goal_events', lambda m: self.events.append(parse_event(m.data)),
+            GOAL_EVENTS_QOS)
         self.state = SphereState()
         self.state_timer = self.peer.create_timer(0.02, self._publish_state)
 
@@ -92,7 +104,7 @@ class Rig:
     def send(self, points, frame='odom', expect_plan=True):
         n_plans, n_diag = len(self.joints), len(self.diags)
         self.spin_until(lambda: self.path_pub.get_subscription_count() > 0, 3.0)
-        self.path_pub.publish(xy_to_path(np.asarray(points, dtype=float), frame, 0))
+        self.publish_goal(points, frame)
         if expect_plan:
             n_paths = len(self.paths)
             assert self.spin_until(lambda: len(self.joints) > n_plans
@@ -103,6 +115,19 @@ class Rig:
         self.spin_until(lambda: False, 0.2)
         assert len(self.joints) == n_plans, 'a refused path must not publish a plan'
         return [d for d in self.diags[n_diag:] if d.values][-1]
+
+    def publish_goal(self, points, frame='odom'):
+        """Publish a contact path and its goal, accepted, as path_input does; return it."""
+        goal = self.book.open(self.node.get_clock().now().nanoseconds)
+        for old in self.book.active()[:-1]:
+            self.book.apply(old.goal_id, GoalEvent.SUPERSEDED)
+        self.path_pub.publish(xy_to_path(np.asarray(points, dtype=float), frame,
+                                         goal.stamp_ns))
+        self.publish_status()
+        return goal
+
+    def publish_status(self):
+        self.status_pub.publish(records_to_status_array(self.book.records()))
 
     def close(self):
         self.executor.shutdown()
@@ -229,7 +254,7 @@ def test_waits_for_the_robot_state(ros_context):
     try:
         r.peer.destroy_timer(r.state_timer)  # no state at all
         r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
-        r.path_pub.publish(xy_to_path([[0.0, 0.0], [0.3, 0.0]], 'odom', 0))
+        r.publish_goal([[0.0, 0.0], [0.3, 0.0]])
         r.spin_until(lambda: r.node._pending is not None, 3.0)
         assert not r.joints, 'no plan without a current state'
         r.peer.create_timer(0.02, r._publish_state)
@@ -345,7 +370,7 @@ def test_a_goal_waiting_for_the_state_when_a_stop_comes_is_planned_on_resume(ros
     try:
         r.state_timer.cancel()                    # the robot's state stops for a moment
         r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
-        r.path_pub.publish(xy_to_path(np.array([[0.0, 0.0], [0.4, 0.0]]), 'odom', 0))
+        r.publish_goal(np.array([[0.0, 0.0], [0.4, 0.0]]))
         assert r.spin_until(lambda: r.node._pending is not None, 5.0), 'waiting for the state'
         mode.publish(String(data='stopping: test stall'))
         assert r.spin_until(lambda: r.node._pending is None, 5.0)
@@ -358,5 +383,67 @@ def test_a_goal_waiting_for_the_state_when_a_stop_comes_is_planned_on_resume(ros
                             20.0), 'the goal that was waiting is planned on resume, not lost'
         new, _ = messages_to_trajectory(r.joints[-1], r.shells[-1])
         np.testing.assert_allclose(new.sample(new.duration).position, [0.4, 0.0], atol=1e-6)
+    finally:
+        r.close()
+
+
+def _restart(r):
+    """Destroy the generator and start a new one in its place (a kill and restart)."""
+    r.executor.remove_node(r.node)
+    r.node.destroy_node()
+    r.node = TrajectoryGeneratorNode(context=r.peer.context, namespace='/tg_test')
+    r.executor.add_node(r.node)
+
+
+@pytest.mark.parametrize('ended', ['succeeded', 'superseded', 'executing'])
+def test_a_restarted_generator_never_plans_a_latched_contact_path_again(ros_context, ended):
+    r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0)])
+    try:
+        traj, start_ns = r.send([[0.0, 0.0], [0.3, 0.0]])
+        goal = r.book.records()[-1]
+        assert r.spin_until(lambda: any(g == goal.goal_id and e is GoalEvent.EXECUTING
+                                        for g, e, _ in r.events), 5.0), 'planned: executing'
+        if ended == 'succeeded':
+            end_ns = start_ns + int(traj.duration * 1e9)
+            assert r.spin_until(lambda: any(g == goal.goal_id and e is GoalEvent.SUCCEEDED
+                                            for g, e, _ in r.events), 30.0), \
+                'the plan ran to its end: the generator says succeeded'
+            assert r.node._now_ns() >= end_ns
+            r.book.apply(goal.goal_id, GoalEvent.SUCCEEDED)
+        elif ended == 'superseded':
+            r.book.apply(goal.goal_id, GoalEvent.SUPERSEDED)
+        else:
+            r.book.apply(goal.goal_id, GoalEvent.EXECUTING)
+        r.publish_status()
+        r.state = SphereState.at_rest(0.3, 0.0)
+        _restart(r)
+        n = len(r.joints)
+        # the new node reads the latched contact path and goal status, and plans nothing
+        assert r.spin_until(lambda: r.node._counts['stale_contact_paths'] == 1, 10.0), \
+            r.node._counts
+        r.spin_until(lambda: False, 1.0)
+        assert len(r.joints) == n and r.node._counts['plans'] == 0, (
+            f'a contact path whose goal is {ended} must never become a plan again')
+    finally:
+        r.close()
+
+
+def test_a_contact_path_waits_for_its_goal_status_and_a_refusal_aborts_it(ros_context):
+    r = Rig(ros_context)
+    try:
+        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        goal = r.book.open(r.node.get_clock().now().nanoseconds)
+        r.path_pub.publish(xy_to_path(np.array([[0.0, 0.0], [0.4, 0.0]]), 'odom',
+                                      goal.stamp_ns))
+        r.spin_until(lambda: False, 1.0)
+        assert not r.joints, 'no plan before the goal is listed as accepted'
+        r.publish_status()
+        assert r.spin_until(lambda: bool(r.joints), 20.0), 'planned once the status came'
+        # a path the generator refuses: the refusal is the goal's abort, with the reason
+        bad = r.publish_goal([[0.0, 0.0], [0.5, 0.0]], frame='map')
+        assert r.spin_until(lambda: any(g == bad.goal_id and e is GoalEvent.ABORTED
+                                        for g, e, _ in r.events), 20.0), r.events
+        reason = next(w for g, e, w in r.events if g == bad.goal_id and e is GoalEvent.ABORTED)
+        assert reason.startswith('contact path rejected:'), reason
     finally:
         r.close()
