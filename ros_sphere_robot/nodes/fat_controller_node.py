@@ -45,6 +45,15 @@ the robot stopped and publishes ``resume``; the trajectory generator then plans 
 its path from there. The ``stop`` service (std_srvs/Trigger) brakes the same way and never
 resumes by itself: the next planned trajectory releases it.
 
+Stale work and discontinuities (docs/operation.md, "Goal lifecycle"): a planned trajectory is
+checked on the first update that would use it (a restarted node reads the latched one before
+its first state, and on simulated time before its clock): one that has already ended is
+ignored, and one whose reference at that instant is more than ``max_plan_offset_m`` from the
+measured position is refused; the robot is held where it is (WARN diagnostic). A state
+discontinuity (a rebooted plant: clock or stamps back; a position jump; a frame change; the
+supervisor's rules) drops the plan and brakes to a hold from the new state, reported as
+``stopping: state discontinuity: <what>``; like a requested stop it never resumes by itself.
+
 Topics (relative names: one namespace per robot)
 ------------------------------------------------
 ========================== =========================================== ===== ===============
@@ -138,6 +147,10 @@ class FatControllerParams:
                                            'that came before its odom waits for it (then '
                                            'the next state answers; 3 in a row: odom gets '
                                            'its own callback).')
+    max_plan_offset_m: float = param(0.1, unit='m', low=1e-3, high=100.0,
+                                     description='A planned trajectory whose reference, when '
+                                                 'first used, is farther than this from the '
+                                                 'robot is refused (hold where it is).')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -193,6 +206,7 @@ class FatControllerNode(Node):
         self._shell_traj: ShellTrajectoryArrays | None = None
         self._trajectory: SampledTrajectory | None = None
         self._trajectory_start_ns = 0
+        self._trajectory_checked = True       # a new plan is checked on its first use
         self._hold: HoldReference | None = None
         self._brake: BrakeReference | None = None
         self._brake_t0_ns = 0
@@ -433,8 +447,41 @@ class FatControllerNode(Node):
                 return
             self._end_stop('a new plan released the stop')
         self._trajectory, self._trajectory_start_ns = trajectory, start_ns
+        self._trajectory_checked = False
         self.get_logger().info(f'new planned trajectory: {j.t.size} points, '
                                f'{self._trajectory.duration:.3g} s')
+
+    def _check_trajectory(self, now_ns: int, x: NDArray[np.float64]) -> None:
+        """
+        Refuse stale work on a plan's first use: ended already, or not where the robot is.
+
+        A plan the generator publishes starts at the robot's rest state (or splices onto the
+        running plan the robot tracks), so its reference is near the robot when it arrives;
+        a latched plan read by a restarted controller may have ended long ago, or belong to
+        a plant that has rebooted elsewhere since. Executing either would move the robot
+        without a goal.
+        """
+        self._trajectory_checked = True
+        traj = self._trajectory
+        if traj is None:
+            return
+        t = (now_ns - self._trajectory_start_ns) / _NS
+        why = ''
+        if t >= traj.duration:
+            why = f'it ended {t - traj.duration:.3g} s before its first use (a finished plan)'
+        else:
+            ref = traj.sample(max(0.0, t))
+            off = float(np.hypot(ref.position[0] - x[0], ref.position[1] - x[1]))
+            limit = self._cfg.value.max_plan_offset_m
+            if off > limit:
+                why = (f'its reference is {off:.3g} m from the robot (> max_plan_offset_m '
+                       f'{limit:g} m)')
+        if why:
+            self._trajectory = None
+            self._hold = None
+            self._trajectory_error = f'not executed: {why}'
+            self.get_logger().warning(f'planned trajectory {self._trajectory_error}; '
+                                      'holding where the robot is')
 
     # -- control -------------------------------------------------------------------------
     def _on_tick(self) -> None:
@@ -502,6 +549,8 @@ class FatControllerNode(Node):
     def _reference(self, now_ns: int, x: NDArray[np.float64]):
         if self._brake is not None:
             return self._brake.sample(max(0.0, (now_ns - self._brake_t0_ns) / _NS))
+        if self._trajectory is not None and not self._trajectory_checked:
+            self._check_trajectory(now_ns, x)
         if self._trajectory is not None:
             return self._trajectory.sample(max(0.0, (now_ns - self._trajectory_start_ns) / _NS))
         if self._hold is None:
@@ -518,12 +567,12 @@ class FatControllerNode(Node):
         ``lockstep`` both are the same instant, see :meth:`_tick_time_ns`).
         """
         try:
-            x = state_array(decode_odometry(self._odom), decode_joint_state(self._joints),
-                            JOINT_NAMES)
+            odom = decode_odometry(self._odom)
+            x = state_array(odom, decode_joint_state(self._joints), JOINT_NAMES)
             tau, diag = self._controller.update((now_ns - self._t0_ns) / _NS, dt, x,
                                                 self._reference(now_ns, x))
             self._last_diag = diag
-            self._supervise(now_ns, x, diag)
+            self._supervise(now_ns, x, diag, odom[1])
         except SphereRobotError as exc:
             self._errors += 1
             self._error = str(exc)
@@ -535,14 +584,18 @@ class FatControllerNode(Node):
 
     # -- supervision ---------------------------------------------------------------------
     def _supervise(self, now_ns: int, x: NDArray[np.float64],
-                   diag: ControllerDiagnostics) -> None:
+                   diag: ControllerDiagnostics, frame_id: str) -> None:
         """Account the update with the supervisor; start, end or resume a safe stop."""
         radius = self._law.value.model.shell_radius
         d = self._supervisor.update(
             self._joints_stamp_ns, now_ns,
-            tracking_sample(x, diag.position_error_norm, diag.saturated, radius))
+            tracking_sample(x, diag.position_error_norm, diag.saturated, radius), frame_id)
         if d.started_stop:
             self._start_stop(now_ns, x, d.cause, d.rate_hz)
+            if d.discontinuity:
+                # The plan is void for good (the generator ends its goal): only the next plan
+                # releases the hold, as after a requested stop.
+                self._external_stop = True
         elif d.mode is not self._mode:
             if d.mode is SupervisorMode.STOPPED:
                 self.get_logger().warning(f'safe stop complete, holding at rest ({d.cause})')

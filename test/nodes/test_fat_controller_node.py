@@ -505,3 +505,63 @@ def test_the_stop_service_brakes_and_refuses_plans_until_at_rest(rig):
     r.straj.publish(s)
     _drive(r, rest, t + 300 * 5_000_000, 5_000_000, 20, modes)
     assert 'tracking' in r.status().message, 'a new plan releases a requested stop at rest'
+
+
+def _plan_at(r, x, y, start_ns, duration):
+    j, s = _rest_plan(x, y, start_ns, duration)
+    r.jtraj.publish(j)
+    r.straj.publish(s)
+
+
+def test_a_finished_latched_plan_is_not_executed_the_robot_is_held(rig):
+    """A restarted controller reads the latched plan of a goal long reached: it holds."""
+    r, modes = _mode_rig(rig)
+    _plan_at(r, 0.4, -0.2, 200_000_000, 0.5)       # ended at t = 0.7 s, 0.45 m away
+    here = SphereState.at_rest(0.0, 0.0)
+    _drive(r, here, 1_000_000_000, 5_000_000, 100, modes)
+    st = r.status()
+    vals = values_from_status(st)
+    assert vals['reference'] == 'hold' and 'ended' in st.message, st.message
+    assert not any(m.startswith('stopping') for m in modes), modes
+    assert max(abs(float(c[0])) + abs(float(c[1])) for c in r.cmds[-50:]) < 1e-9, (
+        'held where it is: at rest with the pendulum hanging no torque is needed')
+
+
+def test_a_live_plan_far_from_the_robot_is_refused_a_near_one_followed(rig):
+    r, modes = _mode_rig(rig)
+    here = SphereState.at_rest(0.0, 0.0)
+    t = _drive(r, here, 1_000_000_000, 5_000_000, 20, modes)
+    _plan_at(r, 0.5, 0.0, t, 10.0)                 # live, but 0.5 m from the robot
+    t = _drive(r, here, t, 5_000_000, 20, modes)
+    st = r.status()
+    assert values_from_status(st)['reference'] == 'hold', st.message
+    assert 'from the robot' in st.message and 'max_plan_offset_m' in st.message, st.message
+    _plan_at(r, 0.02, 0.0, t + 1, 10.0)            # live and where the robot is: tracked
+    _drive(r, here, t, 5_000_000, 20, modes)
+    assert 'tracking' in r.status().message
+
+
+def test_a_position_jump_drops_the_plan_holds_and_reports_it(rig):
+    """A state discontinuity (a rebooted or relocalised plant) never resumes the old plan."""
+    r, modes = _mode_rig(rig)
+    here = SphereState.at_rest(0.0, 0.0)
+    t = _drive(r, here, 1_000_000_000, 5_000_000, 20, modes)
+    _plan_at(r, 0.0, 0.0, t, 30.0)
+    t = _drive(r, here, t, 5_000_000, 20, modes)
+    assert 'tracking' in r.status().message
+    there = SphereState.at_rest(0.5, 0.0)          # the state source jumped by 0.5 m
+    t = _drive(r, there, t, 5_000_000, 300, modes)
+    stops = [m for m in modes if m.startswith('stopping: ')]
+    assert len(stops) == 1 and stops[0].startswith('stopping: state discontinuity: position '
+                                                   'jumped'), modes
+    assert any(m.startswith('stopped: state discontinuity') for m in modes), modes
+    assert 'resume' not in modes, 'after a discontinuity the old goal is over'
+    st = r.status()
+    vals = values_from_status(st)
+    assert st.level == DiagnosticStatus.ERROR and 'state discontinuity' in st.message
+    assert vals['reference'] == 'brake', 'the plan is dropped'
+    assert max(abs(float(c[0])) + abs(float(c[1])) for c in r.cmds[-20:]) < 1e-6, (
+        'held at rest where the robot now is, not pulled back to the old plan')
+    _plan_at(r, 0.5, 0.0, t, 5.0)
+    _drive(r, there, t, 5_000_000, 20, modes)
+    assert 'tracking' in r.status().message, 'the next plan releases the hold'
