@@ -35,9 +35,12 @@ Messages are stored as raw CDR bytes; ``log_time`` is the receive time [ns] and
 
 Crash safety: chunks are closed when they exceed ``chunk_size`` bytes and whenever
 :meth:`BagWriter.flush_if_due` finds ``flush_interval_s`` elapsed, and each closed chunk is
-flushed to the OS. A writer killed before :meth:`BagWriter.close` leaves a file without a
-summary: :func:`iter_messages` still reads every flushed chunk, and :func:`recover_bag` rewrites
-it into a complete bag.
+flushed to the OS; each flush also rewrites ``metadata.yaml`` (atomically) with the counts so
+far. A writer killed before :meth:`BagWriter.close` leaves a file without a summary:
+:func:`read_bag_info` and :func:`iter_messages` still read every flushed chunk,
+:func:`recover_bag` rewrites it into a complete bag, and :func:`open_bag` does that on open
+when no live writer holds the file (the writer keeps an ``flock`` on it, which the kernel drops
+when the process dies) and the bag is writable.
 
 Message definitions and type hashes are read from the installed interface packages
 (``share/<pkg>/msg/<Type>.msg`` and ``.json``) along ``AMENT_PREFIX_PATH`` by
@@ -49,8 +52,10 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass, field
 import datetime as _dt
+import fcntl
 import fnmatch
 import json
+import math
 import os
 from pathlib import Path
 import re
@@ -67,7 +72,8 @@ import yaml
 __all__ = ['BAG_VERSION', 'INFINITE_NS', 'BagError', 'QosProfile', 'TypeLibrary',
            'BagWriterOptions', 'BagWriter', 'TopicInfo', 'BagInfo', 'RawMessage',
            'new_bag_dir', 'resolve_bag_file', 'read_bag_info', 'iter_messages',
-           'iter_decoded', 'recover_bag', 'read_metadata_yaml', 'qos_yaml',
+           'iter_decoded', 'recover_bag', 'bag_in_use', 'OpenedBag', 'open_bag',
+           'read_metadata_yaml', 'qos_yaml',
            'parse_qos_yaml', 'PlaybackEvent', 'playback_events', 'expand_pattern',
            'topic_selected', 'full_type_name', 'remap_topic']
 
@@ -100,6 +106,77 @@ class _Dumper(yaml.SafeDumper):
 
 def _dump(data: Any) -> str:
     return yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=False)
+
+
+_PLAIN_KEY = re.compile(r'[A-Za-z_][A-Za-z0-9_]*\Z')
+# Words YAML 1.1 reads as booleans or null: such keys are quoted too.
+_KEYWORDS = frozenset({'y', 'n', 'yes', 'no', 'on', 'off', 'true', 'false', 'null'})
+
+
+class _Verbatim(str):
+    """A mapping already emitted by :func:`_fast_dump` (its lines, unindented)."""
+
+
+def _yaml_leaf(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if value != value:
+            return '.nan'
+        if value in (math.inf, -math.inf):
+            return '.inf' if value > 0 else '-.inf'
+        text = repr(value)
+        # YAML 1.1 (PyYAML) reads 1e-05 as a string: a float needs its dot.
+        return text.replace('e', '.0e') if 'e' in text and '.' not in text else text
+    if value is None:
+        return 'null'
+    if isinstance(value, Mapping):
+        return '{}'
+    if isinstance(value, (list, tuple)):
+        return '[]'
+    # A JSON string is a valid YAML double-quoted scalar, escapes included.
+    return json.dumps(str(value), ensure_ascii=False)
+
+
+def _fast_dump(data: Mapping[str, Any]) -> str:
+    """
+    Emit block-style YAML of plain data (mappings, sequences, str, int, float, bool, None).
+
+    Once parsed, the same document as :func:`_dump` (every string double-quoted), at a fraction
+    of the cost: PyYAML's emitter takes tens of milliseconds for the metadata of a dozen
+    topics, too long to rewrite ``metadata.yaml`` at every flush. A :class:`_Verbatim` value is
+    a mapping emitted before (the writer keeps each topic's), indented into place.
+    """
+    lines: list[str] = []
+
+    def block(node: Any, pad: str) -> None:
+        if isinstance(node, Mapping):
+            for key, value in node.items():
+                name = str(key)
+                if not _PLAIN_KEY.match(name) or name.lower() in _KEYWORDS:
+                    name = json.dumps(name, ensure_ascii=False)
+                if isinstance(value, _Verbatim) and value:
+                    inner = pad + '  '
+                    lines.append(f'{pad}{name}:')
+                    lines.append(inner + value.rstrip('\n').replace('\n', '\n' + inner))
+                elif isinstance(value, (Mapping, list, tuple)) and value:
+                    lines.append(f'{pad}{name}:')
+                    block(value, pad + '  ' if isinstance(value, Mapping) else pad)
+                else:
+                    lines.append(f'{pad}{name}: {_yaml_leaf(value)}')
+            return
+        for item in node:
+            if isinstance(item, (Mapping, list, tuple)) and item:
+                first = len(lines)
+                block(item, pad + '  ')
+                lines[first] = f'{pad}- {lines[first][len(pad) + 2:]}'
+            else:
+                lines.append(f'{pad}- {_yaml_leaf(item)}')
+
+    block(data, '')
+    return '\n'.join(lines) + '\n'
 
 
 # --------------------------------------------------------------------------- QoS
@@ -472,12 +549,17 @@ class BagInfo:
         return self.starting_time_ns + self.duration_ns
 
 
-def _metadata_dict(info: BagInfo) -> dict[str, Any]:
-    topics = [{'topic_metadata': {
-        'name': t.name, 'type': t.type, 'serialization_format': t.serialization_format,
-        'offered_qos_profiles': [p.to_dict() for p in t.offered_qos_profiles],
-        'type_description_hash': t.type_hash}, 'message_count': t.message_count}
-        for t in info.topics]
+def _topic_metadata(t: TopicInfo) -> dict[str, Any]:
+    return {'name': t.name, 'type': t.type, 'serialization_format': t.serialization_format,
+            'offered_qos_profiles': [p.to_dict() for p in t.offered_qos_profiles],
+            'type_description_hash': t.type_hash}
+
+
+def _metadata_dict(info: BagInfo,
+                   topic_metadata: Callable[[TopicInfo], Any] = _topic_metadata
+                   ) -> dict[str, Any]:
+    topics = [{'topic_metadata': topic_metadata(t), 'message_count': t.message_count}
+              for t in info.topics]
     start = {'nanoseconds_since_epoch': info.starting_time_ns}
     duration = {'nanoseconds': info.duration_ns}
     return {
@@ -491,8 +573,9 @@ def _metadata_dict(info: BagInfo) -> dict[str, Any]:
     }
 
 
-def _write_metadata_yaml(info: BagInfo) -> None:
-    text = _dump({'rosbag2_bagfile_information': _metadata_dict(info)})
+def _write_metadata_yaml(info: BagInfo,
+                         topic_metadata: Callable[[TopicInfo], Any] = _topic_metadata) -> None:
+    text = _fast_dump({'rosbag2_bagfile_information': _metadata_dict(info, topic_metadata)})
     target = info.path / 'metadata.yaml'
     tmp = target.with_suffix('.yaml.tmp')
     tmp.write_text(text)
@@ -542,10 +625,18 @@ class _DirectFile:
 
     The writer only writes whole records (a chunk and its indexes at a time), so no buffer is
     needed, and a buffer would hold closed chunks back from a crash-surviving file.
+
+    The file is held with an exclusive ``flock`` while it is open: the kernel drops the lock
+    when the process dies, however it dies, so a reader can tell a live recording from a
+    killed one (:func:`bag_in_use`).
     """
 
     def __init__(self, path: Path) -> None:
         self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            pass  # no locks on this file system: a live bag then looks like a killed one
         self._pos = 0
 
     def write(self, data: bytes | memoryview) -> int:
@@ -618,7 +709,9 @@ class BagWriter:
         self._last_flush_ns: int | None = None
         self._flush_interval_ns = int(self.options.flush_interval_s * 1e9)
         self._closed = False
-        _write_metadata_yaml(self.info())
+        self._topic_yaml: dict[str, _Verbatim] = {}
+        self._metadata_state: tuple[int, int] | None = None
+        self._write_metadata()
 
     def __enter__(self) -> BagWriter:
         return self
@@ -713,10 +806,31 @@ class BagWriter:
             self._end_ns = log_time_ns
 
     def flush(self) -> None:
-        """Close the open chunk and hand everything written so far to the OS."""
+        """
+        Close the open chunk, hand everything written so far to the OS, update metadata.yaml.
+
+        ``metadata.yaml`` is rewritten atomically (temporary file, ``os.replace``) with the
+        counts so far, every message written being in a closed chunk now: the bag of a killed
+        writer says how many messages it holds at least. That costs about 1 ms (each topic's
+        part is emitted once; figures in docs/recording.md, "Crashes") and is skipped when
+        nothing new was written.
+        """
         self._writer.flush()
         if self.options.fsync:
             os.fsync(self._stream.fileno())
+        self._write_metadata()
+
+    def _write_metadata(self) -> None:
+        state = (self.message_count, len(self._infos))
+        if state != self._metadata_state:  # an idle recorder does not rewrite it
+            _write_metadata_yaml(self.info(), self._rendered_topic)
+            self._metadata_state = state
+
+    def _rendered_topic(self, topic: TopicInfo) -> _Verbatim:
+        text = self._topic_yaml.get(topic.name)
+        if text is None:
+            text = self._topic_yaml[topic.name] = _Verbatim(_fast_dump(_topic_metadata(topic)))
+        return text
 
     def flush_if_due(self, now_ns: int) -> bool:
         """
@@ -1028,7 +1142,8 @@ def recover_bag(path: str | Path, options: BagWriterOptions | None = None) -> Ba
 
     Every message of every complete chunk is kept, with its channel metadata; the incomplete
     tail is dropped. The original file is replaced only after the new one is finished. A
-    complete bag is left untouched (its metadata.yaml is rewritten from its summary).
+    complete bag is left untouched (a missing metadata.yaml is written from its summary). A
+    bag that a live writer holds (:func:`bag_in_use`) is refused, and so is a read-only one.
 
     Parameters
     ----------
@@ -1042,8 +1157,21 @@ def recover_bag(path: str | Path, options: BagWriterOptions | None = None) -> Ba
     BagInfo
         Of the recovered bag.
 
+    Raises
+    ------
+    BagError
+        When the path holds no MCAP file, a live writer holds it, or it cannot be rewritten
+        (read-only); ``OSError`` when writing fails (full disk).
+
     """
     file = resolve_bag_file(path)
+    with open(file, 'rb') as held:
+        if not _try_lock(held.fileno(), fcntl.LOCK_EX):
+            raise BagError(f'{file} is being written (a live recorder holds it): not rewritten')
+        return _recover_locked(file, options)
+
+
+def _recover_locked(file: Path, options: BagWriterOptions | None) -> BagInfo:
     info = read_bag_info(file)
     bag_dir = file.parent
     in_bag_dir = file.name == f'{bag_dir.name}_0.mcap'
@@ -1051,6 +1179,8 @@ def recover_bag(path: str | Path, options: BagWriterOptions | None = None) -> Ba
         if in_bag_dir and not (bag_dir / 'metadata.yaml').exists():
             _write_metadata_yaml(info)
         return info
+    if not os.access(bag_dir, os.W_OK) or not os.access(file, os.W_OK):
+        raise BagError(f'{file} is read-only: not rewritten')
     opts = options or BagWriterOptions()
     tmp = file.with_name(file.name + '.recovering')
     if tmp.exists():
@@ -1086,6 +1216,110 @@ def recover_bag(path: str | Path, options: BagWriterOptions | None = None) -> Ba
     if in_bag_dir:
         _write_metadata_yaml(recovered)
     return recovered
+
+
+def _try_lock(fd: int, kind: int) -> bool:
+    """Take a non-blocking ``flock`` (released when ``fd`` closes); False if another holds it."""
+    try:
+        fcntl.flock(fd, kind | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    except OSError:
+        return True  # no locks on this file system: nothing tells a live writer apart
+    return True
+
+
+def bag_in_use(path: str | Path) -> bool:
+    """
+    Tell whether a live :class:`BagWriter`, in any process, is writing this bag.
+
+    The writer holds its file with an exclusive ``flock`` that the kernel drops when the
+    process ends, even by SIGKILL: an unfinished bag nobody holds was abandoned.
+
+    Raises
+    ------
+    BagError
+        When the path holds no MCAP file.
+
+    """
+    file = resolve_bag_file(path)
+    with open(file, 'rb') as stream:
+        return not _try_lock(stream.fileno(), fcntl.LOCK_SH)
+
+
+@dataclass(frozen=True)
+class OpenedBag:
+    """
+    A bag as :func:`open_bag` left it.
+
+    Attributes
+    ----------
+    info : BagInfo
+        Its summary (after recovery, if it was recovered).
+    recovered : bool
+        Whether it was unfinished and has been rewritten into a finished bag.
+    note : str
+        One line for the user when the bag was unfinished (what was done, how many messages
+        there are); empty for a finished bag.
+
+    """
+
+    info: BagInfo
+    recovered: bool = False
+    note: str = ''
+
+
+def open_bag(path: str | Path, recover: bool = True,
+             options: BagWriterOptions | None = None) -> OpenedBag:
+    """
+    Open a bag for reading; recover it first when its writer was killed.
+
+    A finished bag is returned as it is. An unfinished one (no summary) that no live writer
+    holds is rewritten by :func:`recover_bag` when ``recover`` is true, so that every reader
+    (``rosbags``, ``mcap``, ``ros2 bag``) opens it afterwards. A bag still being written, one
+    that cannot be rewritten (read-only directory, full disk) or ``recover=False`` are left
+    as they are: the readers of this module read them up to their last flushed chunk.
+
+    Parameters
+    ----------
+    path : str or Path
+        Bag directory or ``.mcap`` file.
+    recover : bool
+        Rewrite an abandoned unfinished bag into a finished one.
+    options : BagWriterOptions, optional
+        For the rewritten file.
+
+    Returns
+    -------
+    OpenedBag
+
+    Raises
+    ------
+    BagError
+        When the path holds no readable MCAP file.
+
+    """
+    info = read_bag_info(path)
+    if info.complete:
+        return OpenedBag(info)
+    where = info.path if Path(path).is_dir() else resolve_bag_file(path)
+    kept = f'{info.message_count} messages'
+    if bag_in_use(path):
+        return OpenedBag(info, note=f'{where} is still being recorded: reading the {kept} of '
+                                    'its flushed chunks')
+    if not recover:
+        return OpenedBag(info, note=f'{where} is unfinished (its recorder was killed): reading '
+                                    f'the {kept} of its flushed chunks, not rewriting it')
+    try:
+        recovered = recover_bag(path, options)
+    except OSError as exc:  # BagError too: read-only, taken by a writer meanwhile
+        return OpenedBag(info, note=f'{where} is unfinished (its recorder was killed) and '
+                                    f'cannot be recovered ({exc}): reading the {kept} of its '
+                                    'flushed chunks')
+    return OpenedBag(recovered, recovered=True,
+                     note=f'{where} was unfinished (its recorder was killed): recovered into a '
+                          f'finished bag, {recovered.message_count} messages kept (every '
+                          'flushed chunk; the unflushed tail is lost)')
 
 
 # --------------------------------------------------------------------------- playback

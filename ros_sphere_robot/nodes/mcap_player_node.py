@@ -25,7 +25,10 @@ run with ``use_sim_time:=true`` follow the bag: a recorded goal path can drive a
 and a recorded state stream can drive a controller.
 
 The schedule is :func:`ros_sphere_robot.core.recording.playback_events`; this node only sleeps
-and publishes.
+and publishes. A bag whose recorder was killed is recovered into a finished bag first
+(:func:`ros_sphere_robot.core.recording.open_bag`, logged in one line); one still being
+recorded, a read-only one, or any with ``--no-recover`` is played as it is, up to its last
+flushed chunk.
 
 Topics: publishes the bag's topics (after remapping) and, with ``--clock``, ``/clock``.
 Parameters: none besides ``use_sim_time``; everything is a command-line option.
@@ -46,7 +49,7 @@ from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.recording import clock_bytes, message_class, offer_qos
 from ros_sphere_robot.core.errors import SphereRobotError
-from ros_sphere_robot.core.recording import (iter_messages, playback_events, read_bag_info,
+from ros_sphere_robot.core.recording import (iter_messages, open_bag, playback_events,
                                              remap_topic, topic_selected)
 
 from rosgraph_msgs.msg import Clock
@@ -78,16 +81,22 @@ class McapPlayerNode(Node):
         Rate of ``/clock`` in bag time [Hz]; 0 for none.
     loop : bool
         Start again at the end.
+    recover : bool
+        Rewrite a bag whose recorder was killed into a finished one before playing it.
 
     """
 
     def __init__(self, bag: str, rate: float = 1.0, start_offset_s: float = 0.0,
                  topics: Sequence[str] = ('*',), exclude: Sequence[str] = (),
                  remaps: dict[str, str] | None = None, clock_hz: float = 0.0,
-                 loop: bool = False, **kwargs: Any) -> None:
+                 loop: bool = False, recover: bool = True, **kwargs: Any) -> None:
         super().__init__('mcap_player', **kwargs)
         self.bag = bag
-        self.info = read_bag_info(bag)
+        opened = open_bag(bag, recover=recover)
+        if opened.note:
+            self.get_logger().warning(opened.note)
+        self.recovered = opened.recovered
+        self.info = opened.info
         if not rate > 0.0:
             raise ValueError(f'--rate must be > 0, got {rate}')
         self.rate = rate
@@ -186,6 +195,9 @@ def _parser() -> argparse.ArgumentParser:
                              '(--remap /robot1 /robot2); repeatable')
     parser.add_argument('--clock', type=float, nargs='?', const=100.0, default=0.0,
                         metavar='HZ', help='publish /clock in bag time (100 Hz if no value)')
+    parser.add_argument('--recover', action=argparse.BooleanOptionalAction, default=True,
+                        help='rewrite a bag whose recorder was killed into a finished one '
+                             'before playing it (default); --no-recover plays it as it is')
     parser.add_argument('--delay', type=float, default=0.5,
                         help='seconds to wait before playing, for subscribers to match (0.5)')
     return parser
@@ -201,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         node = McapPlayerNode(args.bag, rate=args.rate, start_offset_s=args.start_offset,
                               topics=args.topics, exclude=args.exclude, remaps=remaps,
-                              clock_hz=args.clock, loop=args.loop)
+                              clock_hz=args.clock, loop=args.loop, recover=args.recover)
         context = node.context
         node.play(context.ok, delay_s=args.delay)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -39,10 +39,13 @@ tracking error, peak torque per axis, control effort (integral of tau^2), achiev
 topic, dropped messages of the 200 Hz streams (odom, joint_states, effort_cmd: gaps of whole
 periods in the header stamps; effort_cmd has no header: the net count of its receive times,
 span over period minus messages, so that receipt jitter is no loss; a stream that stopped
-counts its silence as dropped), message counts, and whether the bag was finished cleanly.
+counts its silence as dropped), message counts, whether the bag was finished cleanly
+(``complete``) and whether this run recovered it (``recovered``).
 
-A bag whose recorder was killed (no summary) is read up to its last flushed chunk;
-``--recover`` also rewrites it into a finished bag first.
+A bag whose recorder was killed (no summary) is first recovered into a finished bag
+(:func:`ros_sphere_robot.core.recording.open_bag`: every flushed chunk is kept) and the report
+says so in one line; a bag still being recorded, a read-only one, or any with
+``--no-recover`` is read as it is, up to its last flushed chunk.
 
 Time axis: seconds of the header stamps (sim time in a simulated run) from the start of the
 planned trajectory when there is one, else from the first odometry stamp.
@@ -61,7 +64,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ros_sphere_robot.core.recording import BagError, iter_decoded, read_bag_info, recover_bag
+from ros_sphere_robot.core.recording import BagError, iter_decoded, open_bag, read_bag_info
 
 __all__ = ['RunSeries', 'load_series', 'compute_metrics', 'plot_report', 'main']
 
@@ -581,14 +584,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--namespace', help='robot namespace (default: that of */odom)')
     parser.add_argument('--no-plots', action='store_true', help='metrics only')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
-    parser.add_argument('--recover', action='store_true',
-                        help='first rewrite a bag whose recorder was killed into a finished one '
-                             '(kept: every flushed chunk)')
+    parser.add_argument('--recover', action=argparse.BooleanOptionalAction, default=True,
+                        help='rewrite a bag whose recorder was killed into a finished one '
+                             'first, keeping every flushed chunk (default); --no-recover '
+                             'reads it as it is')
     args = parser.parse_args(None if argv is None else list(argv)[1:])
     try:
-        if args.recover:
-            info = recover_bag(args.bag)
-            print(f'bag {info.path}: finished, {info.message_count} messages')
+        opened = open_bag(args.bag, recover=args.recover)
+        if opened.note:
+            print(f'bag_report: {opened.note}', flush=True)
         series = load_series(args.bag, args.namespace,
                              None if args.quiet else _progress_printer(sys.stderr))
     except BagError as exc:
@@ -599,6 +603,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         'report'
     output.mkdir(parents=True, exist_ok=True)
     metrics = compute_metrics(series)
+    metrics['recovered'] = opened.recovered
     (output / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n')
     if not args.no_plots:
         for path in plot_report(series, output):

@@ -22,6 +22,7 @@ own readers. Schemas and type hashes are checked against ``rosbags``' independen
 """
 
 import datetime as dt
+import os
 import shutil
 
 from mcap.reader import make_reader
@@ -356,3 +357,115 @@ def test_a_file_cut_anywhere_reads_up_to_its_last_complete_chunk(tmp_path):
         assert len(got) >= previous, 'a longer file never holds fewer messages'
         previous = len(got)
         assert rec.read_bag_info(part).message_count == len(got)
+
+
+def _unfinished(tmp_path, n_flushed=300, n_tail=40):
+    """
+    Return (live writer, copy of its bag as SIGKILL leaves it, messages written).
+
+    ``n_flushed`` odom messages and one latched path are flushed, ``n_tail`` more written but
+    not; the copy (a directory of the same name elsewhere) is what the OS holds at that point,
+    and nobody holds it, like the bag of a killed recorder.
+    """
+    enc, enc_path = _encoder('nav_msgs/msg/Odometry'), _encoder('nav_msgs/msg/Path')
+    w = rec.BagWriter(tmp_path / 'live' / 'run', rec.BagWriterOptions(compression='none'))
+    c_path = w.add_topic('/robot1/contact_path', 'nav_msgs/msg/Path', [LATCHED])
+    c_odom = w.add_topic('/robot1/odom', 'nav_msgs/msg/Odometry', [STREAM])
+    written = [('/robot1/contact_path', 0, enc_path({'header': {'frame_id': 'odom'}}))]
+    w.write(c_path, written[0][2], 0)
+    for i in range(n_flushed + n_tail):
+        if i == n_flushed:
+            w.flush()
+        written.append(('/robot1/odom', 1_000 + i * 5_000_000, enc(_odom(i))))
+        w.write(c_odom, written[-1][2], written[-1][1])
+    killed = tmp_path / 'killed' / 'run'
+    shutil.copytree(w.path, killed)
+    return w, killed, written
+
+
+def test_each_flush_rewrites_metadata_yaml_with_the_counts_so_far(tmp_path):
+    w, killed, written = _unfinished(tmp_path, n_flushed=300, n_tail=40)
+    try:
+        meta = rec.read_metadata_yaml(killed)
+        counts = {e['topic_metadata']['name']: e['message_count']
+                  for e in meta['topics_with_message_count']}
+        assert meta['message_count'] == 301 and counts == {'/robot1/contact_path': 1,
+                                                           '/robot1/odom': 300}, (
+            "a killed bag's metadata.yaml says what its last flush held, not 0 messages")
+        assert meta['message_count'] == rec.read_bag_info(killed).message_count, (
+            'and that is what the flushed chunks hold')
+        assert meta['duration']['nanoseconds'] == written[300][1], 'last flushed log time'
+        latched = meta['topics_with_message_count'][0]['topic_metadata']
+        assert rec.parse_qos_yaml(latched['offered_qos_profiles']) == (LATCHED,), (
+            'the QoS profiles (playback needs them) are in it, parsed as written')
+        assert not list(killed.glob('*.tmp')), 'written through a temporary file, replaced'
+    finally:
+        w.close()
+    final = rec.read_metadata_yaml(w.path)
+    assert final['message_count'] == len(written), 'close() writes the final counts'
+
+
+def test_fast_yaml_parses_to_what_pyyaml_writes():
+    data = {'a': 'plain', 'quote"d': "it's \"x\"\n\ttab é ✓ \x01", 'empty': '', 'n': 12,
+            'neg': -3, 'yes': 'yes', 'num_str': '012', 'colon': 'a: b', 'dash': '- x',
+            'f': [0.5, 1e-05, 1e16, float('inf')], 'b': [True, False, None],
+            'nested': [[1, [2, {}]], {'k': [], 'm': {}}, {'x': {'y': [{'z': 1}]}}],
+            'custom_data': {'/topic name': 'v'}}
+    text = rec._fast_dump(data)
+    assert yaml.safe_load(text) == yaml.safe_load(rec._dump(data)) == data
+
+
+def test_open_bag_recovers_an_abandoned_bag_for_every_reader(tmp_path):
+    w, killed, written = _unfinished(tmp_path, n_flushed=300, n_tail=40)
+    w.close()
+    with pytest.raises(Exception):
+        Reader(killed).open()  # what issue 12 found: rosbags cannot open it as it is
+    opened = rec.open_bag(killed)
+    assert opened.recovered and opened.info.complete
+    assert opened.info.message_count == 301
+    assert 'recovered' in opened.note and '301 messages kept' in opened.note, opened.note
+    assert [(m.topic, m.log_time_ns, m.data) for m in rec.iter_messages(killed)] == \
+        written[:301], 'every flushed message kept, intact and in order; the tail is lost'
+    with Reader(killed) as reader:
+        assert reader.message_count == 301, 'rosbags opens it after recovery'
+        assert {c.topic: c.msgcount for c in reader.connections} == {
+            '/robot1/contact_path': 1, '/robot1/odom': 300}
+    with open(killed / 'run_0.mcap', 'rb') as f:
+        assert sum(1 for _ in make_reader(f).iter_messages()) == 301, 'and so does mcap'
+    again = rec.open_bag(killed)
+    assert not again.recovered and again.note == '', 'a finished bag is opened as it is'
+
+
+def test_a_bag_being_recorded_is_read_but_never_rewritten(tmp_path):
+    w, _, written = _unfinished(tmp_path, n_flushed=200, n_tail=10)
+    try:
+        assert rec.bag_in_use(w.path), 'the live writer holds its file'
+        before = w.file.read_bytes()
+        opened = rec.open_bag(w.path)
+        assert not opened.recovered and opened.info.message_count == 201
+        assert 'still being recorded' in opened.note, opened.note
+        assert w.file.read_bytes() == before, 'a live bag is not touched'
+        with pytest.raises(rec.BagError, match='being written'):
+            rec.recover_bag(w.path)
+        assert len(list(rec.iter_messages(w.path))) == 201, 'what is flushed is readable'
+    finally:
+        w.close()
+    assert not rec.bag_in_use(w.path), 'close() releases it'
+    assert rec.read_bag_info(w.path).message_count == len(written), 'the writer went on intact'
+
+
+def test_an_unwritable_unfinished_bag_is_read_without_writing(tmp_path, monkeypatch):
+    w, killed, _ = _unfinished(tmp_path, n_flushed=100, n_tail=10)
+    w.close()
+    before = sorted((p.name, p.read_bytes()) for p in killed.iterdir())
+    real_access = os.access
+    # A read-only directory (tests run as root, for whom chmod does not make one).
+    monkeypatch.setattr(os, 'access', lambda path, mode, **kw: (
+        mode & os.W_OK == 0 and real_access(path, mode, **kw)))
+    opened = rec.open_bag(killed)
+    assert not opened.recovered and not opened.info.complete
+    assert 'cannot be recovered' in opened.note and 'read-only' in opened.note, opened.note
+    assert sorted((p.name, p.read_bytes()) for p in killed.iterdir()) == before, (
+        'nothing written, no temporary file left')
+    assert len(list(rec.iter_messages(killed))) == opened.info.message_count == 101
+    assert not rec.open_bag(killed, recover=False).recovered

@@ -21,6 +21,7 @@ isolated context listens, spun by an executor in a background thread.
 """
 
 import os
+import shutil
 import threading
 import time
 
@@ -188,3 +189,25 @@ def test_remap_rules():
     assert not rec.topic_selected('/robot2/odom', ['*'], [], '/robot1')
     assert rec.topic_selected('/clock', ['*', '/clock'], [], '/robot1')
     assert not rec.topic_selected('/robot1/odom', ['*'], ['odom'], '/robot1')
+
+
+def test_a_killed_recording_is_recovered_and_played(ros_context, tmp_path):
+    from rosbags.rosbag2 import Reader
+    w = rec.BagWriter(tmp_path / 'live' / 'run', rec.BagWriterOptions(compression='none'))
+    cid = w.add_topic(f'{NS}e/odom', 'nav_msgs/msg/Odometry', [STREAM])
+    for i in range(120):
+        if i == 100:
+            w.flush()  # the last flush before the kill: 100 messages reach the file
+        w.write(cid, serialize_message(Odometry()), T0 + i * 5_000_000)
+    killed = tmp_path / 'killed' / 'run'
+    shutil.copytree(w.path, killed)  # what the OS holds when the recorder is SIGKILLed
+    w.close()
+    player = McapPlayerNode(str(killed), rate=20.0, context=ros_context)
+    try:
+        assert player.recovered and player.info.complete
+        assert player.info.message_count == 100
+        assert player.play(ros_context.ok) == 100, 'every flushed message is played'
+    finally:
+        player.destroy_node()
+    with Reader(killed) as reader:
+        assert reader.message_count == 100, 'the player left a finished bag that rosbags opens'

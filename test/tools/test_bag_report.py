@@ -198,3 +198,37 @@ def test_report_of_a_killed_recording_with_recover(tmp_path):
     metrics = json.loads((cut / 'report' / 'metrics.json').read_text())
     assert metrics['complete'] is True, 'recovered into a finished bag'
     assert metrics['message_counts']['/robot7/odom'] == series.odom_t.size
+
+
+def test_a_killed_recording_is_recovered_on_open_with_one_message(tmp_path, capsys):
+    from rosbags.rosbag2 import Reader
+    bag = _write_run(tmp_path / 'run')
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    data = (bag / 'run_0.mcap').read_bytes()
+    (cut / 'cut_0.mcap').write_bytes(data[:len(data) // 2])  # what a SIGKILL leaves
+    kept = rec.read_bag_info(cut).message_count
+    assert 0 < kept < rec.read_bag_info(bag).message_count
+    assert bag_report.main(['bag_report', str(cut), '--no-plots', '--quiet']) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith('bag_report')]
+    assert len(lines) == 1 and 'recovered' in lines[0] and f'{kept} messages kept' in lines[0], (
+        f'one line says the bag was recovered and how many messages were kept: {lines}')
+    metrics = json.loads((cut / 'report' / 'metrics.json').read_text())
+    assert metrics['complete'] is True and metrics['recovered'] is True
+    with Reader(cut) as reader:
+        assert reader.message_count == kept, 'rosbags opens the recovered bag, same count'
+        assert {c.topic: c.msgcount for c in reader.connections} == metrics['message_counts']
+
+
+def test_no_recover_reports_a_killed_recording_as_it_is(tmp_path, capsys):
+    bag = _write_run(tmp_path / 'run')
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    data = (bag / 'run_0.mcap').read_bytes()
+    (cut / 'cut_0.mcap').write_bytes(data[:len(data) // 2])
+    assert bag_report.main(['bag_report', str(cut), '--no-recover', '--no-plots',
+                            '--quiet']) == 0
+    assert 'not rewriting it' in capsys.readouterr().out
+    assert (cut / 'cut_0.mcap').read_bytes() == data[:len(data) // 2], 'the file is untouched'
+    metrics = json.loads((cut / 'report' / 'metrics.json').read_text())
+    assert metrics['complete'] is False and metrics['recovered'] is False
