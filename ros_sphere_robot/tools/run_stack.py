@@ -23,7 +23,9 @@ installed ``config/<node>.yaml``. Once the stack is up it publishes the embedded
 ``effort_cmd`` and ``diagnostics`` until the robot is at the goal and at rest (or the timeout),
 prints a short summary (distance rolled, final error, peak torque, achieved rates, bag path),
 stops every process with SIGINT (the recorder last, so the bag holds the whole run) and exits
-0 on success, 1 on failure (goal not reached, a process died or did not stop cleanly).
+0 on success, 1 on failure (goal not reached, a process died or did not stop cleanly, or the
+plant reported a simulation failure: a blow-up or the gimbal singularity stops the simulation
+for good, so the run ends at the plant's first such diagnostic instead of at the timeout).
 
 This is our own small runner for one robot, not a clone of ``ros2 launch``; on a full ROS 2
 install ``launch/stack.launch.py`` starts the same processes.
@@ -57,6 +59,9 @@ RECORDER = 'mcap_recorder'
 #: shell's initial x axis, away from the gimbal singularity (docs/operation.md).
 DEFAULT_PATH = ((0.0, 0.0), (1.0, 0.0), (1.8, 0.6), (2.6, 0.6))
 _NS = 1_000_000_000
+#: How plant_sim's diagnostic message starts once its simulation has failed (blow-up, gimbal
+#: singularity; level ERROR): the state is frozen from then on, until its ``reset`` service.
+PLANT_FAILURE_PREFIX = 'simulation stopped'
 
 
 def executable_path(name: str) -> FsPath:
@@ -335,6 +340,8 @@ class Monitor:
         self.effort: list[tuple[float, float, float]] = []
         self.diagnostics: dict[str, Any] = {}
         self.diag_log: list[Any] = []
+        #: ``'<status name>: <message>'`` of the plant's first simulation-failure diagnostic.
+        self.plant_failure: str | None = None
         self.plans: list[Any] = []
         self.contact_paths: list[Any] = []
         n = self.node
@@ -371,9 +378,14 @@ class Monitor:
         self.effort.append((time.monotonic(), float(tau[0]), float(tau[1])))
 
     def _on_diag(self, msg: Any) -> None:
+        from ros_sphere_robot.adapters.diagnostics import ERROR
         for status in msg.status:
             self.diagnostics[status.name] = status
             self.diag_log.append(status)
+            if (self.plant_failure is None and 'plant_sim' in status.name
+                    and int.from_bytes(status.level, 'little') == ERROR
+                    and status.message.startswith(PLANT_FAILURE_PREFIX)):
+                self.plant_failure = f'{status.name}: {status.message}'
 
     def spin_for(self, seconds: float) -> None:
         """Process callbacks for ``seconds``."""
@@ -403,7 +415,8 @@ class Monitor:
         ``trajectory_generator`` on ``contact_path``, ``fat_controller`` on ``odom`` (counts
         of subscribers would be met by the recorder, which subscribes to every topic it
         sees). ``n_odom_subscribers`` is the least number of ``odom`` subscribers: the
-        controller, this monitor and the recorder when recording.
+        controller, this monitor and the recorder when recording. Returns False at once when
+        a process of ``stack`` dies or the plant reports a simulation failure.
         """
         wanted = {'goal_path': 'path_input', 'goal_pose': 'path_input',
                   'contact_path': 'trajectory_generator', 'odom': 'fat_controller'}
@@ -415,13 +428,14 @@ class Monitor:
             return any(i.node_name == node for i in infos)
 
         def ready() -> bool:
-            if stack is not None and stack.dead():
+            if stack is not None and stack.dead() or self.plant_failure is not None:
                 return True
             return (bool(self.odom) and self.path_pub.get_subscription_count() > 0
                     and self.node.count_subscribers(self.namespace + '/odom')
                     >= n_odom_subscribers
                     and all(subscribed(t, n) for t, n in wanted.items()))
-        return self.spin_until(ready, timeout_s) and not (stack and stack.dead())
+        return (self.spin_until(ready, timeout_s) and not (stack and stack.dead())
+                and self.plant_failure is None)
 
     # --- goals -------------------------------------------------------------------------
 
@@ -624,6 +638,10 @@ def run(args: argparse.Namespace) -> int:
         monitor = Monitor(args.namespace)
         n_subs = 1 + 1 + (1 if stack.record else 0)  # controller, us, the recorder
         if not monitor.wait_ready(n_subs, 120.0, stack):
+            if monitor.plant_failure is not None:
+                _print("the plant's simulation failed before the goal was sent: "
+                       f'{monitor.plant_failure}')
+                return 1
             _print(f'the stack did not come up; dead: {stack.dead() or "none"}')
             for exe in stack.executables:
                 _print(f'--- {exe} ---\n{stack.log_tail(exe)}')
@@ -640,13 +658,17 @@ def run(args: argparse.Namespace) -> int:
             _print('path_input did not answer the goal' if not sends
                    else f'the goal was answered after {sends} sends')
         scale = 1.0 / (rtf or 1.0)  # wall seconds per second of the stack's clock
+        # A failed plant never moves again: waiting out the timeout would only hide it.
         reached = monitor.spin_until(
-            lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
-                goal_xy, args.tolerance, args.rest_speed, args.hold, since)),
+            lambda: bool(stack.dead()) or monitor.plant_failure is not None or (
+                bool(monitor.plans) and monitor.at_goal(goal_xy, args.tolerance,
+                                                        args.rest_speed, args.hold, since)),
             args.timeout * scale)
-        summary.reached = reached and not stack.dead()
+        summary.reached = reached and not stack.dead() and monitor.plant_failure is None
         if stack.dead():
             _print(f'process(es) died: {stack.dead()}')
+        if monitor.plant_failure is not None:
+            _print(f"the plant's simulation failed, stopping the run: {monitor.plant_failure}")
     except (KeyboardInterrupt, ExternalShutdownException):
         # Ctrl-C: rclpy's handler shuts the context down (or Python raises KeyboardInterrupt).
         interrupted = True

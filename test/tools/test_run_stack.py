@@ -1,0 +1,81 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+run_stack ends a run at the plant's simulation failure instead of waiting out its timeout.
+
+The Monitor's decision is checked on synthetic diagnostics; the main job is then run with an
+initial state that blows up within the first simulated second (the pendulum spinning at
+100 rad/s at a near-singular gimbal angle).
+"""
+
+import os
+import subprocess
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import pytest
+
+from ros_sphere_robot.tools.run_stack import executable_path, Monitor
+
+NS = f'rs_fail_{os.getpid()}'
+BLOW_UP = ('simulation stopped: simulation failed at t = 1.2 s: |omega| exceeded 1000 rad/s '
+           '(blow-up)')
+
+
+def _array(*statuses):
+    return DiagnosticArray(status=[DiagnosticStatus(level=level, name=name, message=message)
+                                   for level, name, message in statuses])
+
+
+@pytest.mark.ros
+def test_monitor_flags_the_plants_simulation_failure_and_nothing_else(ros_context):
+    monitor = Monitor(NS, context=ros_context)
+    try:
+        plant = f'/{NS}/plant_sim: plant'
+        monitor._on_diag(_array(
+            (DiagnosticStatus.WARN, plant, 'effort_cmd stale (> 0.1 s): zero torque'),
+            (DiagnosticStatus.ERROR, plant, 'rejected parameter initial.q: out of range'),
+            (DiagnosticStatus.ERROR, f'/{NS}/fat_controller: controller',
+             'safe stop: pendulum lean 2 rad > lean_limit_rad 1.4 rad'),
+            (DiagnosticStatus.OK, plant, 'simulating')))
+        assert monitor.plant_failure is None, (
+            'warnings, refused parameters and the controller\'s safe stop end no run: the '
+            'plant still simulates')
+        monitor._on_diag(_array((DiagnosticStatus.ERROR, plant, BLOW_UP)))
+        assert monitor.plant_failure == f'{plant}: {BLOW_UP}', 'the failure, named in full'
+        monitor._on_diag(_array((DiagnosticStatus.ERROR, plant,
+                                 'simulation stopped: a later message')))
+        assert monitor.plant_failure == f'{plant}: {BLOW_UP}', 'the first failure is kept'
+    finally:
+        monitor.close()
+
+
+@pytest.mark.integration
+def test_run_stack_ends_at_a_blow_up_with_exit_1_and_names_it(tmp_path):
+    params = tmp_path / 'blow_up.yaml'
+    params.write_text('/**/plant_sim:\n  ros__parameters:\n    initial:\n'
+                      '      pendulum_hanging: false\n      q: [0.0, 1.5]\n'
+                      '      q_dot: [0.0, 100.0]\n')
+    proc = subprocess.run([str(executable_path('run_stack')), '--namespace', NS, '--no-record',
+                           '--bag-dir', str(tmp_path), '--params-file', str(params),
+                           '--timeout', '30'],
+                          capture_output=True, text=True, timeout=500)
+    out = proc.stdout
+    print(out)
+    assert proc.returncode == 1, out + proc.stderr
+    failed = [ln for ln in out.splitlines() if "the plant's simulation failed" in ln]
+    assert len(failed) == 1 and 'simulation failed at t =' in failed[0] and (
+        'blow-up' in failed[0] or 'singularity' in failed[0]), (
+        f'run_stack stops at the failure and names it, not at the timeout:\n{out}')
+    assert 'did not come up' not in out and 'goal reached and at rest: yes' not in out
