@@ -412,14 +412,14 @@ class Monitor:
         Wait until odometry flows and each node of the stack subscribes to its input.
 
         Readiness is by node: ``path_input`` on ``goal_path`` and ``goal_pose``,
-        ``trajectory_generator`` on ``contact_path``, ``fat_controller`` on ``odom`` (counts
-        of subscribers would be met by the recorder, which subscribes to every topic it
-        sees). ``n_odom_subscribers`` is the least number of ``odom`` subscribers: the
+        ``trajectory_generator`` on ``contact_path``, ``fat_controller`` on ``joint_states``
+        (its odom is polled, by a hidden node of its own; counts of subscribers would be met
+        by the recorder, which subscribes to every topic it sees). ``n_odom_subscribers`` is the least number of ``odom`` subscribers: the
         controller, this monitor and the recorder when recording. Returns False at once when
         a process of ``stack`` dies or the plant reports a simulation failure.
         """
         wanted = {'goal_path': 'path_input', 'goal_pose': 'path_input',
-                  'contact_path': 'trajectory_generator', 'odom': 'fat_controller'}
+                  'contact_path': 'trajectory_generator', 'joint_states': 'fat_controller'}
         if stack is not None:
             wanted = {t: n for t, n in wanted.items() if n in stack.executables}
 
