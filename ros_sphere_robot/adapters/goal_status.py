@@ -25,10 +25,11 @@ from __future__ import annotations
 from typing import Iterable
 
 from action_msgs.msg import GoalInfo, GoalStatus, GoalStatusArray
-from unique_identifier_msgs.msg import UUID
 
 from ros_sphere_robot.adapters.paths import ns_to_stamp, stamp_to_ns
 from ros_sphere_robot.core.goals import GoalRecord
+
+from unique_identifier_msgs.msg import UUID
 
 __all__ = ['records_to_status_array', 'status_array_to_records']
 

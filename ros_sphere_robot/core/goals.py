@@ -168,8 +168,8 @@ class GoalBook:
         """Return the record of ``goal_id``, if kept."""
         return self._goals.get(bytes(goal_id))
 
-    def open(self, stamp_ns: int, event: GoalEvent = GoalEvent.ACCEPTED,
-             reason: str = '') -> GoalRecord:
+    def add(self, stamp_ns: int, event: GoalEvent = GoalEvent.ACCEPTED,
+            reason: str = '') -> GoalRecord:
         """
         Add a new goal with a fresh id, accepted (or rejected) at ``stamp_ns``.
 
@@ -191,7 +191,7 @@ class GoalBook:
         Apply a transition; return the changed record, or None if nothing changed.
 
         Unknown goals, ended goals and repeated events change nothing; ``accepted`` and
-        ``rejected`` only come from :meth:`open`.
+        ``rejected`` only come from :meth:`add`.
         """
         record = self._goals.get(bytes(goal_id))
         event = GoalEvent(event)

@@ -282,7 +282,7 @@ class PathInputNode(ReportedParameters, Node):
 
     def _open(self, event: GoalEvent, now_ns: int, reason: str = '') -> GoalRecord:
         """Give a new goal its id and stamp, accepted or rejected; publish both topics."""
-        goal = self._goals.open(now_ns, event, reason)
+        goal = self._goals.add(now_ns, event, reason)
         self._last_goal = goal
         self._event(goal, event, reason)
         if event is GoalEvent.REJECTED:

@@ -351,7 +351,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._events_pub.publish(String(data=format_event(goal.goal_id, event, reason)))
 
     def _on_end_check(self) -> None:
-        """A plan that ran to its end without a stop: its goal succeeded."""
+        """Report the goal succeeded when its plan has run to its end without a stop."""
         if self._goal is None or not self._schedule or self._pending is not None \
                 or self._controller_mode.startswith(('stopping', 'stopped')):
             return

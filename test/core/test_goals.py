@@ -23,33 +23,33 @@ from ros_sphere_robot.core.goals import (format_event, GoalBook, GoalEvent, pars
 
 def test_stamps_name_one_goal_even_when_the_clock_stands_still():
     book = GoalBook()
-    a, b, c = book.open(100), book.open(100), book.open(50)
+    a, b, c = book.add(100), book.add(100), book.add(50)
     assert a.stamp_ns < b.stamp_ns < c.stamp_ns, 'the stamp is the key of a contact path'
     assert len({a.goal_id, b.goal_id, c.goal_id}) == 3 and len(a.goal_id) == 16
 
 
 def test_ended_goals_never_change_again():
     book = GoalBook()
-    g = book.open(1)
+    g = book.add(1)
     assert book.apply(g.goal_id, GoalEvent.EXECUTING).status == 2
     assert book.apply(g.goal_id, GoalEvent.EXECUTING) is None, 'a repeated event is no change'
     assert book.apply(g.goal_id, GoalEvent.SUCCEEDED, 'plan ended').reason == 'plan ended'
     for late in (GoalEvent.EXECUTING, GoalEvent.ABORTED, GoalEvent.SUPERSEDED):
         assert book.apply(g.goal_id, late) is None, f'{late} after success must not count'
     assert STATUS_NAMES[book.get(g.goal_id).status] == 'succeeded'
-    r = book.open(2, GoalEvent.REJECTED, 'path is empty')
+    r = book.add(2, GoalEvent.REJECTED, 'path is empty')
     assert r.terminal and STATUS_NAMES[r.status] == 'aborted'
 
 
 def test_history_keeps_the_newest_goals():
     book = GoalBook(history=3)
-    goals = [book.open(k) for k in range(5)]
+    goals = [book.add(k) for k in range(5)]
     assert [r.goal_id for r in book.records()] == [g.goal_id for g in goals[2:]]
 
 
 def test_event_lines_round_trip_and_bad_lines_are_refused():
     book = GoalBook()
-    g = book.open(7)
+    g = book.add(7)
     line = format_event(g.goal_id, GoalEvent.ABORTED, 'safe stop: x: y')
     assert parse_event(line) == (g.goal_id, GoalEvent.ABORTED, 'safe stop: x: y')
     assert parse_event(format_event(g.goal_id, GoalEvent.SUCCEEDED)) == (

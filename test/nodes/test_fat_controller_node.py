@@ -259,7 +259,8 @@ def test_state_triggered_mode_updates_once_per_state_on_its_odom_and_joint_state
 
 
 def test_follows_a_planned_trajectory_and_refuses_a_broken_one(rig):
-    r = rig()
+    # the 0.2 m step of the reference is on purpose here: a plan that far is not refused
+    r = rig([Parameter('max_plan_offset_m', value=0.5)])
     r.state = SphereState.at_rest(0.0, 0.0)
     r.spin(0.3)
     start = r.node.get_clock().now().nanoseconds
@@ -443,6 +444,10 @@ def _drive(r, state, t0_ns, period_ns, count, modes):
     return t_ns
 
 
+# The probe puts the braked robot at rest elsewhere at once: a jump that is no discontinuity here.
+TELEPORT = Parameter('supervisor.max_position_jump_m', value=100.0)
+
+
 def _mode_rig(rig, *overrides):
     r = rig([Parameter('use_sim_time', value=True), Parameter('state_timeout_s', value=30.0),
              *overrides], supervised=True)
@@ -454,7 +459,7 @@ def _mode_rig(rig, *overrides):
 
 def test_a_rate_drop_to_40_hz_brakes_to_a_reported_safe_stop_then_resumes(rig):
     """Supervisor in the node: a starved loop is stopped and reported, never left to diverge."""
-    r, modes = _mode_rig(rig)
+    r, modes = _mode_rig(rig, TELEPORT)
     rolling = SphereState(position=[0.3, -0.2], omega=[0.0, 5.0, 0.0])   # 0.5 m/s along +x
     t = _drive(r, rolling, 1_000_000_000, 5_000_000, 60, modes)
     assert r.ctrl._mode.name == 'NOMINAL' and modes[-1] == 'nominal', modes
@@ -483,7 +488,7 @@ def test_a_stall_of_200_ms_starts_a_safe_stop(rig):
 
 
 def test_the_stop_service_brakes_and_refuses_plans_until_at_rest(rig):
-    r, modes = _mode_rig(rig)
+    r, modes = _mode_rig(rig, TELEPORT)
     client = r.node.create_client(Trigger, 'stop')
     rolling = SphereState(position=[0.3, -0.2], omega=[0.0, 5.0, 0.0])
     t = _drive(r, rolling, 1_000_000_000, 5_000_000, 20, modes)
@@ -500,7 +505,7 @@ def test_the_stop_service_brakes_and_refuses_plans_until_at_rest(rig):
     _drive(r, rest, t, 5_000_000, 300, modes)
     assert any(m.startswith('stopped: stop requested') for m in modes), modes
     assert 'resume' not in modes, 'a requested stop never resumes by itself'
-    j, s = _rest_plan(0.4, -0.2, t)
+    j, s = _rest_plan(0.4, -0.2, t, duration=5.0)   # still running when first used
     r.jtraj.publish(j)
     r.straj.publish(s)
     _drive(r, rest, t + 300 * 5_000_000, 5_000_000, 20, modes)

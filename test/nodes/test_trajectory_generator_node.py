@@ -22,7 +22,7 @@ read back from the published messages with the controller's adapter.
 from pathlib import Path as FsPath
 import time
 
-from action_msgs.msg import GoalStatus, GoalStatusArray
+from action_msgs.msg import GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -34,9 +34,9 @@ from rclpy.parameter import Parameter
 from ros_sphere_robot.adapters.diagnostics import ERROR, OK
 from ros_sphere_robot.adapters.goal_status import records_to_status_array
 from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
-from ros_sphere_robot.core.goals import GoalBook, GoalEvent, parse_event
 from ros_sphere_robot.adapters.state import joint_state_from_state, odometry_from_state
 from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
+from ros_sphere_robot.core.goals import GoalBook, GoalEvent, parse_event
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
 from ros_sphere_robot.nodes import trajectory_generator_node as tgn
@@ -118,7 +118,7 @@ class Rig:
 
     def publish_goal(self, points, frame='odom'):
         """Publish a contact path and its goal, accepted, as path_input does; return it."""
-        goal = self.book.open(self.node.get_clock().now().nanoseconds)
+        goal = self.book.add(self.node.get_clock().now().nanoseconds)
         for old in self.book.active()[:-1]:
             self.book.apply(old.goal_id, GoalEvent.SUPERSEDED)
         self.path_pub.publish(xy_to_path(np.asarray(points, dtype=float), frame,
@@ -432,7 +432,7 @@ def test_a_contact_path_waits_for_its_goal_status_and_a_refusal_aborts_it(ros_co
     r = Rig(ros_context)
     try:
         r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
-        goal = r.book.open(r.node.get_clock().now().nanoseconds)
+        goal = r.book.add(r.node.get_clock().now().nanoseconds)
         r.path_pub.publish(xy_to_path(np.array([[0.0, 0.0], [0.4, 0.0]]), 'odom',
                                       goal.stamp_ns))
         r.spin_until(lambda: False, 1.0)
