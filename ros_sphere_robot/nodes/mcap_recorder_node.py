@@ -204,6 +204,8 @@ class McapRecorderNode(Node):
             print(f'mcap_recorder: the last queued messages were lost: {exc}', file=sys.stderr)
 
     def _on_discover(self) -> None:
+        if not self.context.ok():
+            return                          # shutting down: the graph is gone
         p = self.params
         ns = self.get_namespace()
         for name, types in self.get_topic_names_and_types():
@@ -314,6 +316,11 @@ def main(argv: list[str] | None = None) -> int:
     except SphereRobotError as exc:
         print(f'mcap_recorder: {exc}', file=sys.stderr)
         return 1
+    except Exception:  # noqa: B902 - any error, but only the shutdown race is benign
+        if node is None or node.context.ok():
+            raise
+        # SIGINT / SIGTERM shut the context down while a timer callback was running (graph
+        # discovery, a take): the recorder is stopping, not failing; the bag is finished below.
     finally:
         if node is not None:
             node.finish()
