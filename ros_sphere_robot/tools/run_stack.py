@@ -414,9 +414,10 @@ class Monitor:
         Readiness is by node: ``path_input`` on ``goal_path`` and ``goal_pose``,
         ``trajectory_generator`` on ``contact_path``, ``fat_controller`` on ``joint_states``
         (its odom is polled, by a hidden node of its own; counts of subscribers would be met
-        by the recorder, which subscribes to every topic it sees). ``n_odom_subscribers`` is the least number of ``odom`` subscribers: the
-        controller, this monitor and the recorder when recording. Returns False at once when
-        a process of ``stack`` dies or the plant reports a simulation failure.
+        by the recorder, which subscribes to every topic it sees). ``n_odom_subscribers`` is
+        the least number of ``odom`` subscribers: the controller, this monitor and the
+        recorder when recording. Returns False at once when a process of ``stack`` dies or the
+        plant reports a simulation failure.
         """
         wanted = {'goal_path': 'path_input', 'goal_pose': 'path_input',
                   'contact_path': 'trajectory_generator', 'joint_states': 'fat_controller'}

@@ -50,7 +50,7 @@ def test_monitor_flags_the_plants_simulation_failure_and_nothing_else(ros_contex
              'safe stop: pendulum lean 2 rad > lean_limit_rad 1.4 rad'),
             (DiagnosticStatus.OK, plant, 'simulating')))
         assert monitor.plant_failure is None, (
-            'warnings, refused parameters and the controller\'s safe stop end no run: the '
+            "warnings, refused parameters and the controller's safe stop end no run: the "
             'plant still simulates')
         monitor._on_diag(_array((DiagnosticStatus.ERROR, plant, BLOW_UP)))
         assert monitor.plant_failure == f'{plant}: {BLOW_UP}', 'the failure, named in full'
