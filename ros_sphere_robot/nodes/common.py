@@ -67,6 +67,7 @@ import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+import rclpy.logging
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
@@ -74,6 +75,7 @@ from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STALE,
                                                    status_to_msg, WARN)
+from ros_sphere_robot.core.kernel_cache import cache_dir, kernels_cached
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'MODE_QOS', 'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin',
@@ -175,6 +177,10 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
     rclpy.init(args=argv)
     node = None
     try:
+        if not kernels_cached():
+            rclpy.logging.get_logger(parser.prog or 'ros_sphere_robot').info(
+                f'first start: compiling the numerical kernels into {cache_dir()} (once per '
+                'installation; a minute or two on a 2-core machine)')
         node = node_cls()
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
