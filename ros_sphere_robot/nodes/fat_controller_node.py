@@ -239,6 +239,7 @@ class FatControllerNode(Node):
         self._odom_waits = 0                   # joint_states that arrived before their odom
         self._odom_misses = 0                  # ... whose odom did not come within the wait
         self._misses_in_row = 0
+        self._clock_waiting = False            # use_sim_time, state in, no /clock yet
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, STATE_QOS,
                                  raw=True)
         # Plans raw too: decoded straight into arrays (adapters.plan_wire) in ~30 ms instead of
@@ -344,9 +345,18 @@ class FatControllerNode(Node):
         except SphereRobotError as exc:
             self._reject('joint_states', exc)
             return
+        now_ns = self.get_clock().now().nanoseconds
+        if now_ns == 0:
+            # use_sim_time and no /clock yet (a restart in a simulated run): no time base to
+            # control on; the first update runs once the clock does (not a 'stall' then).
+            if not self._clock_waiting:
+                self._clock_waiting = True
+                self.get_logger().info('state received, waiting for /clock')
+            return
+        self._clock_waiting = False
         self._joints = data
         self._joints_stamp_ns = stamp
-        self._joints_ns = self.get_clock().now().nanoseconds
+        self._joints_ns = now_ns
         self._joints_dog.feed(self._joints_ns)
         self._take_odom(self._joints_ns)
         if not self._cfg.value.trigger_on_state:

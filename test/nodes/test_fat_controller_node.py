@@ -457,6 +457,26 @@ def _mode_rig(rig, *overrides):
     return r, modes
 
 
+def test_states_before_the_clock_runs_wait_for_it_no_stall_stop(rig):
+    """A restart in a simulated run: states come before /clock; no update, no 'stall' then."""
+    r, modes = _mode_rig(rig)
+    rest = SphereState.at_rest(0.2, 0.1)
+    for k in range(20):                        # use_sim_time, no /clock yet: time is 0
+        stamp = ns_to_stamp(3_000_000_000 + k * 5_000_000)
+        r.odom.publish(odometry_from_state(rest, stamp, R))
+        r.joints.publish(joint_state_from_state(rest, [0.0, 0.0], stamp))
+        r.executor.spin_once(timeout_sec=0.01)
+    end = time.monotonic() + 0.3
+    while time.monotonic() < end:
+        r.executor.spin_once(timeout_sec=0.01)
+    assert not r.cmds, 'no time base yet: no update'
+    _drive(r, rest, 3_100_000_000, 5_000_000, 60, modes)   # the clock starts, 3.1 s in
+    assert len(r.cmds) >= 60
+    assert not [m for m in modes if m.startswith('stopping')], modes
+    vals = values_from_status(r.status())
+    assert int(vals['safe_stops']) == 0 and vals['mode'] == 'nominal', vals
+
+
 def test_a_rate_drop_to_40_hz_brakes_to_a_reported_safe_stop_then_resumes(rig):
     """Supervisor in the node: a starved loop is stopped and reported, never left to diverge."""
     r, modes = _mode_rig(rig, TELEPORT)
