@@ -176,6 +176,7 @@ class DriveSafeStop:
         if not math.isfinite(t):
             raise InvalidInputError(f't must be finite, got {t!r}')
         self.brake = plan_brake(state, self.robot, self.params.brake)
+        self.last_speed_mps = self.brake.initial_speed
         self._controller.reset()
         self._t0 = float(t)
         self._rest_since = None

@@ -23,6 +23,11 @@ is refused with its reason, and the last good value is kept.
 
 Out-of-range or mistyped values at start are not fatal: the node logs one clear error naming
 the parameter and runs on the documented default.
+
+:class:`ReportedParameters` (a ``Node`` mixin) makes every refusal, at start or at run time,
+whatever refused it (rclpy's descriptor ranges, the dataclass's cross-field checks, an
+undeclared name), one ERROR log line and an ERROR on the node's next diagnostics
+(:meth:`ReportedParameters.parameter_status`).
 """
 
 from __future__ import annotations
@@ -33,12 +38,14 @@ from typing import Any, Callable, Generic, TypeVar
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterNotDeclaredException)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ros_sphere_robot.core.errors import ParameterError
 from ros_sphere_robot.core.parameters import from_flat, iter_specs, ParamSpec, to_flat
+from ros_sphere_robot.nodes.common import ERROR, Status
 
 T = TypeVar('T')
 
@@ -169,7 +176,8 @@ class DataclassParameters(Generic[T]):
         try:
             self._candidate(params)
         except ParameterError as exc:
-            self._node.get_logger().warning(f'parameter change refused: {exc}')
+            if not isinstance(self._node, ReportedParameters):  # it logs every refusal
+                self._node.get_logger().error(f'parameter change refused: {exc}')
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
@@ -236,8 +244,27 @@ class ReportedParameters:
             self.parameter_errors.append(text)
             self.get_logger().error(text)  # type: ignore[attr-defined]
 
+    def _check_declared(self, parameter_list: list[Parameter]) -> None:
+        """
+        Raise ``ParameterNotDeclaredException`` naming the undeclared parameters (recorded).
+
+        rclpy's own check consumes its generator of names in ``any()`` and reports an empty
+        list ("Invalid access to undeclared parameter(s): []"); ``ros2 param set`` shows the
+        exception's text as the reason.
+        """
+        if getattr(self, '_allow_undeclared_parameters', False):
+            return
+        names = [p.name for p in parameter_list
+                 if not self.has_parameter(p.name)]  # type: ignore[attr-defined]
+        if names:
+            exc = ParameterNotDeclaredException(names)
+            self._record(parameter_list, SetParametersResult(
+                successful=False, reason=f'{exc} (ros2 param list shows the declared ones)'))
+            raise exc
+
     def set_parameters(self, parameter_list: list[Parameter]) -> list[SetParametersResult]:
         """Set as ``Node.set_parameters``; record refusals."""
+        self._check_declared(parameter_list)
         results = super().set_parameters(parameter_list)  # type: ignore[misc]
         for p, r in zip(parameter_list, results):
             self._record([p], r)
@@ -245,6 +272,21 @@ class ReportedParameters:
 
     def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
         """Set as ``Node.set_parameters_atomically`` (the parameter service); record refusals."""
+        self._check_declared(parameter_list)
         result = super().set_parameters_atomically(parameter_list)  # type: ignore[misc]
         self._record(parameter_list, result)
         return result
+
+    def parameter_status(self, status: Status) -> Status:
+        """
+        Return ``status`` with the parameter refusal not reported yet, as an ERROR.
+
+        The refusal's text leads the message (after an ERROR the node had anyway, it
+        follows it); ``parameter_errors`` (the count) is added to the values either way.
+        """
+        values = {**status.values, 'parameter_errors': len(self.parameter_errors)}
+        error = self._new_parameter_error()
+        if not error:
+            return Status(status.level, status.message, values)
+        message = f'{status.message}; {error}' if status.level >= ERROR else error
+        return Status(ERROR, message, values)

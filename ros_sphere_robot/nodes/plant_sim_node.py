@@ -51,9 +51,25 @@ reset           std_srvs/Trigger                 srv   back to the initial state
 Parameters: :class:`PlantSimParams` (no prefix), ``robot.*`` (``SphereParams``),
 ``initial.*`` (:class:`InitialState`), ``perturbation.*`` (``Perturbations``), ``actuator.*``
 (``ActuatorParams``: the motors' torque-speed line and rate governor, applied every integration
-step); see ``docs/interfaces_plant_controller.md``. A command older than ``command_timeout_s``
-is replaced by zero torque (and reported); a malformed command (wrong length, NaN/Inf) is
-rejected with a throttled log line and the last good command is kept. The effort in
+step), ``drive_stop.*`` (``core.drive_stop.DriveStopParams``); see
+``docs/interfaces_plant_controller.md``. A malformed command (wrong length, NaN/Inf) is
+rejected with a throttled log line and the last good command is kept. A refused parameter
+(at start or at run time) is one ERROR line and an ERROR diagnostic.
+
+Controller lost (docs/operation.md, "Faults"): a command older than ``command_timeout_s``
+(of simulated time with ``publish_clock``, of the node clock otherwise) means the command
+stream is lost. The plant, standing in for the motor drivers, then runs their safe stop
+(``core.drive_stop.DriveSafeStop``, like SS1 of IEC 61800-5-2): a planned brake from the
+measured state to rest with the pendulum hanging, then a hold at rest (or torque off,
+``drive_stop.hold_at_rest``), reported as ERROR ``controller lost: drive safe stop: ...``
+with one log line per transition. A stop once begun completes: commands that come back while
+it brakes are ignored; the first fresh command after the robot is at rest takes the motors
+back (a restarted controller then holds where the robot is). With ``drive_stop.enabled``
+false the torque is zero (the robot coasts), a WARN. In lockstep a lost controller would stall
+the simulated time (one step per ``lockstep_timeout_s``): once commands had come and one
+lockstep wait timed out, the plant stops waiting and simulates on at ``real_time_factor``
+until a command arrives, so the stop runs; the simulated-time watchdog never fires while
+lockstep waits for an answering controller, however loaded the machine. The effort in
 ``joint_states`` and ``applied_torque_nm`` in the diagnostics are the torque the motors
 applied (after the actuator's limits); ``actuator_limited`` says whether they limited the
 command in the last tick, ``actuator_limited_ticks`` in how many ticks so far.
@@ -75,7 +91,9 @@ from ros_sphere_robot.adapters.paths import ns_to_stamp
 from ros_sphere_robot.adapters.state import JOINT_NAMES, pose_covariance, twist_covariance
 from ros_sphere_robot.adapters.wire import decode_effort, JointStateEncoder, OdometryEncoder
 from ros_sphere_robot.core.actuator import ActuatorParams
-from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
+from ros_sphere_robot.core.drive_stop import DriveSafeStop, DriveStopParams, DriveStopPhase
+from ros_sphere_robot.core.errors import (InvalidInputError, ParameterError, SimulationError,
+                                          SphereRobotError)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.perturbations import Perturbations
@@ -84,7 +102,7 @@ from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DurationWindo
                                            MARKERS_QOS, NodeDiagnostics, OK, RateMonitor,
                                            run_node, StalenessWatchdog, STATE_QOS, Status,
                                            WARN)
-from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
 
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -113,8 +131,9 @@ class PlantSimParams:
     diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=50.0, read_only=True,
                                        description='Rate of the diagnostics topic.')
     command_timeout_s: float = param(0.1, unit='s', low=1e-3, high=60.0,
-                                     description='An effort_cmd older than this is replaced by '
-                                                 'zero torque.')
+                                     description='An effort_cmd older than this (simulated '
+                                                 'time with publish_clock) means the '
+                                                 'controller is lost: drive safe stop.')
     max_catch_up_s: float = param(0.25, unit='s', low=1e-3, high=60.0,
                                   description='Most simulated time integrated in one tick; '
                                               'a longer stall of the process is skipped and '
@@ -192,11 +211,12 @@ class InitialState:
                            q=np.asarray(self.q), q_dot=np.asarray(self.q_dot))
 
 
-class PlantSimNode(Node):
+class PlantSimNode(ReportedParameters, Node):
     """Simulated pendulum-driven spherical robot: integrates at 1 kHz, publishes its state."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('plant_sim', **kwargs)
+        self._init_reported_parameters()
         self._cfg = DataclassParameters(self, PlantSimParams, on_change=self._on_config)
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.',
                                           on_change=self._on_model)
@@ -205,10 +225,19 @@ class PlantSimNode(Node):
                                             on_change=self._on_model)
         self._actuator = DataclassParameters(self, ActuatorParams, prefix='actuator.',
                                              on_change=self._on_model)
+        self._drive_params = DataclassParameters(self, DriveStopParams, prefix='drive_stop.',
+                                                 on_change=self._on_model)
+        self._done_declaring()
         cfg = self._cfg.value
         self._step_ns = int(round(cfg.integration_step_s * _NS))
         self._period_ns = int(round(_NS / cfg.publish_rate_hz))
         self._plant = self._make_plant(self._initial.value.to_state())
+        self._measured = self._plant.state    # the last published (measured) state
+        self._drive = self._make_drive_stop()
+        self._drive_rebuild = False           # parameters changed during a stop
+        self._drive_phase = DriveStopPhase.OFF
+        self._drive_ignored = False           # commands came back during the brake
+        self._free_run = False                # lockstep suspended: the controller is lost
         self._t_ns: int | None = None        # node-clock time of the plant state
         self._t0_ns = 0                       # node-clock time of the core's t = 0
         self._command = np.zeros(2)           # last good effort_cmd [N m]
@@ -280,12 +309,26 @@ class PlantSimNode(Node):
         plant.reset(state, t=t)                                # not in the first tick
         return plant
 
+    def _make_drive_stop(self) -> DriveSafeStop:
+        return DriveSafeStop(self._robot.value, self._drive_params.value)
+
     def _on_config(self, cfg: PlantSimParams) -> None:
         self._watchdog.timeout_s = cfg.command_timeout_s
 
     def _on_model(self, _value: object) -> None:
-        # A changed robot, perturbation or actuator continues from the current state.
+        # A changed robot, perturbation or actuator continues from the current state; the
+        # drive stop takes a new model or limits when it is not braking.
         self._plant = self._make_plant(self._plant.state, self._plant.time)
+        if self._drive.active:
+            self._drive_rebuild = True
+        else:
+            self._drive = self._make_drive_stop()
+
+    def _command_clock_ns(self) -> int:
+        """Return the time the command watchdog runs on [ns]: simulated with publish_clock."""
+        if self._clock_pub is not None:
+            return self._t_ns
+        return self.get_clock().now().nanoseconds
 
     # -- callbacks -------------------------------------------------------------------
     def _on_effort_cmd(self, data: bytes) -> None:
@@ -298,8 +341,11 @@ class PlantSimNode(Node):
                                       'keeping the last good command',
                                       throttle_duration_sec=5.0)
             return
-        self._watchdog.feed(self.get_clock().now().nanoseconds)
+        self._watchdog.feed(self._command_clock_ns())
         self._replied = True
+        if self._free_run:
+            self._free_run = False
+            self.get_logger().info('effort_cmd back: lockstep again')
 
     def _on_tick(self) -> None:
         start = time.perf_counter()
@@ -324,10 +370,19 @@ class PlantSimNode(Node):
     def _on_clock_tick(self) -> None:
         start = time.perf_counter()
         wall_ns = self._wall.now().nanoseconds
-        if self._cfg.value.lockstep and self._sent_wall_ns is not None and not self._replied:
-            if wall_ns - self._sent_wall_ns < self._cfg.value.lockstep_timeout_s * _NS:
+        cfg = self._cfg.value
+        if (cfg.lockstep and self._sent_wall_ns is not None and not self._replied
+                and not self._free_run):
+            if wall_ns - self._sent_wall_ns < cfg.lockstep_timeout_s * _NS:
                 return                                   # wait for the controller
             self._lockstep_timeouts += 1
+            if self._watchdog.ever_fed():
+                # Commands had come: the controller is lost. Waiting would run the drive
+                # stop at one step per timeout; simulate on until a command arrives.
+                self._free_run = True
+                self.get_logger().warning(
+                    f'lockstep: no effort_cmd for {cfg.lockstep_timeout_s:g} s of wall time: '
+                    'simulating on without waiting until commands return')
         self._rate.tick(wall_ns)
         self._advance(self._t_ns + self._period_ns)
         # State first, then the clock: a controller whose timer the new time triggers then
@@ -357,12 +412,9 @@ class PlantSimNode(Node):
         if self._failure:
             self._t_ns += steps * self._step_ns
             return True
-        stale, changed = self._watchdog.check(self.get_clock().now().nanoseconds)
-        if changed and stale and self._watchdog.ever_fed():
-            self.get_logger().warning(f'no effort_cmd for {self._watchdog.timeout_s:g} s: '
-                                      'applying zero torque')
-        command = np.zeros(2) if stale else self._command
+        stale, changed = self._watchdog.check(self._command_clock_ns())
         dt = steps * self._step_ns / _NS
+        command = self._motor_command(stale, changed, dt)
         try:
             self._plant.step((self._t_ns - self._t0_ns) / _NS, dt, command)
             self._applied = self._plant.applied_torque
@@ -373,6 +425,71 @@ class PlantSimNode(Node):
             self.get_logger().error(f'simulation stopped: {exc}; call the reset service')
         self._t_ns += steps * self._step_ns
         return True
+
+    def _motor_command(self, stale: bool, changed: bool, dt: float) -> np.ndarray:
+        """
+        Return the torque of this tick: the controller's command, or the drive's safe stop.
+
+        The stop starts when the stream of a controller that had sent commands goes stale,
+        brakes from the last published (measured) state, and gives the motors back at the
+        first fresh command once the robot is at rest.
+        """
+        drive = self._drive
+        lost = stale and self._watchdog.ever_fed()
+        timeout = self._watchdog.timeout_s
+        if drive.active and not stale:
+            if drive.at_rest:
+                self._end_drive_stop()
+                return self._command
+            if not self._drive_ignored:
+                self._drive_ignored = True
+                self.get_logger().warning('effort_cmd back during the drive safe stop: '
+                                          'ignored until the robot is at rest')
+        elif lost and not drive.active:
+            if not self._drive_params.value.enabled:
+                if changed:
+                    self.get_logger().warning(f'no effort_cmd for {timeout:g} s: applying '
+                                              'zero torque (drive_stop.enabled is false)')
+                return np.zeros(2)
+            try:
+                brake = drive.start(self._plant.time, self._measured)
+            except SphereRobotError as exc:
+                if changed:
+                    self.get_logger().error(f'controller lost: no effort_cmd for {timeout:g} '
+                                            f's; drive safe stop impossible ({exc}): zero '
+                                            'torque')
+                return np.zeros(2)
+            self._drive_phase = drive.phase
+            self.get_logger().error(
+                f'controller lost: no effort_cmd for {timeout:g} s: drive safe stop, braking '
+                f'to rest from {drive.last_speed_mps:.3g} m/s ({brake.stop_distance:.3f} m, '
+                f'{brake.duration:.2f} s planned)')
+        if not drive.active:
+            return np.zeros(2) if stale else self._command
+        try:
+            tau = drive.update(self._plant.time, dt, self._measured)
+        except SphereRobotError as exc:
+            self.get_logger().error(f'drive safe stop failed: {exc}; zero torque',
+                                    throttle_duration_sec=5.0)
+            return np.zeros(2)
+        if drive.phase is not self._drive_phase:
+            self._drive_phase = drive.phase
+            self.get_logger().warning(f'drive safe stop complete: at rest, '
+                                      f'{self._drive_hold_text()}')
+        return tau
+
+    def _drive_hold_text(self) -> str:
+        return ('torque off' if self._drive.phase is DriveStopPhase.TORQUE_OFF
+                else 'holding')
+
+    def _end_drive_stop(self) -> None:
+        self._drive.release()
+        self._drive_phase = DriveStopPhase.OFF
+        self._drive_ignored = False
+        if self._drive_rebuild:
+            self._drive, self._drive_rebuild = self._make_drive_stop(), False
+        self.get_logger().info('effort_cmd back: drive safe stop ended, the controller has '
+                               'the motors')
 
     def _encoder(self) -> OdometryEncoder:
         """Return the odom encoder of the current radius and noise (rebuilt on a change)."""
@@ -389,6 +506,7 @@ class PlantSimNode(Node):
         # Serialized CDR straight from the state array (adapters.wire): the message objects
         # of adapters.state cost more CPU than the 5 RK4 steps of a tick.
         x = self._plant.measure()
+        self._measured = x
         noise = self._perturb.value.noise
         cov = (twist_covariance(noise, x[2:6], self._robot.value.shell_radius)
                if noise is not None and noise.omega > 0.0 else None)
@@ -416,13 +534,19 @@ class PlantSimNode(Node):
             self._t0_ns = self._t_ns
         self._failure = ''
         self._command = np.zeros(2)
+        self._measured = self._plant.state
+        if self._drive.active:
+            self._end_drive_stop()
         response.success = True
         response.message = 'plant reset to the initial state'
         self.get_logger().info(response.message)
         return response
 
     def _status(self) -> Status:
-        now_ns = self.get_clock().now().nanoseconds
+        return self.parameter_status(self._plant_status())
+
+    def _plant_status(self) -> Status:
+        now_ns = self._command_clock_ns()
         age = self._watchdog.age_s(now_ns)
         ticks = self._rate.stats()
         values = {
@@ -438,14 +562,25 @@ class PlantSimNode(Node):
             'actuator_limited_ticks': self._limited_ticks,
             'skipped_time_s': self._skipped_ns / _NS,
             'clock_jumps': self._clock_jumps,
+            'drive_stop': self._drive.phase.value,
+            'drive_stops': self._drive.stops,
         }
         if self._clock_pub is not None:
             values['real_time_factor_achieved'] = ticks.rate_hz / self._cfg.value.publish_rate_hz
             values['lockstep_timeouts'] = self._lockstep_timeouts
+            values['lockstep_suspended'] = self._free_run
         rejected_now = self._rejected > self._rejected_reported
         self._rejected_reported = self._rejected
         if self._failure:
             return Status(ERROR, f'simulation stopped: {self._failure}', values)
+        drive = self._drive
+        if drive.active:
+            what = (f'at rest, {self._drive_hold_text()}' if drive.at_rest
+                    else 'braking to rest')
+            back = ('; effort_cmd back, ignored until at rest'
+                    if self._drive_ignored and not drive.at_rest else '')
+            return Status(ERROR, f'controller lost: drive safe stop: {what} (no effort_cmd for '
+                                 f'{self._watchdog.timeout_s:g} s){back}', values)
         if not self._watchdog.ever_fed():
             return Status(OK, 'simulating; no effort_cmd received yet (zero torque)', values)
         if self._watchdog.is_stale(now_ns):

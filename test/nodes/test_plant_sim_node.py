@@ -39,7 +39,9 @@ from ros_sphere_robot.adapters.diagnostics import values_from_status
 from ros_sphere_robot.adapters.paths import stamp_to_ns
 from ros_sphere_robot.adapters.state import effort_to_msg
 from ros_sphere_robot.core.actuator import ActuatorParams
+from ros_sphere_robot.core.braking import BrakeLimits
 from ros_sphere_robot.core.controller import ControllerParams
+from ros_sphere_robot.core.drive_stop import DriveStopParams
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.parameters import iter_specs
 from ros_sphere_robot.core.perturbations import Perturbations
@@ -250,8 +252,10 @@ def test_rates_and_exact_integration_time(ros_context, plant_process):
 
 
 def test_command_is_held_then_dropped_by_the_watchdog(probe):
+    """With the drive stop disabled a stale command becomes zero torque (the old behaviour)."""
     p = probe([Parameter('command_timeout_s', value=0.2),
-               Parameter('diagnostics_rate_hz', value=10.0)])
+               Parameter('diagnostics_rate_hz', value=10.0),
+               Parameter('drive_stop.enabled', value=False)])
     p.wait_for_odom()
     p.spin(1.0, command=effort_to_msg([0.05, -0.03]))
     applied = p.joints[-1]
@@ -380,6 +384,123 @@ def test_lockstep_waits_for_the_controller(probe):
     assert int(vals['lockstep_timeouts']) >= 1
 
 
+def _lockstep(*extra):
+    return [Parameter('publish_clock', value=True), Parameter('lockstep', value=True),
+            Parameter('real_time_factor', value=2.0), *extra]
+
+
+def _spin_until(p, condition, timeout=60.0, command=None):
+    """Spin until ``condition()``; answer every state with ``command`` (a message) if given."""
+    end = time.monotonic() + timeout
+    answered = len(p.odom)
+    while time.monotonic() < end and not condition():
+        p.executor.spin_once(timeout_sec=0.005)
+        if command is not None and len(p.odom) > answered:
+            answered = len(p.odom)
+            p.cmd.publish(command)
+    assert condition(), f'not within {timeout} s'
+
+
+def test_lockstep_command_watchdog_runs_on_simulated_time(probe):
+    """
+    A loaded machine delays the plant, not the simulated time: the command is never stale.
+
+    Each answer comes 0.15 s of wall time after its state, and the plant then stalls 0.25 s
+    before its next step (another process has the core), both more than command_timeout_s =
+    0.1 s; in simulated time the command is never late. On wall time the watchdog fired ('no
+    effort_cmd for 0.1 s', zero torque) although every step had its command.
+    """
+    p = probe(_lockstep(Parameter('command_timeout_s', value=0.1)))
+    p.wait_for_odom()
+    cmd = effort_to_msg([0.02, 0.0])
+    answered = 0
+    for _ in range(8):
+        _spin_until(p, lambda: len(p.odom) > answered, timeout=10.0)
+        answered = len(p.odom)
+        p.spin(0.15)                                 # a late answer, in wall time
+        p.cmd.publish(cmd)
+        _spin_until(p, lambda: p.plant._replied, timeout=10.0)
+        time.sleep(0.25)                             # the plant's process stalls
+    _spin_until(p, lambda: len(p.joints) >= answered + 1, timeout=10.0)
+    efforts = [list(m.effort) for m in p.joints[2:]]
+    assert all(e == [0.02, 0.0] for e in efforts), (
+        f'applied {efforts}: every lockstep step had its command, none may be dropped')
+    st = p.status()
+    assert st.level == DiagnosticStatus.OK, st.message
+    assert values_from_status(st)['drive_stop'] == 'off'
+
+
+def _rolling_initial(v0):
+    """Rolling along +x at v0 [m/s], the pendulum hanging still (q1_dot = -omega_y): a coast."""
+    w = v0 / SphereParams().shell_radius
+    return [Parameter('initial.omega', value=[0.0, w, 0.0]),
+            Parameter('initial.q_dot', value=[-w, 0.0])]
+
+
+def test_controller_lost_the_drive_stop_brakes_to_rest_and_hands_back(probe):
+    """
+    Lockstep, the robot rolling at 1 m/s: the controller stops answering.
+
+    Zero torque would coast on at 1 m/s. The drive stop brakes within the bound of the brake
+    limits: the command held for command_timeout_s, then v0^2/(2a) + 3 v0/p
+    (core.drive_stop); commands that return while it brakes are ignored, the first after
+    rest takes the motors back.
+    """
+    v0, timeout = 1.0, 0.1
+    limits = BrakeLimits()
+    p = probe(_lockstep(Parameter('command_timeout_s', value=timeout),
+                        Parameter('lockstep_timeout_s', value=0.2), *_rolling_initial(v0)))
+    p.wait_for_odom()
+    zero = effort_to_msg([0.0, 0.0])
+    _spin_until(p, lambda: stamp_to_ns(p.odom[-1][1].header.stamp) >= 300 * MS, command=zero)
+    last = p.odom[-1][1]
+    x_lost = last.pose.pose.position.x
+    t_lost = stamp_to_ns(last.header.stamp) / 1e9
+    assert x_lost > 0.25, 'the robot coasts at 1 m/s while the controller sends zero torque'
+
+    def phase():
+        return values_from_status(p.status())['drive_stop']
+    _spin_until(p, lambda: phase() == 'braking', timeout=30.0)
+    st = p.status()
+    assert st.level == DiagnosticStatus.ERROR and st.message.startswith(
+        'controller lost: drive safe stop: braking to rest'), st.message
+    assert values_from_status(st)['lockstep_suspended'] == 'true'
+    # A command while braking is ignored (and lockstep is back).
+    push = effort_to_msg([0.3, 0.0])
+    n = len(p.joints)
+    _spin_until(p, lambda: len(p.joints) > n + 20, command=push)
+    assert all(list(m.effort) != [0.3, 0.0] for m in p.joints[n:]), (
+        'a stop once begun completes: returning commands must not take over mid-brake')
+    assert 'ignored until at rest' in p.status().message
+    # Silence again: at rest, holding.
+    _spin_until(p, lambda: phase() == 'holding', timeout=60.0)
+    p.spin(0.5)
+    last = p.odom[-1][1]
+    x_rest = last.pose.pose.position.x
+    t_rest = stamp_to_ns(last.header.stamp) / 1e9
+    a, rate = limits.max_deceleration_mps2, limits.response_rate
+    bound = v0 * (timeout + 0.01) + v0 ** 2 / (2 * a) + 3 * v0 / rate
+    moved = x_rest - x_lost
+    print(f'controller lost at {v0} m/s: {moved:.3f} m to rest (bound {bound:.3f} m), '
+          f'{t_rest - t_lost:.2f} s simulated; a coast: {v0 * (t_rest - t_lost):.2f} m')
+    assert 0.0 < moved <= bound, f'{moved:.3f} m after the loss, bound {bound:.3f} m'
+    assert moved < 0.5 * v0 * (t_rest - t_lost), (
+        f'{moved:.3f} m in {t_rest - t_lost:.2f} s: far below the coast')
+    twist = last.twist.twist.linear
+    assert math.hypot(twist.x, twist.y) < 0.01, 'at rest'
+    assert max(abs(v) for v in p.joints[-1].velocity) < 0.05, 'the pendulum hangs still'
+    st = p.status()
+    assert st.level == DiagnosticStatus.ERROR and 'at rest, holding' in st.message
+    assert int(values_from_status(st)['drive_stops']) == 1
+    # Commands back after rest: the controller has the motors again.
+    cmd = effort_to_msg([0.01, 0.0])
+    n = len(p.joints)
+    _spin_until(p, lambda: len(p.joints) > n + 5, command=cmd)
+    assert list(p.joints[-1].effort) == [0.01, 0.0], 'the fresh command is applied'
+    st = p.status()
+    assert values_from_status(st)['drive_stop'] == 'off' and st.level == DiagnosticStatus.OK
+
+
 def test_installed_config_applies_to_a_namespaced_plant(probe, tmp_path):
     share = Path(get_package_share_directory('ros_sphere_robot'))
     installed = share / 'config' / 'plant_sim.yaml'
@@ -423,7 +544,7 @@ def test_interface_doc_lists_every_parameter_with_its_default():
     lines = doc.read_text().splitlines()
     # The node dataclasses row by row; the core ones (their owners tune the defaults) by name.
     own = _parameter_rows([('', PlantSimParams), ('initial.', InitialState),
-                           ('', FatControllerParams)])
+                           ('drive_stop.', DriveStopParams), ('', FatControllerParams)])
     core = _parameter_rows([('robot.', SphereParams), ('perturbation.', Perturbations),
                             ('actuator.', ActuatorParams), ('controller.', ControllerParams)])
     missing = [row for row in own if row not in lines]
