@@ -48,7 +48,9 @@ Run-time helpers
   from it) the current ``odom`` / ``joint_states`` on demand, instead of 200 Hz subscriptions
   that would cost it most of a core's tenth for messages it never reads.
 * :class:`NodeDiagnostics` publishes one ``DiagnosticStatus`` per node on ``diagnostics`` at a
-  fixed rate from a status callback.
+  fixed rate from a status callback, on the node clock; a steady (wall) timer watches that
+  clock, so a node on simulated time whose ``/clock`` stopped (a dead plant) still reports:
+  ERROR ``clock stopped (no /clock for N s)`` at the same rate, on wall time.
 """
 
 from __future__ import annotations
@@ -59,16 +61,19 @@ import ctypes
 from dataclasses import dataclass
 from functools import partial
 import math
+import signal
 import sys
 from typing import Any, Callable, Mapping, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 import rclpy.logging
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
@@ -174,7 +179,8 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.parse_args(remove_ros_args(argv)[1:])
     limit_blas_threads(1)
-    rclpy.init(args=argv)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop = stop_on_signals()
     node = None
     try:
         if not kernels_cached():
@@ -182,14 +188,14 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
                 f'first start: compiling the numerical kernels into {cache_dir()} (once per '
                 'installation; a minute or two on a 2-core machine)')
         node = node_cls()
-        spin(node)
+        spin(node, until=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # noqa: B902 - any error, but only the shutdown race is benign
         if rclpy.ok():
             raise
-        # Ctrl-C / SIGTERM shut the context down while the executor was taking a message
-        # (rclpy then raises from take_message): the node is stopping, not failing.
+        # Someone shut the context down (rclpy.shutdown) while the executor was taking a
+        # message (rclpy then raises from take_message): the node is stopping, not failing.
         print(f'{parser.prog}: stopped during shutdown ({type(exc).__name__}: {exc})',
               file=sys.stderr)
     finally:
@@ -199,24 +205,49 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
     return 0
 
 
-def spin(node: Node, slice_s: float = 0.5) -> None:
+def stop_on_signals() -> Future:
     """
-    Execute ``node``'s callbacks on an ``EventsExecutor`` until its context shuts down.
+    Return a future that SIGINT and SIGTERM complete (install the handlers).
+
+    For a process whose ``rclpy.init`` had ``signal_handler_options=SignalHandlerOptions.NO``:
+    rclpy's own handlers shut the context down at once, in the middle of whatever callback
+    runs, which then fails to publish ("publisher's context is invalid") or raises
+    ``KeyboardInterrupt`` inside ``destroy_node``. With these the executor finishes its
+    callback and returns (:func:`spin` with ``until``); the node is destroyed and the context
+    shut down after it, in order. A repeated signal changes nothing.
+    """
+    stop: Future = Future()
+
+    def on_signal(signum: int, _frame: object) -> None:
+        if not stop.done():
+            stop.set_result(signum)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    return stop
+
+
+def spin(node: Node, slice_s: float = 0.5, until: Future | None = None) -> None:
+    """
+    Execute ``node``'s callbacks on an ``EventsExecutor`` until ``until`` or a shutdown.
 
     Parameters
     ----------
     node : rclpy.node.Node
-        The node; its context decides when to stop (Ctrl-C, SIGTERM, ``rclpy.shutdown``).
+        The node; its context shutting down (``rclpy.shutdown``) also ends the spin.
     slice_s : float
-        Longest single wait of the executor [s]; a shutdown also wakes it at once.
+        Longest single wait of the executor [s]: a future completed by a signal handler is
+        seen within it (a shutdown wakes the executor at once).
+    until : rclpy.task.Future, optional
+        Stop when it is done (e.g. :func:`stop_on_signals`); default: only on shutdown.
 
     """
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
-    never: Future = Future()
+    done: Future = Future() if until is None else until
     try:
-        while node.context.ok():
-            executor.spin_until_future_complete(never, timeout_sec=slice_s)
+        while node.context.ok() and not done.done():
+            executor.spin_until_future_complete(done, timeout_sec=slice_s)
     finally:
         executor.remove_node(node)
 
@@ -534,6 +565,13 @@ class NodeDiagnostics:
     """
     Publish one ``DiagnosticStatus`` per node on ``diagnostics`` at a fixed rate.
 
+    The publication timer runs on the node clock (simulated time with ``use_sim_time``), and a
+    second timer at the same rate on the steady clock checks that the node clock advances.
+    When it has not for ``clock_timeout_s`` of wall time (``/clock`` stopped: the plant that
+    publishes it died, or never came), no node-clock timer fires any more (watchdogs
+    included), so the steady timer publishes instead: ERROR ``clock stopped (no /clock for
+    N s): <the node's last status>``, one log line when it stops and one when it runs again.
+
     Parameters
     ----------
     node : rclpy.node.Node
@@ -547,21 +585,55 @@ class NodeDiagnostics:
         Publication rate [Hz].
     topic : str
         Relative topic name (default ``'diagnostics'``, so a namespace groups a robot).
+    clock_timeout_s : float, optional
+        Wall time without the node clock advancing that counts as a stopped clock [s]
+        (default: 3 publication periods, at least 2 s).
 
     """
 
     def __init__(self, node: Node, task: str, collect: Callable[[], Status],
-                 rate_hz: float = 1.0, topic: str = 'diagnostics') -> None:
+                 rate_hz: float = 1.0, topic: str = 'diagnostics',
+                 clock_timeout_s: float | None = None) -> None:
         self._node = node
         self._collect = collect
         self.name = f'{node.get_fully_qualified_name()}: {task}'
         self._hardware_id = node.get_namespace().strip('/') or 'sphere_robot'
         self.publisher = node.create_publisher(DiagnosticArray, topic, DIAGNOSTICS_QOS)
         self._timer = node.create_timer(1.0 / rate_hz, self.publish)
+        self.clock_timeout_s = (max(2.0, 3.0 / rate_hz) if clock_timeout_s is None
+                                else float(clock_timeout_s))
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._clock_ns = node.get_clock().now().nanoseconds
+        self._advanced_wall_ns = self._steady.now().nanoseconds
+        self.clock_stopped = False
+        self._watch = node.create_timer(1.0 / rate_hz, self._on_steady, clock=self._steady)
 
-    def publish(self) -> DiagnosticArray:
-        """Collect and publish the status now; return the message."""
+    def _on_steady(self) -> None:
+        """Check that the node clock advances; publish on wall time while it does not."""
+        now_ns = self._node.get_clock().now().nanoseconds
+        wall_ns = self._steady.now().nanoseconds
+        if now_ns != self._clock_ns:
+            self._clock_ns, self._advanced_wall_ns = now_ns, wall_ns
+            if self.clock_stopped:
+                self.clock_stopped = False
+                self._node.get_logger().info('clock running again')
+            return
+        stopped_s = (wall_ns - self._advanced_wall_ns) / _NS
+        if stopped_s < self.clock_timeout_s:
+            return
+        if not self.clock_stopped:
+            self.clock_stopped = True
+            self._node.get_logger().error(
+                f'clock stopped: no /clock for {stopped_s:.1f} s (is the plant alive?); '
+                'reporting on wall time')
         status = self._collect()
+        self.publish(Status(ERROR, f'clock stopped (no /clock for {stopped_s:.1f} s): '
+                                   f'{status.message}', status.values))
+
+    def publish(self, status: Status | None = None) -> DiagnosticArray:
+        """Collect (unless given) and publish the status now; return the message."""
+        if status is None:
+            status = self._collect()
         msg = array_to_msg(self._node.get_clock().now().to_msg(),
                            [status_to_msg(self.name, status.level, status.message,
                                           status.values, self._hardware_id)])
@@ -569,6 +641,7 @@ class NodeDiagnostics:
         return msg
 
     def destroy(self) -> None:
-        """Destroy the timer and publisher (the node's ``destroy_node`` also does)."""
+        """Destroy the timers and publisher (the node's ``destroy_node`` also does)."""
         self._node.destroy_timer(self._timer)
+        self._node.destroy_timer(self._watch)
         self._node.destroy_publisher(self.publisher)
