@@ -33,6 +33,12 @@ Conventions
 
 The residual is ``[(p_N - p_goal) / R, log(R_N R_goal^T)]`` (dimensionless, rad), so the
 tolerance applies to the orientation in radians and to the position in units of R.
+
+Bounded work: every residual evaluation is one unit of a
+:class:`~ros_sphere_robot.core.budget.WorkBudget` (``PoseGoalOptions.max_evaluations``, plus
+an optional deadline of the caller), so an unreachable goal is given up after a bounded
+amount of work, the same on any machine; a goal farther than ``max_length_m`` is refused
+before any work (no polyline is shorter than the straight distance).
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core.budget import BudgetExceededError, WorkBudget
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.kinematics import (matrix_to_quat_unchecked, orientation_error,
                                               quats_to_matrices)
@@ -75,6 +82,12 @@ class PoseGoalOptions:
         Segments shorter than this are merged away in the output [m].
     seed : int
         Seed of the multistart (the solver is deterministic) [-].
+    max_evaluations : int
+        Work budget: residual evaluations allowed for one goal, over all starts (and all
+        rounds of :func:`~ros_sphere_robot.core.reference.plan_to_pose`). Ordinary goals
+        take 300-1300; 50-170 us each here (with the candidates' plans), so the default
+        bounds a goal to about 1-2 s. When it is used up the solver returns the solutions
+        found so far, or raises :class:`BudgetExceededError` [-].
 
     """
 
@@ -93,6 +106,10 @@ class PoseGoalOptions:
                                  description='Shorter solved segments are merged away.')
     seed: int = param(0, unit='-', low=0, high=2 ** 31 - 1,
                       description='Seed of the multistart.')
+    max_evaluations: int = param(10000, unit='-', low=100, high=100000000,
+                                 description='Work budget of one goal: residual evaluations '
+                                             'over all starts; then the solutions found so '
+                                             'far are used, or the goal is refused.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -306,7 +323,8 @@ def _levenberg_marquardt(fun: Callable[[NDArray[np.float64]], NDArray[np.float64
 
 def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: ArrayLike,
                     goal_quaternion: ArrayLike, radius: float,
-                    options: PoseGoalOptions = PoseGoalOptions()) -> PoseSolution:
+                    options: PoseGoalOptions = PoseGoalOptions(),
+                    budget: WorkBudget | None = None) -> PoseSolution:
     """
     Find a polyline that rolls the shell to a goal position and orientation.
 
@@ -324,6 +342,9 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
         Shell radius R [m].
     options : PoseGoalOptions
         Segments, multistart and tolerances.
+    budget : WorkBudget, optional
+        Work budget, one unit per residual evaluation; default
+        ``WorkBudget(options.max_evaluations)``. Pass one with a deadline to bound the time.
 
     Returns
     -------
@@ -338,7 +359,10 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
     ConvergenceError
         No start converged within ``options.max_starts`` starts.
     UnreachableError
-        Every converged polyline is longer than ``options.max_length_m``.
+        Every converged polyline is longer than ``options.max_length_m``, or the goal is
+        farther than that (refused at once).
+    BudgetExceededError
+        The budget ran out before any start converged (a :class:`ConvergenceError`).
 
     References
     ----------
@@ -346,12 +370,13 @@ def solve_pose_goal(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: A
 
     """
     return pose_goal_candidates(start_xy, start_quaternion, goal_xy, goal_quaternion, radius,
-                                options)[0]
+                                options, budget)[0]
 
 
 def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_xy: ArrayLike,
                          goal_quaternion: ArrayLike, radius: float,
-                         options: PoseGoalOptions = PoseGoalOptions()) -> list[PoseSolution]:
+                         options: PoseGoalOptions = PoseGoalOptions(),
+                         budget: WorkBudget | None = None) -> list[PoseSolution]:
     """
     Return the converged polylines to a pose goal, shortest first.
 
@@ -362,11 +387,12 @@ def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_
     Returns
     -------
     list of PoseSolution
-        At least one.
+        At least one; fewer than ``options.n_solutions`` when the budget ran out after some
+        start converged.
 
     Raises
     ------
-    InvalidInputError, ConvergenceError, UnreachableError
+    InvalidInputError, ConvergenceError, UnreachableError, BudgetExceededError
         As :func:`solve_pose_goal`.
 
     """
@@ -376,11 +402,20 @@ def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_
     qg = unit_quaternion('goal_quaternion', goal_quaternion)
     if not (math.isfinite(radius) and radius > 0.0):
         raise InvalidInputError(f'radius must be positive and finite, got {radius!r}')
+    if budget is None:
+        budget = WorkBudget(options.max_evaluations, what='pose goal')
+    dist = float(np.linalg.norm(pg - p0))
+    if dist > options.max_length_m:
+        # No polyline is shorter than the straight line: refused before any work.
+        raise UnreachableError(
+            f'pose goal: the goal is {dist:.6g} m away, farther than max_length_m = '
+            f'{options.max_length_m:g} m (the longest polyline accepted)')
     r0 = _quat_to_matrix(q0)
     rg_t = _quat_to_matrix(qg).T
     n = options.n_segments
 
     def residual(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        budget.spend()
         p = p0.copy()
         rot = r0
         for k in range(n):
@@ -397,14 +432,26 @@ def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_
                              n_converged=1)]
 
     rng = np.random.default_rng(options.seed)
-    dist = float(np.linalg.norm(pg - p0))
     scale = max(dist / n, math.pi * radius / 2.0)
     found: list[tuple[float, NDArray[np.float64]]] = []
     n_long = 0
     starts = 0
     for starts in range(1, options.max_starts + 1):
         x0 = np.concatenate([rng.uniform(-math.pi, math.pi, n), rng.normal(0.0, scale, n)])
-        x, res_norm = _levenberg_marquardt(residual, x0, options.tolerance)
+        try:
+            x, res_norm = _levenberg_marquardt(residual, x0, options.tolerance)
+        except BudgetExceededError as exc:
+            if found:
+                break                        # use the solutions found so far
+            why = 'max_evaluations used up' if budget.overrun else 'its time used up'
+            too_long = (f'; {n_long} solution(s) longer than max_length_m = '
+                        f'{options.max_length_m:g} m' if n_long else '')
+            raise BudgetExceededError(
+                f'pose goal: no polyline of {n} segments reached position {pg.tolist()} '
+                f'and the goal orientation within the work budget: {why} after '
+                f'{min(budget.used, budget.max_units or budget.used)} residual evaluations '
+                f'(max_evaluations = {budget.max_units}), {starts} start(s){too_long}'
+            ) from exc
         if res_norm > options.tolerance:
             continue
         total = float(np.sum(np.abs(x[n:])))

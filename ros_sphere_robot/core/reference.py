@@ -54,6 +54,13 @@ zigzag through the same end points (``auto_tack``), or raises
 :class:`~ros_sphere_robot.core.errors.UnreachableError`; :func:`plan_to_pose` (where a zigzag
 would change the final orientation) tries the next candidate polyline instead.
 
+Bounded work: :func:`plan_polyline` and :func:`plan_to_pose` take a
+:class:`~ros_sphere_robot.core.budget.WorkBudget`; its deadline is checked before every
+straight leg (and every zigzag tried), the pose-goal solver spends one unit per residual
+evaluation, so a caller (a node's executor callback) is blocked for a bounded time whatever
+the goal; a budget used up raises
+:class:`~ros_sphere_robot.core.budget.BudgetExceededError`.
+
 Sampled references: :class:`SampledTrajectory` rebuilds a reference from fixed-rate samples
 (the trajectory messages) by Hermite interpolation, with the jumps at swing ends handled.
 :func:`plan_smooth` is an APPROXIMATE mode that rolls through rounded corners without stopping
@@ -70,6 +77,7 @@ from typing import Protocol, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core.budget import BudgetExceededError, WorkBudget
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import (InvalidInputError, PathError, SphereRobotError,
                                           UnreachableError)
@@ -582,6 +590,17 @@ class Trajectory:
                                omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot,
                                tau_ff=out[3:], residual=out[:3], segment=sw.segment)
 
+    def rest_times(self) -> FloatArray:
+        """
+        Return the times the reference is at rest: segment boundaries and every swing's ends.
+
+        Every swing is rest-to-rest (pendulum hanging, shell still), so a long segment split
+        into several swings (``PlanLimits.max_duration_s``) has rest points inside it: a new
+        plan may start there exactly, as at a vertex [s].
+        """
+        return np.unique(np.concatenate([np.asarray(self.segment_boundaries, dtype=float),
+                                         self.jump_times()]))
+
     def jump_times(self) -> FloatArray:
         """Return the times where accelerations and torques jump (swing starts and ends) [s]."""
         if not self._swings:
@@ -703,7 +722,8 @@ def _build_swing(t0: float, plan: RestToRestPlan, segment: int, phi0: float, xy:
 def plan_polyline(start_state: SphereState, vertices: ArrayLike,
                   params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
                   options: ReferenceOptions = ReferenceOptions(),
-                  planner: GeometricPhasePlanner | None = None) -> Trajectory:
+                  planner: GeometricPhasePlanner | None = None,
+                  budget: WorkBudget | None = None) -> Trajectory:
     """
     Plan the 3-D reference that rolls a polyline with rest at every vertex.
 
@@ -726,6 +746,8 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
     planner : GeometricPhasePlanner, optional
         Reuse a planner built for ``HoopPendulum.from_sphere(params)`` (its caches; its
         ``shape`` then overrides ``options.swing_shape``).
+    budget : WorkBudget, optional
+        Its deadline is checked before every leg (and zigzag) planned; none by default.
 
     Returns
     -------
@@ -738,6 +760,9 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
         Mis-shaped or non-finite vertices.
     UnreachableError
         A segment cannot be planned under ``limits`` or passes near the gimbal singularity.
+    BudgetExceededError
+        The budget's deadline passed before the last leg was planned (the message says how
+        many of the segments were done).
 
     """
     if not isinstance(start_state, SphereState):
@@ -772,7 +797,13 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
     quats = [start_state.quaternion.copy()]
     t = 0.0
     q1 = float(q_start[0])
+    budget = budget or WorkBudget(what='polyline plan')
     for k in range(len(poly) - 1):
+        try:
+            budget.check()
+        except BudgetExceededError as exc:
+            raise BudgetExceededError(f'{exc}: {k} of {len(poly) - 1} segment(s) planned '
+                                      f'({t:.6g} s of motion)') from exc
         # legs are planned from time 0 and then placed on the timeline
         try:
             legs = [_plan_leg(planner, poly[k], poly[k + 1], quats[-1], q1, branch, q2_offset,
@@ -781,7 +812,7 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
             if not options.auto_tack:
                 raise
             legs = _tack(planner, poly[k], poly[k + 1], quats[-1], q1, branch, q2_offset,
-                         len(verts) - 1, params, limits, options, exc)
+                         len(verts) - 1, params, limits, options, exc, budget)
         for leg in legs:
             if len(verts) > 1:
                 t += options.dwell_s
@@ -853,8 +884,8 @@ def _plan_leg(planner: GeometricPhasePlanner, xy0: FloatArray, xy1: FloatArray,
 
 def _tack(planner: GeometricPhasePlanner, xy0: FloatArray, xy1: FloatArray, quat0: FloatArray,
           q1: float, branch: float, q2_offset: float, segment: int, params: SphereParams,
-          limits: PlanLimits, options: ReferenceOptions,
-          cause: UnreachableError) -> list[_Leg]:
+          limits: PlanLimits, options: ReferenceOptions, cause: UnreachableError,
+          budget: WorkBudget) -> list[_Leg]:
     """
     Replace a segment the gimbal cannot roll by a zigzag of legs (tacking), or raise.
 
@@ -874,6 +905,7 @@ def _tack(planner: GeometricPhasePlanner, xy0: FloatArray, xy1: FloatArray, quat
                 pts = [np.asarray(xy0, dtype=float) + (j * L / n) * along
                        + (off if j % 2 else 0.0) * side for j in range(n + 1)]
                 pts[-1] = np.asarray(xy1, dtype=float).copy()
+                budget.check()
                 legs: list[_Leg] = []
                 quat, q1_leg = quat0, q1
                 try:
@@ -894,7 +926,8 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
                  params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
                  pose_options: PoseGoalOptions = PoseGoalOptions(),
                  options: ReferenceOptions = ReferenceOptions(),
-                 planner: GeometricPhasePlanner | None = None) -> Trajectory:
+                 planner: GeometricPhasePlanner | None = None,
+                 budget: WorkBudget | None = None) -> Trajectory:
     """
     Plan the 3-D reference to a goal position and shell orientation.
 
@@ -922,6 +955,10 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
         Reference options.
     planner : GeometricPhasePlanner, optional
         Planner to reuse.
+    budget : WorkBudget, optional
+        One budget for the whole goal: every round of the solver spends its residual
+        evaluations from it, every candidate planned checks its deadline; default
+        ``WorkBudget(pose_options.max_evaluations)``.
 
     Returns
     -------
@@ -936,6 +973,8 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
         The polyline solver found no solution.
     UnreachableError
         Every solution found is too long or passes near the gimbal singularity.
+    BudgetExceededError
+        The budget ran out before a feasible candidate was found.
 
     """
     if not isinstance(start_state, SphereState):
@@ -953,20 +992,29 @@ def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: 
             f'gimbal axis nearly vertical: the gimbal singularity); choose another orientation')
     # a zigzag would change the final orientation: candidates are taken as they are
     no_tack = dataclasses.replace(options, auto_tack=False)
-    reasons = []
+    if budget is None:
+        budget = WorkBudget(pose_options.max_evaluations, what='pose goal')
+    reasons: list[str] = []
     n_tried = 0
     for attempt in range(_POSE_ATTEMPTS):
         opts = dataclasses.replace(pose_options, seed=(pose_options.seed + 7919 * attempt)
                                    % (2 ** 31 - 1))
-        candidates = pose_goal_candidates(start_state.position, start_state.quaternion,
-                                          goal_xy, goal_quaternion, params.shell_radius, opts)
-        for cand in candidates:
-            n_tried += 1
-            try:
-                return plan_polyline(start_state, cand.vertices[1:], params, limits,
-                                     no_tack, planner)
-            except UnreachableError as exc:
-                reasons.append(str(exc))
+        try:
+            candidates = pose_goal_candidates(start_state.position, start_state.quaternion,
+                                              goal_xy, goal_quaternion, params.shell_radius,
+                                              opts, budget)
+            for cand in candidates:
+                n_tried += 1
+                try:
+                    return plan_polyline(start_state, cand.vertices[1:], params, limits,
+                                         no_tack, planner, budget)
+                except UnreachableError as exc:
+                    reasons.append(str(exc))
+        except BudgetExceededError as exc:
+            if not reasons:
+                raise
+            raise BudgetExceededError(f'{exc}; the {n_tried} polyline(s) found before are '
+                                      f'infeasible, first reason: {reasons[0]}') from exc
     raise UnreachableError(f'pose goal: all {n_tried} polyline(s) found are infeasible; '
                            f'first reason: {reasons[0]}')
 

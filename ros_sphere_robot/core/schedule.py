@@ -21,8 +21,11 @@ started at ``start_ns`` on the clock of the caller (integer nanoseconds; the tra
 generator uses its node clock). A piece runs until the next one starts; a new plan replaces
 everything from a *cut* on, and cuts fall on *rest points* (piece starts and segment ends), where
 the robot is at rest, so the spliced reference is continuous. Before the first start the first
-piece holds its initial rest with zero feedforward. Time is an argument everywhere: this is
-bookkeeping, no physics.
+piece holds its initial rest with zero feedforward. Rest points are the trajectories'
+``rest_times()`` (vertices and the ends of every swing): with swings of at most
+``PlanLimits.max_duration_s``, the first rest point after any instant is at most that far
+ahead, which bounds how long a new plan waits (docs/operation.md, "Preemption"). Time is an
+argument everywhere: this is bookkeeping, no physics.
 """
 
 from __future__ import annotations
@@ -69,11 +72,11 @@ class TrajectorySchedule:
         return start + int(round(traj.duration * _NS))
 
     def rest_points_ns(self) -> NDArray[np.int64]:
-        """Return the absolute times of every rest point: piece starts and segment ends [ns]."""
+        """Return the absolute times of every rest point: piece starts, swing ends [ns]."""
         out: list[int] = []
         for i, (start, traj) in enumerate(self.pieces):
             stop = self.pieces[i + 1][0] if i + 1 < len(self.pieces) else None
-            for tb in np.asarray(traj.segment_boundaries, dtype=float):
+            for tb in np.asarray(traj.rest_times(), dtype=float):
                 t_ns = start + int(round(float(tb) * _NS))
                 if stop is None or t_ns <= stop:
                     out.append(t_ns)

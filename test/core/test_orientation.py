@@ -20,9 +20,11 @@ import numpy as np
 import pytest
 
 from ros_sphere_robot.core import orientation
+from ros_sphere_robot.core.budget import BudgetExceededError, WorkBudget
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
-from ros_sphere_robot.core.orientation import (orientation_error, PoseGoalOptions,
-                                               roll_polyline, roll_segments, solve_pose_goal)
+from ros_sphere_robot.core.orientation import (orientation_error, pose_goal_candidates,
+                                               PoseGoalOptions, roll_polyline, roll_segments,
+                                               solve_pose_goal)
 from scipy.spatial.transform import Rotation
 
 
@@ -126,3 +128,57 @@ def test_failures_are_clear(monkeypatch):
         solve_pose_goal([0, 0], [0, 0, 0, 1], [0.5, 0.0], [0, 0, 0, 0], 0.1)
     with pytest.raises(InvalidInputError, match='goal_xy'):
         solve_pose_goal([0, 0], [0, 0, 0, 1], [np.nan, 0.0], qg, 0.1)
+
+
+def test_a_goal_farther_than_max_length_is_refused_before_any_work():
+    """500 m away with max_length_m = 100 m: no polyline is shorter than the straight line."""
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    budget = WorkBudget(10)
+    with pytest.raises(UnreachableError, match='500 m away, farther than max_length_m = 100'):
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [500.0, 0.0], qg, 0.1, budget=budget)
+    assert budget.used == 0, 'refused without a single residual evaluation'
+
+
+def test_the_solver_stops_within_its_evaluation_budget_and_says_so():
+    # 99 m away with a quarter turn: every solution the multistart finds is longer than
+    # max_length_m = 100 m; without a budget it spends ~50000 residual evaluations finding out.
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    opts = PoseGoalOptions(max_evaluations=2000)
+    budget = WorkBudget(opts.max_evaluations, what='pose goal')
+    with pytest.raises(BudgetExceededError, match='max_evaluations used up') as info:
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [99.0, 0.0], qg, 0.1, opts, budget)
+    assert budget.used == opts.max_evaluations + 1, 'it stops at the first unit refused'
+    assert 'max_evaluations = 2000' in str(info.value) and 'start(s)' in str(info.value)
+    # the default budget of the options is the same bound (deterministic: same message)
+    with pytest.raises(BudgetExceededError) as again:
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [99.0, 0.0], qg, 0.1, opts)
+    assert str(again.value) == str(info.value), 'the budget is deterministic'
+
+
+def test_the_solver_stops_at_the_callers_deadline():
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    looks = []
+
+    def deadline():                       # simulated time: 1 ms per look, 50 ms budget
+        looks.append(1)
+        return len(looks) * 1e-3 > 0.05
+
+    budget = WorkBudget(10 ** 6, deadline, 'pose goal')
+    with pytest.raises(BudgetExceededError, match='its time used up'):
+        solve_pose_goal([0, 0], [0, 0, 0, 1], [99.0, 0.0], qg, 0.1, budget=budget)
+    assert budget.used == 51 and len(looks) == 51
+
+
+def test_a_budget_used_up_after_solutions_were_found_returns_them():
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    full = pose_goal_candidates([0, 0], [0, 0, 0, 1], [0.3, 0.1], qg, 0.1,
+                                PoseGoalOptions(n_solutions=4))
+    assert len(full) == 4
+    used = WorkBudget()
+    pose_goal_candidates([0, 0], [0, 0, 0, 1], [0.3, 0.1], qg, 0.1,
+                         PoseGoalOptions(n_solutions=1), used)
+    # enough for the first solution, not for four
+    cut = pose_goal_candidates([0, 0], [0, 0, 0, 1], [0.3, 0.1], qg, 0.1,
+                               PoseGoalOptions(n_solutions=4), WorkBudget(used.used + 5))
+    assert 1 <= len(cut) < 4
+    assert cut[0].position_error_m < 1e-9 and cut[0].orientation_error_rad < 1e-9

@@ -19,6 +19,7 @@ import math
 import numpy as np
 import pytest
 
+from ros_sphere_robot.core.budget import BudgetExceededError, WorkBudget
 from ros_sphere_robot.core.dynamics import accelerations, CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
 from ros_sphere_robot.core.model import SphereParams, SphereState
@@ -367,3 +368,61 @@ def test_scalar_sample_matches_sample_many(planner):
                 np.testing.assert_allclose(getattr(one, name), getattr(many, name)[k],
                                            atol=1e-13, err_msg=f'{name} at t = {t} ({side})')
             assert one.segment == many.segment[k]
+
+
+def _looks(n_ok):
+    """Return a deadline on simulated time: up after ``n_ok`` looks (load-free)."""
+    looks = []
+
+    def deadline():
+        looks.append(1)
+        return len(looks) > n_ok
+    return deadline, looks
+
+
+def test_plan_polyline_stops_at_its_deadline_and_says_how_far_it_got(planner):
+    # 1000 vertices along +x (no tacking): about 2 s of planning on this machine; the
+    # deadline comes after 10 segments.
+    k = np.arange(1, 1001)
+    line = np.stack([0.3 * k, 0.0 * k], axis=1)
+    deadline, looks = _looks(10)
+    budget = WorkBudget(deadline=deadline, what='planning_budget_s = 1 s')
+    with pytest.raises(BudgetExceededError,
+                       match=r'planning_budget_s = 1 s: time budget used up: 10 of 1000 '
+                             r'segment\(s\) planned'):
+        plan_polyline(START, line, PARAMS, PlanLimits(), planner=planner, budget=budget)
+    assert len(looks) == 11, 'one look per segment, none after the refusal'
+    # the same path within budget plans every segment (the budget changes nothing else)
+    deadline, _ = _looks(3)
+    traj = plan_polyline(START, line[:3], PARAMS, PlanLimits(), planner=planner,
+                         budget=WorkBudget(deadline=deadline))
+    assert traj.n_segments == 3
+
+
+def test_plan_to_pose_spends_one_budget_over_all_its_rounds(planner):
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    budget = WorkBudget(1500, what='pose goal')
+    with pytest.raises(BudgetExceededError, match='max_evaluations used up'):
+        plan_to_pose(START, [99.0, 0.0], qg, PARAMS, PlanLimits(), planner=planner,
+                     budget=budget)
+    assert budget.used == 1501, 'the rounds of new seeds share the budget, not 4 x 1500'
+    ok = WorkBudget(1500, what='pose goal')
+    traj = plan_to_pose(START, [0.3, 0.2], qg, PARAMS, PlanLimits(), planner=planner,
+                        budget=ok)
+    assert ok.used <= 1500
+    end = traj.sample(traj.duration)
+    assert orientation_error(end.quaternion, qg) < 1e-6
+
+
+def test_every_swing_end_is_a_rest_point(planner):
+    """A long segment split into swings of at most max_duration_s rests between them."""
+    limits = PlanLimits(max_swing_rad=0.6, max_duration_s=4.0)
+    traj = plan_polyline(START, [[5.0, 0.0]], PARAMS, limits, planner=planner)
+    assert traj.n_segments == 1 and traj.n_swings >= 2
+    rest = traj.rest_times()
+    assert len(rest) == traj.n_swings + 1 and rest[0] == 0.0 and rest[-1] == traj.duration
+    assert np.max(np.diff(rest)) <= 4.0 + 1e-9, 'no rest point is more than a swing away'
+    for t in rest:
+        s = traj.sample(t)
+        assert np.linalg.norm(s.omega) < 1e-9 and np.linalg.norm(s.q_dot) < 1e-9, (
+            f'at rest at t = {t}: the shell still and the pendulum hanging still')

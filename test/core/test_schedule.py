@@ -19,6 +19,7 @@ import pytest
 
 from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_polyline
 from ros_sphere_robot.core.schedule import sample_times, TrajectorySchedule
 
@@ -98,3 +99,24 @@ def test_remaining_vertices_are_what_a_replan_after_a_stop_must_still_visit(plan
     full = TrajectorySchedule([(0, first)])
     np.testing.assert_allclose(full.remaining_vertices(-5), first.vertices[1:], atol=1e-12,
                                err_msg='before the start: every vertex after the start')
+
+
+def test_a_new_plan_waits_at_most_one_swing_for_its_rest_point():
+    """The preemption bound: with swings of at most 4 s the next rest point is <= 4 s away."""
+    limits = PlanLimits(max_swing_rad=0.6, max_duration_s=4.0)
+    long = plan_polyline(SphereState.at_rest(), [[20.0, 0.0]], PARAMS, limits)
+    assert long.n_segments == 1 and long.n_swings >= 5, 'one 20 m segment, several swings'
+    t0 = 3 * NS
+    sched = TrajectorySchedule([(t0, long)])
+    for t_ns in np.linspace(t0, sched.end_ns, 97).astype(np.int64):
+        cut = sched.cut_time_ns(int(t_ns))
+        assert t_ns <= cut <= t_ns + 4 * NS, (
+            f'at {t_ns} the next rest point is {(cut - t_ns) / NS:.2f} s ahead: a new plan '
+            'would wait longer than one swing')
+        at = sched.sample_at(cut)
+        assert np.linalg.norm(at.omega) < 1e-9, 'the cut is a rest point: the shell is still'
+    # without the swing limit the same segment is one swing: nothing to cut at inside it
+    single = plan_polyline(SphereState.at_rest(), [[20.0, 0.0]], PARAMS,
+                           PlanLimits(max_swing_rad=0.6))
+    lone = TrajectorySchedule([(t0, single)])
+    assert lone.cut_time_ns(t0 + 1) - t0 > 10 * NS
