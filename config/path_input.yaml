@@ -7,6 +7,7 @@
     frame_id: odom
     odom_timeout_s: 0.5
     diagnostics_rate_hz: 1.0
+    pose_solve_budget_s: 2.0       # compute time of one goal pose (docs/operation.md, Preemption)
     limits:
       max_poses: 5000
       max_coordinate_m: 1000.0
@@ -21,12 +22,13 @@
       max_length_m: 100.0
       min_segment_m: 1.0e-09
       seed: 0
+      max_evaluations: 10000       # work budget of one goal pose (deterministic)
     plan:                          # keep equal to trajectory_generator's limits.*
       max_swing_rad: 0.6
       max_torque_nm: 0.0
       max_speed_mps: 0.0
       min_duration_s: 0.2
-      max_duration_s: 0.0
+      max_duration_s: 4.0          # bounds preemption, as the generator's
       fixed_duration_s: 0.0
       max_swings: 32
       duration_resolution_s: 0.001

@@ -13,12 +13,14 @@
     state_timeout_s: 0.5
     max_points: 200000
     rest_speed_mps: 0.01
+    planning_budget_s: 1.0   # compute time of one plan (docs/operation.md, Preemption)
     limits:
       max_swing_rad: 0.6     # ours: robust to control-rate drops (default 1.2)
       max_torque_nm: 0.0
       max_speed_mps: 0.0
       min_duration_s: 0.2
-      max_duration_s: 0.0
+      max_duration_s: 4.0    # ours: every swing ends at rest within 4 s, so a new goal
+                             # takes over within replan_margin_s + 4 s (default 0: none)
       fixed_duration_s: 0.0
       max_swings: 32
       duration_resolution_s: 0.001

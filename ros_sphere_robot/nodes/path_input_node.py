@@ -50,11 +50,18 @@ an orientation that cannot be reached) is refused with one log line and an ERROR
 the last good contact path stays published (latched). Duplicate poses and zero-length segments
 are removed with one warning and the cleaned path is used.
 
+Bounded work: solving a goal pose runs in the executor callback, within a budget of
+``pose_goal.max_evaluations`` residual evaluations (deterministic) and ``pose_solve_budget_s``
+of compute time (a backstop on a starved machine); a goal that needs more is rejected with the
+reason, and goals sent meanwhile are served right after it. A goal pose farther than
+``pose_goal.max_length_m`` is rejected before any work.
+
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import time
 from typing import Any, Callable
 
 from action_msgs.msg import GoalStatusArray
@@ -67,6 +74,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_sphere_robot.adapters.goal_status import records_to_status_array
 from ros_sphere_robot.adapters.paths import (odometry_to_poses, path_to_poses,
                                              pose_stamped_to_poses, StampedPoses, xy_to_path)
+from ros_sphere_robot.core.budget import WorkBudget
 from ros_sphere_robot.core.errors import PathError, SphereRobotError
 from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalBook, GoalEvent,
                                          GoalRecord, parse_event, STATUS_NAMES)
@@ -93,6 +101,10 @@ INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # What a goal becomes: the contact path's vertices (M, 2) and a note on removed poses.
 _Made = tuple[np.ndarray, str]
 
+# Compute time of the pose solver: it blocks this node's executor in wall time, and the ROS
+# clock (simulated time) does not advance inside a callback. A name tests can replace.
+_wall_s = time.monotonic
+
 
 @dataclass(frozen=True)
 class PathInputParams:
@@ -107,6 +119,10 @@ class PathInputParams:
         A goal waiting this long for odometry is reported (WARN); it keeps waiting [s].
     diagnostics_rate_hz : float
         Rate of the periodic status [Hz].
+    pose_solve_budget_s : float
+        Compute time one goal pose may take (solver and candidate plans); then it is
+        rejected. ``pose_goal.max_evaluations`` usually ends the work first, the same on
+        every machine; this bounds it on a starved one [s].
 
     """
 
@@ -117,6 +133,9 @@ class PathInputParams:
                                               '(WARN); it keeps waiting.')
     diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=100.0, read_only=True,
                                        description='Rate of the periodic diagnostics status.')
+    pose_solve_budget_s: float = param(2.0, unit='s', low=0.01, high=600.0,
+                                       description='Compute time one goal pose may take '
+                                                   '(blocks the node); then it is rejected.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -141,6 +160,7 @@ class PathInputNode(ReportedParameters, Node):
         self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0}
         self._last_vertices: np.ndarray | None = None
         self._last_error = ''
+        self._last_solve = 0                 # residual evaluations of the last goal pose
         self._goals = GoalBook(GOAL_HISTORY)
         self._last_goal: GoalRecord | None = None
         self._pub = self.create_publisher(Path, 'contact_path', LATCHED_QOS)
@@ -220,8 +240,14 @@ class PathInputNode(ReportedParameters, Node):
             # plans the same polyline again from the same rest state).
             start = SphereState.at_rest(float(odom.xy[0, 0]), float(odom.xy[0, 1]),
                                         odom.quaternions[0])
-            traj = plan_to_pose(start, goal, poses.quaternions[0], self._robot.value,
-                                self._plan_limits.value, self._pose_opts.value)
+            opts = self._pose_opts.value
+            end_s = _wall_s() + self._cfg.value.pose_solve_budget_s
+            budget = WorkBudget(opts.max_evaluations, lambda: _wall_s() > end_s, 'pose goal')
+            try:
+                traj = plan_to_pose(start, goal, poses.quaternions[0], self._robot.value,
+                                    self._plan_limits.value, opts, budget=budget)
+            finally:
+                self._last_solve = budget.used
             return traj.vertices, ''
         return make
 
@@ -325,6 +351,7 @@ class PathInputNode(ReportedParameters, Node):
         values['contact_path_length_m'] = (0.0 if self._last_vertices is None
                                            else path_length(self._last_vertices))
         values['last_error'] = self._last_error
+        values['pose_solve_evaluations'] = self._last_solve
         values['parameter_errors'] = len(self.parameter_errors)
         goal = self._last_goal and self._goals.get(self._last_goal.goal_id)
         values['last_goal_id'] = format_goal_id(goal.goal_id) if goal else ''

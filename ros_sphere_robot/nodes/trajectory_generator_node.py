@@ -59,6 +59,14 @@ to that point followed by the new plan, so the controller can switch to it at an
 path that cannot be planned (or is malformed) is refused with one log line and an ERROR
 diagnostic; the last good plan keeps running. After a safe stop of the controller the rest of
 the path is planned again from where the robot stopped, once the controller says ``resume``.
+
+Bounded work and preemption (docs/operation.md, "Preemption"): planning runs in the executor
+callback within ``planning_budget_s`` of compute time per try (a path that needs more is
+refused with the reason, the goal aborted; ``max_points`` is checked before sampling), so
+inputs, timers and diagnostics keep flowing. A new contact path takes over at the first rest
+point at least ``replan_margin_s`` ahead; every swing lasts at most ``limits.max_duration_s``
+(4 s in ``config/trajectory_generator.yaml``), so it takes over within ``replan_margin_s +
+limits.max_duration_s`` of the plan being made.
 """
 
 from __future__ import annotations
@@ -81,6 +89,7 @@ from ros_sphere_robot.adapters.trajectory import (path_marker,
                                                   trajectory_to_joint_trajectory,
                                                   trajectory_to_path,
                                                   trajectory_to_shell_trajectory)
+from ros_sphere_robot.core.budget import WorkBudget
 from ros_sphere_robot.core.errors import PathError, SphereRobotError
 from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalEvent, GoalRecord,
                                          STATUS_NAMES)
@@ -90,7 +99,7 @@ from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
 from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
                                              warm_up)
-from ros_sphere_robot.core.schedule import TrajectorySchedule
+from ros_sphere_robot.core.schedule import sample_times, TrajectorySchedule
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, MODE_QOS,
                                            NodeDiagnostics, OK, run_node, StateRequest, Status,
                                            WARN)
@@ -110,6 +119,9 @@ _MAX_CUT_TRIES = 3
 _ACCEPTED = 1         # action_msgs/GoalStatus.STATUS_ACCEPTED
 # How often a running plan's end is checked for the goal's success [s of the node clock].
 _END_CHECK_S = 0.1
+# Compute time of the planner: it blocks this node's executor in wall time, and the ROS clock
+# (simulated time) does not advance inside a callback. A name tests can replace.
+_wall_s = time.monotonic
 
 
 @dataclass(frozen=True)
@@ -139,6 +151,10 @@ class GeneratorParams:
         Largest number of samples in one published trajectory (bounds the message size) [-].
     rest_speed_mps : float
         The robot counts as at rest below this centre speed (reported in diagnostics) [m/s].
+    planning_budget_s : float
+        Compute time one plan may take (checked before every segment); a path that needs
+        more is refused, the goal aborted. It blocks the node's executor for at most this
+        long per rest point tried (3 at most) [s].
 
     """
 
@@ -165,6 +181,9 @@ class GeneratorParams:
                                         'trajectory.')
     rest_speed_mps: float = param(0.01, unit='m/s', low=0.0, high=10.0,
                                   description='Centre speed below which the robot is at rest.')
+    planning_budget_s: float = param(1.0, unit='s', low=0.001, high=600.0,
+                                     description='Compute time one plan may take (blocks the '
+                                                 'node); a path needing more is refused.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -405,9 +424,14 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                     self._end_goal(GoalEvent.SUCCEEDED, 'already at the goal')
                 return
             wall0 = time.perf_counter()
-            traj = plan_polyline(start, vertices, self._robot.value, self._limits.value,
-                                 self._options.value)
-            self._last_plan_ms = (time.perf_counter() - wall0) * 1e3
+            end_s = _wall_s() + cfg.planning_budget_s
+            budget = WorkBudget(deadline=lambda: _wall_s() > end_s,
+                                what=f'planning_budget_s = {cfg.planning_budget_s:g} s')
+            try:
+                traj = plan_polyline(start, vertices, self._robot.value, self._limits.value,
+                                     self._options.value, budget=budget)
+            finally:
+                self._last_plan_ms = (time.perf_counter() - wall0) * 1e3
             from_ns = self._now_ns()
             if not moving:
                 cut_ns = start_ns = from_ns + int(round(cfg.start_delay_s * _NS))
@@ -423,11 +447,13 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                             'continues (raise replan_margin_s)')
         candidate = self._schedule.copy() if moving else TrajectorySchedule()
         candidate.replace_after(cut_ns, max(start_ns, from_ns), traj)
-        samples = candidate.sample(from_ns, cfg.sample_rate_hz)
-        if len(samples.t) > cfg.max_points:
-            raise PathError(f'the plan would have {len(samples.t)} samples, more than '
+        # Counted before sampling: sampling a plan far beyond max_points costs seconds.
+        n_samples = len(sample_times((candidate.end_ns - from_ns) / _NS, cfg.sample_rate_hz))
+        if n_samples > cfg.max_points:
+            raise PathError(f'the plan would have {n_samples} samples, more than '
                             f'max_points = {cfg.max_points}: lower sample_rate_hz or send a '
                             'shorter path')
+        samples = candidate.sample(from_ns, cfg.sample_rate_hz)
         self._schedule = candidate
         self._publish(samples, from_ns)
         self._counts['plans'] += 1

@@ -38,6 +38,7 @@ from ros_sphere_robot.adapters.goal_status import status_array_to_records
 from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
 from ros_sphere_robot.core.goals import format_event, GoalEvent, parse_event
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
+from ros_sphere_robot.nodes import path_input_node as pin
 from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
 from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
 from ros_sphere_robot.nodes.path_input_node import INPUT_QOS, PathInputNode
@@ -352,3 +353,96 @@ def test_other_nodes_events_drive_the_status_and_ended_goals_stay_ended(rig):
     rig.spin_until(lambda: False, 0.3)
     assert _goals(rig)[0].status == GoalStatus.STATUS_SUCCEEDED
     assert rig.node._collect().values['last_goal_status'] == 'succeeded'
+
+
+QUARTER_TURN = (0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4))
+
+
+def _pose_msg(xy, quat):
+    msg = PoseStamped()
+    msg.header.frame_id = 'odom'
+    msg.pose.position.x, msg.pose.position.y = xy
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = quat
+    return msg
+
+
+def _reasons(rig):
+    return {g: (e, r) for g, e, r in (parse_event(x) for x in rig.events)}
+
+
+def test_a_goal_pose_500_m_away_is_refused_before_any_work(rig):
+    """The campaign's 44 s case: farther than pose_goal.max_length_m, refused at once."""
+    status, paths = rig.send_pose((500.0, 0.0), QUARTER_TURN)
+    _assert_refused_no_last(status, paths, 'goal_pose rejected', '500 m away',
+                            'max_length_m = 100 m')
+    assert values_from_status(status)['pose_solve_evaluations'] == '0', (
+        'no residual evaluation was spent on it')
+    assert rig.spin_until(lambda: _goals(rig) and _goals(rig)[-1].status
+                          == GoalStatus.STATUS_ABORTED)
+
+
+def test_an_absurd_goal_pose_ends_within_its_budget_and_the_goal_sent_meanwhile_is_served(
+        ros_context, monkeypatch):
+    """
+    An absurd goal pose is rejected within its budget; the goal sent meanwhile is served.
+
+    99 m away with a quarter turn: every polyline found is longer than 100 m, which takes
+    about 50000 residual evaluations to find out. Within pose_goal.max_evaluations = 10000 it
+    is rejected with that reason; a goal sent while it was being solved is served next.
+    """
+    r = Rig(ros_context)
+    try:
+        r.odom(0.0, 0.0)
+        r.spin_until(lambda: r.pose_pub.get_subscription_count() > 0, 3.0)
+        sent = []
+
+        def clock():
+            # The first look is the solve of the absurd goal starting: send the next goal now,
+            # while this node's executor is busy with the absurd one.
+            if not sent:
+                sent.append(1)
+                r.pose_pub.publish(_pose_msg((0.3, 0.2), QUARTER_TURN))
+            return time.monotonic()
+
+        monkeypatch.setattr(pin, '_wall_s', clock)
+        r.pose_pub.publish(_pose_msg((99.0, 0.0), QUARTER_TURN))
+        assert r.spin_until(lambda: len(_goals(r)) == 2, 60.0), 'both goals get an answer'
+        absurd, normal = _goals(r)
+        assert absurd.status == GoalStatus.STATUS_ABORTED
+        assert normal.status == GoalStatus.STATUS_ACCEPTED, 'the goal sent meanwhile is served'
+        assert r.spin_until(lambda: len(r.paths) == 1, 10.0)
+        assert stamp_to_ns(r.paths[0].header.stamp) == normal.stamp_ns
+        np.testing.assert_allclose(path_to_poses(r.paths[0]).xy[-1], [0.3, 0.2], atol=1e-6)
+        assert r.spin_until(lambda: absurd.goal_id in _reasons(r))
+        event, reason = _reasons(r)[absurd.goal_id]
+        assert event is GoalEvent.REJECTED
+        assert 'goal_pose: pose goal' in reason and 'max_evaluations used up after 10000 ' \
+            'residual evaluations (max_evaluations = 10000)' in reason, reason
+    finally:
+        r.close()
+
+
+def test_a_goal_pose_over_its_time_budget_is_refused(ros_context, monkeypatch):
+    """pose_solve_budget_s bounds the compute time on a starved machine (simulated clock)."""
+    r = Rig(ros_context, overrides=[Parameter('pose_solve_budget_s', value=0.5)])
+    try:
+        r.odom(0.0, 0.0)
+        looks = []
+
+        def clock():
+            # 0.125 s per look (exact in binary): the first starts the budget, then one look
+            # per residual evaluation; the 5th evaluation is past the 0.5 s.
+            looks.append(1)
+            return 0.125 * len(looks)
+
+        monkeypatch.setattr(pin, '_wall_s', clock)
+        status, paths = r.send_pose((0.3, 0.2), QUARTER_TURN)
+        _assert_refused_no_last(status, paths, 'goal_pose rejected', 'work budget',
+                                'its time used up')
+        assert values_from_status(status)['pose_solve_evaluations'] == '5'
+        monkeypatch.setattr(pin, '_wall_s', time.monotonic)
+        status, paths = r.send_pose((0.3, 0.2), QUARTER_TURN)
+        assert _level(status) == OK and len(paths) == 1, 'a real clock: solved'
+    finally:
+        r.close()

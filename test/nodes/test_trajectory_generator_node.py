@@ -20,6 +20,7 @@ read back from the published messages with the controller's adapter.
 """
 
 from pathlib import Path as FsPath
+import re
 import time
 
 from action_msgs.msg import GoalStatusArray
@@ -197,8 +198,10 @@ def test_new_path_while_moving_keeps_the_current_segment(ros_context):
 
 def test_planning_slower_than_every_rest_point_is_refused(ros_context, monkeypatch):
     """When planning outlasts the margin at every rest point tried, the running plan stays."""
+    # slow planning, but within its budget (1.5 s of 5 s per try)
     r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0),
-                                    Parameter('replan_margin_s', value=0.0)])
+                                    Parameter('replan_margin_s', value=0.0),
+                                    Parameter('planning_budget_s', value=5.0)])
     try:
         # 8 segments of about 1 s: still rolling after three slow plans (4.5 s)
         r.send([[0.0, 0.0]] + [[0.3 * k, 0.3 * (k % 2)] for k in range(1, 9)])
@@ -445,5 +448,94 @@ def test_a_contact_path_waits_for_its_goal_status_and_a_refusal_aborts_it(ros_co
                                         for g, e, _ in r.events), 20.0), r.events
         reason = next(w for g, e, w in r.events if g == bad.goal_id and e is GoalEvent.ABORTED)
         assert reason.startswith('contact path rejected:'), reason
+    finally:
+        r.close()
+
+
+SHIPPED = ['--ros-args', '--params-file', str(CONFIG)]
+
+
+def test_a_new_goal_takes_over_within_one_swing_with_the_shipped_configuration(ros_context):
+    """
+    A new goal takes over within replan_margin_s + limits.max_duration_s.
+
+    Preemption bound (docs/operation.md, "Preemption"): a 20 m segment is rolled as swings
+    of at most limits.max_duration_s, each ending at rest; a new contact path sent mid-swing
+    takes over at the first rest point at least replan_margin_s ahead, so at most
+    replan_margin_s + limits.max_duration_s after the new plan is stamped.
+    """
+    r = Rig(ros_context, cli_args=SHIPPED)
+    try:
+        cfg, limits = r.node._cfg.value, r.node._limits.value
+        assert limits.max_duration_s > 0.0, 'the shipped configuration bounds every swing'
+        bound_ns = int((cfg.replan_margin_s + limits.max_duration_s) * 1e9)
+        old, old_start = r.send([[0.0, 0.0], [20.0, 0.0]])
+        plan = r.node._schedule.pieces[0][1]
+        assert plan.n_segments == 1 and plan.n_swings > 1
+        assert max(p.duration for p in plan.plans) <= limits.max_duration_s + 1e-9
+        # mid-swing: 1.5 s into the first swing of ~3.8 s
+        moving_at = old_start + int((cfg.start_delay_s + 1.5) * 1e9)
+        r.spin_until(lambda: r.node.get_clock().now().nanoseconds > moving_at, 10.0)
+        new, new_start = r.send([[0.0, 0.0], [1.0, 0.5]])
+        assert r.node._counts['replans'] == 1
+        cut_ns = r.node._schedule.pieces[-1][0]
+        assert new_start <= cut_ns <= new_start + bound_ns, (
+            f'the new plan takes over {(cut_ns - new_start) / 1e9:.2f} s after it was made, '
+            f'beyond the bound of {bound_ns / 1e9:.2f} s')
+        rest = r.node._schedule.sample_at(cut_ns)          # the analytic plan
+        assert np.linalg.norm(rest.omega) < 1e-9 and np.linalg.norm(rest.q_dot) < 1e-9, \
+            'it takes over at rest (a swing end)'
+        assert 0.0 < rest.position[0] < 20.0, 'inside the old segment, not at its end'
+        at_cut = new.sample((cut_ns - new_start) / 1e9)   # the published messages
+        np.testing.assert_allclose(at_cut.position, old.sample((cut_ns - old_start) / 1e9)
+                                   .position, atol=1e-5, err_msg='no jump at the takeover')
+        np.testing.assert_allclose(new.sample(new.duration).position, [1.0, 0.5], atol=1e-6)
+    finally:
+        r.close()
+
+
+def test_a_500_m_contact_path_is_refused_at_once_and_the_next_is_served(ros_context):
+    """The campaign's 80 s plan: 500 m cannot be rolled in 32 swings of at most 4 s."""
+    r = Rig(ros_context, cli_args=SHIPPED)
+    try:
+        n_events = len(r.events)
+        status = r.send([[0.0, 0.0], [500.0, 0.0]], expect_plan=False)
+        assert _level(status) == ERROR and 'cannot be planned within 32 swing(s) of maximum ' \
+            'duration 4 s' in status.message, status.message
+        assert r.spin_until(lambda: any(e is GoalEvent.ABORTED for _, e, _ in
+                                        r.events[n_events:]), 10.0), r.events
+        traj, _ = r.send([[0.0, 0.0], [0.5, 0.0]])
+        np.testing.assert_allclose(traj.sample(traj.duration).position, [0.5, 0.0], atol=1e-6)
+    finally:
+        r.close()
+
+
+def test_planning_stops_within_its_budget_and_the_next_path_is_served(ros_context,
+                                                                      monkeypatch):
+    """planning_budget_s bounds a 1000-vertex path (simulated clock: 0.25 s per look)."""
+    r = Rig(ros_context, overrides=[Parameter('planning_budget_s', value=1.0)])
+    try:
+        looks = []
+
+        def clock():
+            # the first look starts the budget, one per segment (and zigzag) after it:
+            # the 6th is past 1 s
+            looks.append(1)
+            return 0.25 * len(looks)
+
+        monkeypatch.setattr(tgn, '_wall_s', clock)
+        k = np.arange(1, 1001)
+        zigzag = np.vstack([[0.0, 0.0], np.stack([0.3 * k, 0.3 * (k % 2)], axis=1)])
+        n_events = len(r.events)
+        status = r.send(zigzag, expect_plan=False)
+        assert _level(status) == ERROR, status.message
+        assert re.search(r'planning_budget_s = 1 s: time budget used up: [1-4] of 1000 '
+                         r'segment\(s\) planned', status.message), status.message
+        assert len(looks) == 6, 'the planner stopped at the first look past the budget'
+        assert r.spin_until(lambda: any(e is GoalEvent.ABORTED for _, e, _ in
+                                        r.events[n_events:]), 10.0)
+        monkeypatch.setattr(tgn, '_wall_s', time.monotonic)
+        traj, _ = r.send([[0.0, 0.0], [0.5, 0.0]])
+        np.testing.assert_allclose(traj.sample(traj.duration).position, [0.5, 0.0], atol=1e-6)
     finally:
         r.close()
