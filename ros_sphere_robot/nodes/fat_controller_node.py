@@ -110,7 +110,7 @@ from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, L
                                            MODE_QOS, NodeDiagnostics, OK, RateMonitor, run_node,
                                            StalenessWatchdog, STATE_QOS, StatePairing, Status,
                                            WARN)
-from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
 
 from sensor_msgs.msg import JointState
@@ -182,17 +182,19 @@ class HoldReference:
                    omega_dot=np.zeros(3), q=rest.q, q_dot=np.zeros(2), q_ddot=np.zeros(2))
 
 
-class FatControllerNode(Node):
+class FatControllerNode(ReportedParameters, Node):
     """FAT adaptive backstepping tracking controller of the spherical robot (200 Hz)."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('fat_controller', **kwargs)
+        self._init_reported_parameters()
         self._cfg = DataclassParameters(self, FatControllerParams, on_change=self._on_config)
         self._law = DataclassParameters(self, ControllerParams, prefix='controller.',
                                         on_change=self._on_law)
         self._sup_params = DataclassParameters(self, SupervisorParams, prefix='supervisor.',
                                                on_change=self._on_supervisor)
         self._brake_limits = DataclassParameters(self, BrakeLimits, prefix='brake.')
+        self._done_declaring()
         cfg = self._cfg.value
         self._controller = self._make_controller(self._law.value)
         self._supervisor = LoopSupervisor(self._sup_params.value)
@@ -255,7 +257,9 @@ class FatControllerNode(Node):
             # Event-triggered: no state, no tick. A slow timer still notices a stale state
             # (zero torque, ERROR diagnostic), as the periodic timer does.
             self.create_timer(cfg.state_timeout_s, self._on_watchdog)
-        self._diagnostics = NodeDiagnostics(self, 'controller', self._status,
+        # A refused parameter (at start or at run time): one ERROR line, an ERROR diagnostic.
+        self._diagnostics = NodeDiagnostics(self, 'controller',
+                                            lambda: self.parameter_status(self._status()),
                                             rate_hz=cfg.diagnostics_rate_hz)
         self._publish_mode('nominal')
         self.get_logger().info(

@@ -31,6 +31,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
+from rclpy.exceptions import ParameterNotDeclaredException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -327,6 +328,29 @@ def test_parameters_validated_at_start_and_at_runtime(rig):
     assert np.max(np.abs(r.cmds[-1])) == pytest.approx(0.02), 'the new limit is in force'
     bad = r.ctrl.set_parameters([Parameter('controller.model.pendulum_com', value=0.5)])[0]
     assert not bad.successful, 'a model with the pendulum outside the shell is refused'
+
+
+def test_refused_parameters_are_an_error_line_and_an_error_diagnostic(rig, capfd):
+    """docs/operation.md: a refused change is one ERROR line and an ERROR diagnostic."""
+    r = rig()
+    r.state = SphereState.at_rest()
+    r.spin(0.2)
+    assert r.status().level == DiagnosticStatus.OK
+    capfd.readouterr()
+    for name, value in (('controller.torque_limit', -1.0),
+                        ('controller.model.pendulum_com', 0.5)):
+        assert not r.ctrl.set_parameters([Parameter(name, value=value)])[0].successful
+        st = r.status()
+        assert st.level == DiagnosticStatus.ERROR and name in st.message, st.message
+        assert r.status().level == DiagnosticStatus.OK, 'reported once, the node is fine'
+    with pytest.raises(ParameterNotDeclaredException, match='no_such_gain'):
+        r.ctrl.set_parameters([Parameter('controller.no_such_gain', value=1.0)])
+    assert 'no_such_gain' in r.status().message
+    r.spin(0.1)
+    err = capfd.readouterr().err
+    lines = [line for line in err.splitlines() if 'parameter change refused' in line]
+    assert len(lines) == 3 and all('[ERROR]' in line for line in lines), err
+    assert r.ctrl.get_parameter('controller.torque_limit').value == 1.5, 'last good kept'
 
 
 def test_timer_follows_simulated_time(rig):

@@ -14,13 +14,18 @@
 
 """ROS parameters generated from core dataclasses: descriptors, overrides, runtime validation."""
 
+import time
+
 from rcl_interfaces.msg import ParameterType
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.perturbations import Perturbations
-from ros_sphere_robot.nodes.parameters import DataclassParameters
+from ros_sphere_robot.nodes.common import ERROR, OK, Status
+from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 
 def _node(ctx, overrides=()):
@@ -97,5 +102,69 @@ def test_array_parameters_set_at_run_time_are_accepted(ros_context):
             Parameter('disturbance.bias', value=[0.0, 1e9, 0.0]).to_parameter_msg())])[0]
         assert not bad.successful, 'out of range is still refused'
         assert params.value.disturbance.bias == (0.0, 0.01, 0.0), 'the last good value kept'
+    finally:
+        node.destroy_node()
+
+
+class _Reported(ReportedParameters, Node):
+    def __init__(self, ctx):
+        super().__init__('reported_test', context=ctx)
+        self._init_reported_parameters()
+        self.params = DataclassParameters(self, SphereParams)
+        self._done_declaring()
+
+
+def set_through_service(ctx, node, params):
+    """Set ``params`` as ``ros2 param set`` does (the set_parameters service); the results."""
+    client_node = Node('param_client', context=ctx)
+    client = AsyncParameterClient(client_node, node.get_fully_qualified_name())
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    executor.add_node(client_node)
+    try:
+        end = time.monotonic() + 20.0
+        while not client.services_are_ready() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        future = client.set_parameters(params)
+        executor.spin_until_future_complete(future, timeout_sec=20.0)
+        return future.result().results
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+        client_node.destroy_node()
+
+
+def test_an_undeclared_parameter_is_refused_by_name(ros_context):
+    """rclpy's own reason lists no name ('... undeclared parameter(s): []')."""
+    node = _Reported(ros_context)
+    try:
+        result = set_through_service(ros_context, node, [Parameter('shell_massx', value=2.0)])[0]
+        assert not result.successful
+        assert "['shell_massx']" in result.reason, result.reason
+        assert node.parameter_errors and 'shell_massx' in node.parameter_errors[-1]
+        status = node.parameter_status(Status(OK, 'fine', {}))
+        assert status.level == ERROR and 'shell_massx' in status.message
+        assert node.parameter_status(Status(OK, 'fine', {})).level == OK, 'reported once'
+    finally:
+        node.destroy_node()
+
+
+def test_every_refusal_is_one_error_line_and_one_error_status(ros_context, capfd):
+    node = _Reported(ros_context)
+    try:
+        capfd.readouterr()
+        cases = [('shell_mass', -1.0, 'shell_mass'),        # descriptor range (rclpy)
+                 ('pendulum_com', 0.5, 'shell_radius')]     # cross-field (the dataclass)
+        for name, value, word in cases:
+            result = node.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful
+            status = node.parameter_status(Status(OK, 'fine', {}))
+            assert status.level == ERROR and word in status.message, status.message
+            assert node.parameter_status(Status(OK, 'fine', {})).level == OK
+        time.sleep(0.2)
+        err = capfd.readouterr().err
+        lines = [line for line in err.splitlines() if 'refused' in line]
+        assert len(lines) == 2 and all('[ERROR]' in line for line in lines), err
+        assert node.params.value == SphereParams(), 'the last good values stay'
     finally:
         node.destroy_node()

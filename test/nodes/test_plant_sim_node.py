@@ -307,6 +307,24 @@ def test_parameters_validated_at_start_and_at_runtime(probe):
         'a new radius raises the centre of the shell')
 
 
+def test_refused_parameters_are_an_error_line_and_an_error_diagnostic(probe, capfd):
+    """docs/operation.md: a refused change is one ERROR line and an ERROR diagnostic."""
+    p = probe()
+    p.wait_for_odom()
+    assert p.status().level == DiagnosticStatus.OK
+    capfd.readouterr()
+    for name, value in (('command_timeout_s', -1.0), ('robot.pendulum_com', 0.5),
+                        ('drive_stop.brake.max_lean_rad', 3.0)):
+        assert not p.plant.set_parameters([Parameter(name, value=value)])[0].successful
+        st = p.status()
+        assert st.level == DiagnosticStatus.ERROR and name in st.message, st.message
+        assert p.status().level == DiagnosticStatus.OK, 'reported once, the node is fine'
+    p.spin(0.1)
+    err = capfd.readouterr().err
+    lines = [line for line in err.splitlines() if 'parameter change refused' in line]
+    assert len(lines) == 3 and all('[ERROR]' in line for line in lines), err
+
+
 def test_actuator_parameters_limit_the_applied_torque(probe):
     p = probe([Parameter('actuator.stall_torque', value=0.5),
                Parameter('command_timeout_s', value=5.0)])
