@@ -18,7 +18,10 @@ Two namespaced stacks in one ROS graph: one robot's node sends the other its goa
 Robot ``a`` gets its path from the test; a node of robot ``a`` (namespace ``/<a>``) publishes
 a different path on robot ``b``'s ``/<b>/goal_path`` (the way one robot's planner would task
 another). Both must roll to their own goals with no crosstalk: each stack plans exactly once
-and each robot ends at its own goal, not the other's.
+and each robot ends at its own goal, not the other's. Both stacks run in lockstep (issue 13):
+each plant step waits for its controller's command, so sharing the CPU slows the simulated
+clocks rather than the loops; each plant must report no lockstep timeout during the run, and
+the wait is measured on the stacks' clocks.
 """
 
 import math
@@ -36,15 +39,38 @@ TOL_M = 0.03
 # half the rate: two stacks share the CPU.
 _RTF = os.environ.get('RSR_TEST_RTF', '0.5')
 RTF = None if _RTF == 'wall' else float(_RTF) / 2.0
-SCALE = 1.0 / (RTF or 1.0)
+GOAL_TIMEOUT_S = 30.0   # [s of the stacks' clocks]
+WALL_CAP_S = 900.0      # only stacks that stopped altogether get there
+
+
+def _lockstep_timeouts(monitor, stack):
+    """The plant's lockstep_timeouts in a status received after this call (None: no lockstep)."""
+    from ros_sphere_robot.adapters.diagnostics import values_from_status
+    if not stack.lockstep:
+        return None
+    n0 = len(monitor.diag_log)
+
+    def latest():
+        found = [st for st in monitor.diag_log[n0:]
+                 if st.name.startswith(f'{stack.namespace}/plant_sim')]
+        return found[-1] if found else None
+    assert monitor.spin_until(lambda: latest() is not None or bool(stack.dead()), WALL_CAP_S)
+    return int(values_from_status(latest())['lockstep_timeouts'])
+
+
+def _controller_value(monitor, stack, key):
+    from ros_sphere_robot.adapters.diagnostics import values_from_status
+    found = [st for st in monitor.diag_log
+             if st.name.startswith(f'{stack.namespace}/fat_controller')]
+    return values_from_status(found[-1]).get(key) if found else None
 
 
 def test_two_robots_follow_their_own_goals(tmp_path):
     from nav_msgs.msg import Path
 
     a, b = f'it_a_{os.getpid()}', f'it_b_{os.getpid()}'
-    stacks = [Stack(a, tmp_path / 'a', record=False, real_time_factor=RTF),
-              Stack(b, tmp_path / 'b', record=False, real_time_factor=RTF)]
+    stacks = [Stack(a, tmp_path / 'a', record=False, real_time_factor=RTF, lockstep=True),
+              Stack(b, tmp_path / 'b', record=False, real_time_factor=RTF, lockstep=True)]
     monitors = []
     try:
         for s in stacks:
@@ -54,10 +80,11 @@ def test_two_robots_follow_their_own_goals(tmp_path):
         mb = Monitor(b, name='monitor_b', share=ma)  # one executor spins both
         monitors.insert(0, mb)
         for m, s in zip((ma, mb), stacks):
-            assert m.wait_ready(2, 120.0, s), f'stack {s.namespace} did not come up'
+            assert m.wait_ready(2, WALL_CAP_S, s), f'stack {s.namespace} did not come up'
         # A node of robot a that tasks robot b (absolute topic name into b's namespace).
         leader_pub = ma.node.create_publisher(Path, f'/{b}/goal_path', INPUT_QOS)
-        assert ma.spin_until(lambda: leader_pub.get_subscription_count() > 0, 10.0)
+        assert ma.spin_until(lambda: leader_pub.get_subscription_count() > 0, 60.0)
+        timeouts = [_lockstep_timeouts(m, s) for m, s in zip((ma, mb), stacks)]
         goal_a, goal_b = (0.5, 0.0), (-0.4, 0.0)
         since = ma.odom[-1][0]
         ma.send_path([(0.0, 0.0), goal_a])
@@ -69,8 +96,10 @@ def test_two_robots_follow_their_own_goals(tmp_path):
                     and ma.at_goal(goal_a, TOL_M, 0.01, 0.5, since)
                     and mb.at_goal(goal_b, TOL_M, 0.01, 0.5, since))
 
-        ok = ma.spin_until(lambda: both_there() or any(s.dead() for s in stacks),
-                           30.0 * SCALE)
+        ta, tb = ma.odom_stamps[-1], mb.odom_stamps[-1]
+        ok = ma.spin_until(lambda: both_there() or any(s.dead() for s in stacks) or (
+            ma.odom_stamps[-1] > ta + GOAL_TIMEOUT_S and mb.odom_stamps[-1] > tb + GOAL_TIMEOUT_S),
+            WALL_CAP_S) and both_there()
         sa = ma.summary(goal_a, since)
         sb = mb.summary(goal_b, since)
         print('robot a:', *sa.lines(), 'robot b:', *sb.lines(), sep='\n  ')
@@ -79,6 +108,11 @@ def test_two_robots_follow_their_own_goals(tmp_path):
         assert len(ma.plans) == 1 and len(mb.plans) == 1, \
             'each stack planned once: its own goal only (no crosstalk)'
         assert len(ma.contact_paths) == 1 and len(mb.contact_paths) == 1
+        after = [_lockstep_timeouts(m, s) for m, s in zip((ma, mb), stacks)]
+        assert after == timeouts, (
+            f'every plant step of both robots waits for its own controller\'s command: '
+            f'lockstep timeouts {timeouts} -> {after}; controller odom_misses '
+            f'{[_controller_value(m, s, "odom_misses") for m, s in zip((ma, mb), stacks)]}')
         xa, ya = ma.position()
         xb, yb = mb.position()
         assert math.hypot(xa - goal_b[0], ya - goal_b[1]) > 0.5, "a did not go to b's goal"

@@ -19,7 +19,9 @@ One lockstep stack (plant the clock) reaches a goal; then trajectory_generator i
 SIGKILL and restarted (it reads the latched finished plan), then trajectory_generator
 likewise (it reads the latched contact path and goal status again). Each time the robot must stay
 where it is and the goal's status stay succeeded. Every wait is on a condition with a generous
-timeout; time spans are measured on the stack's clock (odom stamps).
+timeout; time spans are measured on the stack's clock (odom stamps). While the controller runs,
+the plant reports no lockstep timeout (issue 13): every step took the command computed from the
+state before, so the run is the sampled-data loop whatever the load.
 """
 
 import math
@@ -100,6 +102,18 @@ def _displacement(monitor, since_index):
     return max(math.hypot(o[1] - x0, o[2] - y0) for o in monitor.odom[since_index:])
 
 
+def _lockstep_timeouts(monitor):
+    """The plant's ``lockstep_timeouts`` in a status received after this call."""
+    from ros_sphere_robot.adapters.diagnostics import values_from_status
+    n0 = len(monitor.diag_log)
+
+    def latest():
+        found = [s for s in monitor.diag_log[n0:] if s.name.startswith(f'/{NS}/plant_sim')]
+        return found[-1] if found else None
+    assert monitor.spin_until(lambda: latest() is not None, TIMEOUT_S), 'no plant status'
+    return int(values_from_status(latest())['lockstep_timeouts'])
+
+
 def _subscribed(monitor, topic, node):
     infos = monitor.node.get_subscriptions_info_by_topic(f'/{NS}/{topic}')
     return any(i.node_name == node for i in infos)
@@ -109,6 +123,7 @@ def test_goal_is_reached_and_succeeds(rig):
     stack, monitor, _ = rig
     x0, y0 = monitor.position()
     goal = (x0 + 0.5, y0)
+    timeouts = _lockstep_timeouts(monitor)
     assert monitor.deliver(lambda: monitor.send_path([(x0, y0), goal])), 'goal not answered'
     assert monitor.spin_until(lambda: bool(monitor.contact_paths), TIMEOUT_S)
     stamp = monitor.contact_paths[-1].header.stamp
@@ -119,6 +134,8 @@ def test_goal_is_reached_and_succeeds(rig):
     since = monitor.odom[-1][0]
     assert monitor.spin_until(lambda: monitor.at_goal(goal, 0.03, 0.01, 0.5, since),
                               TIMEOUT_S), 'not at rest at the goal'
+    assert _lockstep_timeouts(monitor) == timeouts, \
+        'every plant step waited for its command: the loop ran as the sampled-data loop'
 
 
 def test_a_restarted_controller_holds_after_a_finished_plan(rig):
@@ -147,6 +164,7 @@ def test_a_restarted_controller_holds_after_a_finished_plan(rig):
 def test_a_restarted_generator_does_not_replan_the_reached_goal(rig):
     stack, monitor, base = rig
     n_plans = sum(1 for p in monitor.plans if p.points)
+    timeouts = _lockstep_timeouts(monitor)
     start = len(monitor.odom) - 1
     _restart(stack, base, 'trajectory_generator', 1)
     assert monitor.spin_until(
@@ -165,3 +183,5 @@ def test_a_restarted_generator_does_not_replan_the_reached_goal(rig):
         'no plan may be published for an ended goal'
     assert _goal_status(monitor, monitor.goal_stamp_ns) == SUCCEEDED
     assert not stack.dead()
+    assert _lockstep_timeouts(monitor) == timeouts, \
+        'the controller kept answering every step while the generator restarted'

@@ -22,12 +22,16 @@ SIGINT stop with a readable bag. Each test starts from wherever the previous one
 robot. The namespace is unique per test process; conftest gives the process its own
 ROS_DOMAIN_ID and keeps discovery on localhost; every process is stopped by PID at the end.
 
-The stack runs on simulated time, the plant being the clock at ``RSR_TEST_RTF`` (default 0.5)
-simulated seconds per wall second, so that a busy machine (CI shares its two cores) cannot
-starve the 200 Hz loops; every node's ``use_sim_time`` path is exercised on the way. With
-``RSR_TEST_RTF=wall`` the stack runs on wall-clock time. The controller's state watchdog,
-which needs a clock that keeps running while the plant is stopped, is checked on a small
-wall-clock stack of plant and controller.
+The stack runs in lockstep on simulated time (issue 13), the plant being the clock at
+``RSR_TEST_RTF`` (default 0.5) simulated seconds per wall second: each 5 ms step waits for the
+controller's command computed from the state before, so the closed loop is the in-process
+harness's sampled-data loop whatever the load (a busy machine slows the simulated clock
+instead of starving the 200 Hz loop). Tests that assert tracking accuracy also assert that the
+plant reported no lockstep timeout while they ran, and compare with the in-process prediction
+of the same plan from the same state; waits for the robot are measured on the stack's clock.
+With ``RSR_TEST_RTF=wall`` the stack runs on wall-clock time. Tests that need wall-clock time
+(the controller's state watchdog, whose clock must keep running while the plant is stopped;
+the wall-clock stack) assert only what holds under load.
 """
 
 import math
@@ -50,8 +54,14 @@ TOL_M = 0.03          # position tolerance at the goal [m] (shell radius 0.1 m)
 REST_MPS = 0.01       # at rest below this centre speed [m/s]
 _RTF = os.environ.get('RSR_TEST_RTF', '0.5')
 RTF = None if _RTF == 'wall' else float(_RTF)
-SCALE = 1.0 / (RTF or 1.0)   # wall seconds per second of the stack's clock
-GOAL_TIMEOUT_S = 30.0 * SCALE
+GOAL_TIMEOUT_S = 30.0  # [s of the stack's clock]
+#: A cap on any wait in wall time: only a stack that stopped altogether gets there.
+WALL_CAP_S = 900.0
+STEP_NS = 5_000_000   # one plant / control period [ns]
+#: Live lockstep stack vs the in-process harness on the same plan from the same state
+#: (test/tools/test_offline_run.py measures 5e-15 to 3e-8 m RMS, at most 9e-7 m at the end).
+AGREE_M = 1e-5
+SETTLE_S = 1.0        # compared after the plan's end [s]
 
 
 @pytest.fixture(scope='module')
@@ -64,6 +74,7 @@ def rig(tmp_path_factory):
     try:
         stack.start()
         monitor = Monitor(NS, name='it_monitor')
+        _record_full_state(monitor)
         assert monitor.wait_ready(3, 120.0, stack), \
             'stack did not come up: ' + str(stack.dead()) + _tails(stack)
         yield stack, monitor
@@ -77,15 +88,106 @@ def _tails(stack):
     return ''.join(f'\n--- {exe} ---\n{stack.log_tail(exe)}' for exe in stack.executables)
 
 
+def _record_full_state(monitor):
+    """Keep raw odom and joint_states by stamp, and the planned shell trajectories."""
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from ros_sphere_robot.adapters.wire import decode_odometry
+    from ros_sphere_robot.nodes.common import LATCHED_QOS
+    monitor.raw_odom, monitor.raw_joints, monitor.shell_plans = {}, {}, []
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    monitor.node.create_subscription(
+        Odometry, 'odom', lambda d: monitor.raw_odom.__setitem__(decode_odometry(d)[0], d),
+        deep, raw=True)
+    monitor.node.create_subscription(
+        JointState, 'joint_states',
+        lambda d: monitor.raw_joints.__setitem__(_joint_stamp(d), d), deep, raw=True)
+    monitor.node.create_subscription(MultiDOFJointTrajectory, 'planned_shell_trajectory',
+                                     monitor.shell_plans.append, LATCHED_QOS)
+
+
+def _joint_stamp(data):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    stamp = deserialize_message(data, JointState).header.stamp
+    return stamp.sec * 10**9 + stamp.nanosec
+
+
+def _stamp_ns(msg):
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+def _spin_on_stack_clock(monitor, stack, cond, sim_s):
+    """
+    Spin until ``cond()``, a process dies, or the stack's clock advanced ``sim_s``.
+
+    The deadline is on the stack's clock (odom stamps): a loaded machine slows a lockstep
+    stack down, which must not fail a test (WALL_CAP_S only ends a stack that stopped).
+    """
+    t0 = monitor.odom_stamps[-1]
+    monitor.spin_until(lambda: cond() or bool(stack.dead())
+                       or monitor.odom_stamps[-1] >= t0 + sim_s, WALL_CAP_S)
+    return cond()
+
+
 def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
     n_plans = len(monitor.plans)
     since = monitor.odom[-1][0]
     send()
-    ok = monitor.spin_until(
-        lambda: bool(stack.dead()) or (len(monitor.plans) > n_plans and monitor.at_goal(
-            goal_xy, TOL_M, REST_MPS, 0.5, since)), timeout)
+    ok = _spin_on_stack_clock(monitor, stack, lambda: len(monitor.plans) > n_plans
+                              and monitor.at_goal(goal_xy, TOL_M, REST_MPS, 0.5, since),
+                              timeout)
     assert not stack.dead(), f'a process died: {stack.dead()}' + _tails(stack)
     return ok, since
+
+
+def _lockstep_timeouts(monitor, stack):
+    """
+    The plant's ``lockstep_timeouts`` in a status sent after this call (None off lockstep).
+
+    Steps the plant took without the controller's command (it waited lockstep_timeout_s of
+    wall time): each one breaks the sampled-data loop the tracking bounds assume.
+    """
+    if not stack.lockstep:
+        return None
+    n0 = len(monitor.diag_log)
+    assert monitor.spin_until(lambda: _status(monitor, 'plant_sim', n0) is not None
+                              or bool(stack.dead()), WALL_CAP_S), 'no plant status'
+    return int(values_from_status(_status(monitor, 'plant_sim', n0))['lockstep_timeouts'])
+
+
+def _predict(monitor, plan, shell_plan, span_s):
+    """
+    The in-process closed loop (core harness) of the live plan from the live start state.
+
+    The same plan messages the controller rebuilt its reference from, the plant's state at
+    the plan's stamp (odom + joint_states: the harness's t = 0), the installed configs.
+    Returns {stamp_ns: (x, y)} of the true states, one per control period.
+    """
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from ros_sphere_robot.adapters.state import state_from_messages
+    from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
+    from ros_sphere_robot.core.harness import ClosedLoop
+    from ros_sphere_robot.tools.offline_run import load_settings
+    t0_ns = _stamp_ns(plan)
+    assert monitor.spin_until(lambda: t0_ns in monitor.raw_odom
+                              and t0_ns in monitor.raw_joints, 60.0), \
+        'no state stamped with the plan (the plan is stamped with a plant tick)'
+    x0 = state_from_messages(deserialize_message(monitor.raw_odom[t0_ns], Odometry),
+                             deserialize_message(monitor.raw_joints[t0_ns], JointState))
+    reference, _ = messages_to_trajectory(plan, shell_plan)
+    cfg = load_settings()
+    loop = ClosedLoop(reference, cfg.plant, controller_params=cfg.controller,
+                      perturbations=cfg.perturbations, initial_state=x0.to_array())
+    out = {}
+    for _ in range(int(round(span_s * 1e9 / STEP_NS)) + 1):
+        t, state, *_ = loop.step()
+        out[t0_ns + int(round(t * 1e9))] = (float(state[0]), float(state[1]))
+    return out
 
 
 def _status(monitor, node, since_index=0):
@@ -102,12 +204,42 @@ def test_goal_path_rolls_the_robot_to_the_goal_and_stops(rig):
     stack, monitor = rig
     x0, y0 = monitor.position()
     goal = (x0 + 0.6, y0)
+    timeouts = _lockstep_timeouts(monitor, stack)
+    n_plans, n_shell = len(monitor.plans), len(monitor.shell_plans)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_path([(x0, y0), goal]))
     s = monitor.summary(goal, since)
     print('goal path:', *s.lines(), sep='\n  ')
     assert ok, f'robot not at the goal and at rest: {s.lines()}' + _tails(stack)
     assert s.final_error_m < TOL_M
     assert 0.55 < s.distance_m < 0.8, 'a 0.6 m straight path rolls about 0.6 m'
+    assert len(monitor.plans) == n_plans + 1, 'a straight path is one plan'
+    if timeouts is None:
+        return                     # wall clock (RSR_TEST_RTF=wall): no exact loop to compare
+    assert _lockstep_timeouts(monitor, stack) == timeouts, \
+        'every plant step waited for its command: the loop ran as the sampled-data loop'
+    # The same plan in-process, from the state at its stamp: the lockstep loop is that loop.
+    assert monitor.spin_until(lambda: len(monitor.shell_plans) > n_shell, 30.0)
+    plan, shell = monitor.plans[-1], monitor.shell_plans[-1]
+    span_s = plan.points[-1].time_from_start.sec + plan.points[-1].time_from_start.nanosec \
+        * 1e-9 + SETTLE_S
+    predicted = _predict(monitor, plan, shell, span_s)
+    end_ns = max(predicted)
+    assert _spin_on_stack_clock(monitor, stack, lambda: end_ns in monitor.raw_odom,
+                                span_s + 5.0), 'the stack clock did not reach the plan end'
+    from ros_sphere_robot.adapters.wire import decode_odometry
+    diff = [math.hypot(decode_odometry(monitor.raw_odom[t])[3][0] - x,
+                       decode_odometry(monitor.raw_odom[t])[3][1] - y)
+            for t, (x, y) in sorted(predicted.items()) if t in monitor.raw_odom]
+    rms = math.sqrt(sum(d * d for d in diff) / len(diff))
+    px, py = predicted[end_ns]
+    predicted_error = math.hypot(px - goal[0], py - goal[1])
+    print(f'live vs in-process over {len(diff)} of {len(predicted)} periods: RMS {rms:.3g} m, '
+          f'final {diff[-1]:.3g} m; predicted final error {predicted_error * 1e3:.2f} mm')
+    assert len(diff) == len(predicted), 'the monitor received every state of the run'
+    assert predicted_error < TOL_M, 'in-process, the plan ends at the goal'
+    assert rms < AGREE_M and diff[-1] < AGREE_M, (
+        f'the lockstep stack runs the in-process loop of its plan: RMS {rms:.3g} m, final '
+        f'{diff[-1]:.3g} m (> {AGREE_M} m)')
 
 
 def test_goal_pose_brings_position_and_orientation(rig):
@@ -119,39 +251,53 @@ def test_goal_pose_brings_position_and_orientation(rig):
     yaw = (0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8))
     goal_q = tuple(quat_multiply(yaw, monitor.odom[-1][3]))
     start_err = orientation_error(monitor.odom[-1][3], goal_q)
+    timeouts = _lockstep_timeouts(monitor, stack)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_pose(goal, goal_q),
-                         timeout=45.0 * SCALE)
+                         timeout=45.0)
     s = monitor.summary(goal, since, goal_q)
     print('goal pose:', *s.lines(), sep='\n  ')
     assert ok, f'robot not at the goal pose: {s.lines()}' + _tails(stack)
     assert start_err > 0.5, 'the test must ask for a real change of orientation'
+    if timeouts is not None:
+        assert _lockstep_timeouts(monitor, stack) == timeouts, \
+            'every plant step waited for its command: the loop ran as the sampled-data loop'
     assert s.final_orientation_error_rad < 0.15, \
         f'orientation error {s.final_orientation_error_rad:.3f} rad (from {start_err:.2f})'
 
 
-def test_rates_reported_by_the_nodes_match_what_arrives_over_dds(rig):
+def test_every_state_and_command_arrives_over_dds(rig):
+    """
+    In lockstep each plant step publishes one state and the controller answers each with one
+    command: counted over 5 s of the stack's clock, odom stamps are consecutive 5 ms steps
+    and effort_cmd arrives once per state. (Rates per wall second depend on the load and are
+    measured by bench/bench_stack.py; the controller's own figure is per simulated second.)
+    """
     stack, monitor = rig
+    timeouts = _lockstep_timeouts(monitor, stack)
     n0 = len(monitor.diag_log)
     k_odom, k_eff = len(monitor.odom), len(monitor.effort)
-    monitor.spin_for(5.0)
-    odom = monitor.odom_stamps[k_odom:]
-    effort = monitor.effort[k_eff:]
-    # Rates over the plant's own time (odom stamps; the monitor's deep queue loses nothing
-    # when it is briefly starved), against what the nodes report about their own loops.
-    odom_hz = (len(odom) - 1) / (odom[-1] - odom[0])
-    effort_hz = (len(effort) - 1) / (effort[-1][0] - effort[0][0]) * SCALE
-    plant = values_from_status(_status(monitor, 'plant_sim', n0))
+    t0 = monitor.odom_stamps[-1]
+    assert monitor.spin_until(lambda: bool(stack.dead()) or monitor.odom_stamps[-1] >= t0 + 5.0,
+                              WALL_CAP_S) and not stack.dead()
+    # The commands of the states received so far: the last one may still be on its way.
+    n_odom = len(monitor.odom) - k_odom
+    monitor.spin_until(lambda: len(monitor.effort) - k_eff >= n_odom, 30.0)
+    stamps = [round(t * 1e9) for t in monitor.odom_stamps[k_odom - 1:k_odom + n_odom]]
+    steps = {b - a for a, b in zip(stamps, stamps[1:])}
+    n_eff = len(monitor.effort) - k_eff
+    print(f'{n_odom} states, {n_eff} commands over '
+          f'{(stamps[-1] - stamps[0]) * 1e-9:.3f} s of the stack clock')
+    if timeouts is None:
+        assert steps and min(steps) > 0, 'odom stamps increase'
+        return
+    assert all(abs(d - STEP_NS) < 1000 for d in steps), \
+        f'every plant step is published and delivered: steps {sorted(steps)[:5]} ns'
+    assert abs(n_eff - n_odom) <= 1, \
+        f'one command per state in lockstep: {n_eff} commands for {n_odom} states'
+    assert _lockstep_timeouts(monitor, stack) == timeouts, 'no step went without its command'
     ctrl = values_from_status(_status(monitor, 'fat_controller', n0))
-    # In clock mode the plant counts its ticks per wall second; per simulated second they are
-    # SCALE times more. The controller counts on its own (simulated) clock.
-    ticks_hz = float(plant['tick_rate_hz']) * SCALE
-    print(f'odom {odom_hz:.1f} Hz received (plant ticks {ticks_hz:.1f} Hz), effort_cmd '
-          f'{effort_hz:.1f} Hz received (controller {ctrl["control_rate_hz"]} Hz), per second '
-          'of the stack clock')
-    assert odom_hz == pytest.approx(ticks_hz, rel=0.2), \
-        'every plant tick publishes odom and DDS delivers it'
-    assert effort_hz == pytest.approx(float(ctrl['control_rate_hz']), rel=0.25), \
-        'every control update publishes effort_cmd and DDS delivers it'
+    assert float(ctrl['control_rate_hz']) == pytest.approx(200.0, rel=0.05), \
+        'the controller updates once per 5 ms of its (simulated) clock'
 
 
 def _set_parameters(monitor, node, **values):
@@ -159,11 +305,11 @@ def _set_parameters(monitor, node, **values):
     from rclpy.parameter import Parameter
     client = monitor.node.create_client(SetParameters, f'/{NS}/{node}/set_parameters')
     try:
-        assert monitor.spin_until(client.service_is_ready, 10.0)
+        assert monitor.spin_until(client.service_is_ready, 60.0)
         future = client.call_async(SetParameters.Request(parameters=[
             Parameter(k.replace('__', '.'), value=v).to_parameter_msg()
             for k, v in values.items()]))
-        assert monitor.spin_until(future.done, 10.0)
+        assert monitor.spin_until(future.done, 60.0)
         return future.result().results
     finally:
         monitor.node.destroy_client(client)
@@ -190,7 +336,7 @@ def test_bad_inputs_are_refused_and_the_robot_stays(rig):
         # The periodic status repeats the previous refusal: wait for this one.
         assert monitor.spin_until(
             lambda: (st := _status(monitor, 'path_input', n0)) is not None
-            and _level(st) == ERROR and words in st.message, 10.0), \
+            and _level(st) == ERROR and words in st.message, 60.0), \
             f'no ERROR diagnostic naming {words!r}: {_status(monitor, "path_input", n0)}'
 
     # An unreachable goal: with one swing of at most 0.5 s (about 0.1 m), 0.6 m cannot be
@@ -203,7 +349,7 @@ def test_bad_inputs_are_refused_and_the_robot_stays(rig):
     try:
         assert monitor.spin_until(
             lambda: (st := _status(monitor, 'trajectory_generator', n0)) is not None
-            and _level(st) == ERROR, 20.0), 'no ERROR diagnostic for an unreachable goal'
+            and _level(st) == ERROR, 60.0), 'no ERROR diagnostic for an unreachable goal'
         assert 'cannot be planned' in _status(monitor, 'trajectory_generator', n0).message
     finally:
         _set_parameters(monitor, 'trajectory_generator', limits__max_duration_s=0.0,
@@ -224,7 +370,7 @@ def test_out_of_range_parameter_at_runtime_is_refused_with_a_diagnostic(rig):
     assert not result.successful, 'a swing beyond pi must be refused'
     assert monitor.spin_until(
         lambda: (st := _status(monitor, 'trajectory_generator', n0)) is not None
-        and 'limits.max_swing_rad' in st.message, 10.0), 'the refusal must be diagnosed'
+        and 'limits.max_swing_rad' in st.message, 60.0), 'the refusal must be diagnosed'
 
 
 def test_out_of_range_parameter_at_start_runs_on_defaults(tmp_path):
@@ -255,9 +401,9 @@ def _reset_plant(monitor):
     from std_srvs.srv import Trigger
     client = monitor.node.create_client(Trigger, f'/{NS}/reset')
     try:
-        assert monitor.spin_until(client.service_is_ready, 10.0)
+        assert monitor.spin_until(client.service_is_ready, 60.0)
         future = client.call_async(Trigger.Request())
-        assert monitor.spin_until(future.done, 10.0) and future.result().success
+        assert monitor.spin_until(future.done, 60.0) and future.result().success
     finally:
         monitor.node.destroy_client(client)
 
@@ -278,7 +424,7 @@ def test_watchdogs_zero_torque_when_a_stream_stops(rig):
             return (st is not None and _level(st) == WARN and 'effort_cmd' in st.message
                     and [float(v) for v in values_from_status(st)['applied_torque_nm']
                          .split(',')] == [0.0, 0.0])
-        assert monitor.spin_until(zero_and_reported, 20.0), \
+        assert monitor.spin_until(zero_and_reported, 60.0), \
             'a silent controller: the plant applies zero torque and reports it'
     finally:
         stack.procs['fat_controller'].send_signal(signal.SIGCONT)
@@ -301,8 +447,8 @@ def test_controller_state_watchdog_zero_torque_when_the_plant_stops(tmp_path):
         try:
             assert monitor.spin_until(
                 lambda: (st := _status_of(monitor, ns, 'fat_controller', n0)) is not None
-                and _level(st) == ERROR, 10.0), 'no ERROR diagnostic for a stale state'
-            assert monitor.spin_until(lambda: len(monitor.effort) > n_eff + 5, 5.0)
+                and _level(st) == ERROR, 60.0), 'no ERROR diagnostic for a stale state'
+            assert monitor.spin_until(lambda: len(monitor.effort) > n_eff + 5, 60.0)
             assert monitor.effort[-1][1:] == (0.0, 0.0), 'stale state -> zero torque'
         finally:
             stack.procs['plant_sim'].send_signal(signal.SIGCONT)
@@ -363,8 +509,8 @@ def test_main_job_runs_the_stack_to_the_goal_and_exits_0(tmp_path):
     exe = str(executable_path('run_stack'))
     rtf = ['--wall-clock'] if RTF is None else ['--real-time-factor', str(RTF)]
     proc = subprocess.run([exe, '--namespace', f'{NS}_main', '--path', '0,0;0.4,0',
-                           '--bag-dir', str(tmp_path), '--timeout', '30'] + rtf,
-                          capture_output=True, text=True, timeout=300)
+                           '--bag-dir', str(tmp_path), '--timeout', '300'] + rtf,
+                          capture_output=True, text=True, timeout=WALL_CAP_S)
     print(proc.stdout)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     out = proc.stdout
@@ -375,34 +521,55 @@ def test_main_job_runs_the_stack_to_the_goal_and_exits_0(tmp_path):
     assert os.path.isfile(os.path.join(bag, 'metadata.yaml')), 'the bag was written'
 
 
-def test_wall_clock_stack_reaches_the_goal(tmp_path):
+def test_wall_clock_stack_reaches_the_goal_or_stops_safely(tmp_path):
     """
-    The real executables on wall-clock time, as on the robot, reach the goal (issue 11).
+    The real executables on wall-clock time, as on the robot (issue 11): goal or safe stop.
 
-    Asserts the goal, never a speed: on a loaded machine the controller's supervisor may stop
-    the robot safely and resume (the generator then plans the rest from where it stopped), so
-    what must hold is that the robot ends at rest at the goal and the plant never blew up.
+    On wall clock the loop depends on the machine keeping up with 200 Hz. What holds under
+    any load: the plant never blows up, and the robot ends at rest, either within 5 mm of the
+    goal or after a safe stop the controller reported (late periods, a state discontinuity:
+    docs/operation.md); with no safe stop it must reach the goal. Whether a loaded machine
+    gets there without a stop is measured by bench/bench_stress.py, not here.
     """
     ns = f'{NS}_wall'
     stack = Stack(ns, tmp_path / 'logs', record=False)
     monitor = None
+    ctrl_log = stack.log_dir / 'fat_controller.log'
+
+    def safe_stops():
+        return ctrl_log.read_text(errors='replace').count('safe stop:') \
+            if ctrl_log.is_file() else 0
     try:
         stack.start()
         monitor = Monitor(ns, name='wall_monitor')
-        assert monitor.wait_ready(2, 120.0, stack), 'stack did not come up' + _tails(stack)
+        assert monitor.wait_ready(2, WALL_CAP_S, stack), 'stack did not come up' + _tails(stack)
         since = time.monotonic()
         goal = (0.6, 0.0)
-        assert monitor.deliver(lambda: monitor.send_path([(0.0, 0.0), goal])), \
+        assert monitor.deliver(lambda: monitor.send_path([(0.0, 0.0), goal]), wait_s=30.0), \
             'path_input did not answer the goal'
-        reached = monitor.spin_until(
-            lambda: bool(stack.dead()) or (bool(monitor.plans) and monitor.at_goal(
-                goal, 0.005, REST_MPS, 0.5, since)), 240.0)
+        stopped_at = []
+
+        def reached():
+            return bool(monitor.plans) and monitor.at_goal(goal, 0.005, REST_MPS, 0.5, since)
+
+        def stopped_and_at_rest():
+            if not stopped_at and safe_stops():
+                stopped_at.append(time.monotonic())
+            return bool(stopped_at) and monitor.at_goal(goal, math.inf, REST_MPS, 2.0,
+                                                        stopped_at[0])
+        ended = monitor.spin_until(lambda: bool(stack.dead()) or reached()
+                                   or stopped_and_at_rest(), WALL_CAP_S)
         blown = [s.message for s in monitor.diag_log if 'simulation stopped' in s.message]
         assert not blown, f'the plant blew up: {blown}'
         s = monitor.summary(goal, since)
-        assert reached and not stack.dead(), (
-            f'not at rest within 5 mm of {goal} on wall clock: final error '
-            f'{s.final_error_m * 1e3:.1f} mm, {s.diagnostics}' + _tails(stack))
+        print(f'wall clock: final error {s.final_error_m * 1e3:.1f} mm, {safe_stops()} safe '
+              'stop(s)')
+        assert ended and not stack.dead(), (
+            f'not at rest on wall clock: final error {s.final_error_m * 1e3:.1f} mm, '
+            f'{s.diagnostics}' + _tails(stack))
+        if not safe_stops():
+            assert reached(), (f'no safe stop, yet not at rest within 5 mm of {goal}: final '
+                               f'error {s.final_error_m * 1e3:.1f} mm' + _tails(stack))
         assert stack.stop(), stack.return_codes
     finally:
         if monitor is not None:
