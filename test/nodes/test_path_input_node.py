@@ -399,11 +399,12 @@ def test_an_absurd_goal_pose_ends_within_its_budget_and_the_goal_sent_meanwhile_
 
         def clock():
             # The first look is the solve of the absurd goal starting: send the next goal now,
-            # while this node's executor is busy with the absurd one.
+            # while this node's executor is busy with the absurd one. The clock stands still:
+            # the count of evaluations decides, not the load of the machine.
             if not sent:
                 sent.append(1)
                 r.pose_pub.publish(_pose_msg((0.3, 0.2), QUARTER_TURN))
-            return time.monotonic()
+            return 0.0
 
         monkeypatch.setattr(pin, '_wall_s', clock)
         r.pose_pub.publish(_pose_msg((99.0, 0.0), QUARTER_TURN))
