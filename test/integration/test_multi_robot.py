@@ -110,7 +110,7 @@ def test_two_robots_follow_their_own_goals(tmp_path):
         assert len(ma.contact_paths) == 1 and len(mb.contact_paths) == 1
         after = [_lockstep_timeouts(m, s) for m, s in zip((ma, mb), stacks)]
         assert after == timeouts, (
-            f'every plant step of both robots waits for its own controller\'s command: '
+            f"every plant step of both robots waits for its own controller's command: "
             f'lockstep timeouts {timeouts} -> {after}; controller odom_misses '
             f'{[_controller_value(m, s, "odom_misses") for m, s in zip((ma, mb), stacks)]}')
         xa, ya = ma.position()

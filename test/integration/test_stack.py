@@ -408,24 +408,31 @@ def _reset_plant(monitor):
         monitor.node.destroy_client(client)
 
 
-def test_watchdogs_zero_torque_when_a_stream_stops(rig):
+def test_plant_watchdog_stops_the_robot_when_the_controller_stops(rig):
     stack, monitor = rig
-    # Controller paused: the plant's command watchdog applies zero torque and says so. (The
-    # plant is reset first, so that this test does not depend on how the previous ones ended.)
+    # Controller paused: the plant's command watchdog takes over and says so: its drive safe
+    # stop brings the robot to rest and holds it (ERROR 'controller lost'), or, with
+    # drive_stop.enabled false, zero torque (WARN). The plant is reset first (at rest), so
+    # that this test does not depend on how the previous ones ended. In lockstep the plant
+    # stops waiting after one lockstep timeout, so the watchdog's simulated time runs on.
     stack.procs['fat_controller'].send_signal(signal.SIGSTOP)
     try:
         _reset_plant(monitor)
         n0 = len(monitor.diag_log)
 
-        def zero_and_reported():
-            # In lockstep the plant steps once per lockstep timeout without a command: the
-            # report and the zero torque of the next step come in either order.
+        def stopped_and_reported():
             st = _status(monitor, 'plant_sim', n0)
-            return (st is not None and _level(st) == WARN and 'effort_cmd' in st.message
+            if st is None:
+                return False
+            if _level(st) == ERROR:
+                return 'controller lost: drive safe stop: at rest' in st.message
+            return (_level(st) == WARN and 'effort_cmd stale' in st.message
                     and [float(v) for v in values_from_status(st)['applied_torque_nm']
                          .split(',')] == [0.0, 0.0])
-        assert monitor.spin_until(zero_and_reported, 60.0), \
-            'a silent controller: the plant applies zero torque and reports it'
+        assert monitor.spin_until(stopped_and_reported, WALL_CAP_S), \
+            'a silent controller: the plant stops the robot and reports it: ' + \
+            str(getattr(_status(monitor, 'plant_sim', n0), 'message', None))
+        assert monitor.odom[-1][4] < REST_MPS, 'at rest'
     finally:
         stack.procs['fat_controller'].send_signal(signal.SIGCONT)
     monitor.spin_for(1.0)
