@@ -41,7 +41,7 @@ PEAK_SPEED_T = 0.9375   # s: the 1 m swing's peak speed (as test_braking.py)
 
 def _rolling(v0, heading=0.0):
     """
-    A robot rolling at v0 [m/s] along ``heading``, the pendulum hanging still (a coast).
+    Return a robot rolling at v0 [m/s] along ``heading``, the pendulum hanging still.
 
     The centre moves by R (omega_y, -omega_x); the pendulum does not turn with the shell: its
     absolute rate omega + E(q) q_dot is zero (E: the gimbal axes, which span the plane normal

@@ -135,7 +135,7 @@ def set_through_service(ctx, node, params):
 
 
 def test_an_undeclared_parameter_is_refused_by_name(ros_context):
-    """rclpy's own reason lists no name ('... undeclared parameter(s): []')."""
+    """The reason names the parameter (rclpy's own lists none: '... parameter(s): []')."""
     node = _Reported(ros_context)
     try:
         result = set_through_service(ros_context, node, [Parameter('shell_massx', value=2.0)])[0]

@@ -449,7 +449,7 @@ def test_lockstep_command_watchdog_runs_on_simulated_time(probe):
 
 
 def _rolling_initial(v0):
-    """Rolling along +x at v0 [m/s], the pendulum hanging still (q1_dot = -omega_y): a coast."""
+    """Return the initial.* of a coast along +x at v0 [m/s] (pendulum still: q1_dot = -w)."""
     w = v0 / SphereParams().shell_radius
     return [Parameter('initial.omega', value=[0.0, w, 0.0]),
             Parameter('initial.q_dot', value=[-w, 0.0])]
