@@ -73,8 +73,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 import rclpy.logging
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
 
@@ -84,7 +84,7 @@ from ros_sphere_robot.core.kernel_cache import cache_dir, kernels_cached
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'MODE_QOS', 'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin',
-           'limit_blas_threads',
+           'limit_blas_threads', 'StopRequest', 'stop_on_signals',
            'StalenessWatchdog', 'StatePairing', 'StateRequest', 'RateStats', 'RateMonitor',
            'DurationWindow', 'NodeDiagnostics', 'Status']
 
@@ -205,29 +205,42 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
     return 0
 
 
-def stop_on_signals() -> Future:
+class StopRequest:
+    """A flag set by SIGINT / SIGTERM (:func:`stop_on_signals`); :func:`spin` polls it."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+
+    def done(self) -> bool:
+        """Whether a stop was requested."""
+        return self.signal is not None
+
+
+def stop_on_signals() -> StopRequest:
     """
-    Return a future that SIGINT and SIGTERM complete (install the handlers).
+    Return a stop request that SIGINT and SIGTERM set (install the handlers).
 
     For a process whose ``rclpy.init`` had ``signal_handler_options=SignalHandlerOptions.NO``:
     rclpy's own handlers shut the context down at once, in the middle of whatever callback
     runs, which then fails to publish ("publisher's context is invalid") or raises
     ``KeyboardInterrupt`` inside ``destroy_node``. With these the executor finishes its
-    callback and returns (:func:`spin` with ``until``); the node is destroyed and the context
-    shut down after it, in order. A repeated signal changes nothing.
+    callback and :func:`spin` returns within its slice; the node is destroyed and the context
+    shut down after it, in order. A repeated signal changes nothing. The handler only sets a
+    flag: completing an rclpy ``Future`` from a signal handler, inside a callback of the
+    events executor, deadlocked that executor (measured here).
     """
-    stop: Future = Future()
+    stop = StopRequest()
 
     def on_signal(signum: int, _frame: object) -> None:
-        if not stop.done():
-            stop.set_result(signum)
+        if stop.signal is None:
+            stop.signal = signum
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     return stop
 
 
-def spin(node: Node, slice_s: float = 0.5, until: Future | None = None) -> None:
+def spin(node: Node, slice_s: float = 0.25, until: StopRequest | None = None) -> None:
     """
     Execute ``node``'s callbacks on an ``EventsExecutor`` until ``until`` or a shutdown.
 
@@ -236,18 +249,18 @@ def spin(node: Node, slice_s: float = 0.5, until: Future | None = None) -> None:
     node : rclpy.node.Node
         The node; its context shutting down (``rclpy.shutdown``) also ends the spin.
     slice_s : float
-        Longest single wait of the executor [s]: a future completed by a signal handler is
-        seen within it (a shutdown wakes the executor at once).
-    until : rclpy.task.Future, optional
-        Stop when it is done (e.g. :func:`stop_on_signals`); default: only on shutdown.
+        Longest single wait of the executor [s]: a stop request is seen within it (a
+        shutdown wakes the executor at once).
+    until : StopRequest, optional
+        Stop when it is done (:func:`stop_on_signals`); default: only on shutdown.
 
     """
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
-    done: Future = Future() if until is None else until
+    never: Future = Future()
     try:
-        while node.context.ok() and not done.done():
-            executor.spin_until_future_complete(done, timeout_sec=slice_s)
+        while node.context.ok() and not (until is not None and until.done()):
+            executor.spin_until_future_complete(never, timeout_sec=slice_s)
     finally:
         executor.remove_node(node)
 
@@ -268,6 +281,11 @@ class StatePairing:
         self._odom_ns: int | None = None
         self._joints_ns: int | None = None
         self._waiting = False
+
+    @property
+    def waiting(self) -> bool:
+        """Whether a joint_states waits for its odom."""
+        return self._waiting
 
     def joints(self, stamp_ns: int) -> bool:
         """Record a joint_states stamp; return whether the update runs now."""

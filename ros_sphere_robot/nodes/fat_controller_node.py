@@ -87,6 +87,7 @@ import time
 from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.typing import NDArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from ros_sphere_robot.adapters.plan_wire import (decode_joint_trajectory,
@@ -242,6 +243,11 @@ class FatControllerNode(ReportedParameters, Node):
         self._odom_misses = 0                  # ... whose odom did not come within the wait
         self._misses_in_row = 0
         self._clock_waiting = False            # use_sim_time, state in, no /clock yet
+        self._retry_since = 0.0
+        self._odom_callback = False            # odom has its own callback (_odom_late)
+        self._odom_retry = self.create_timer(1e-3, self._on_odom_retry,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._odom_retry.cancel()
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, STATE_QOS,
                                  raw=True)
         # Plans raw too: decoded straight into arrays (adapters.plan_wire) in ~30 ms instead of
@@ -333,15 +339,22 @@ class FatControllerNode(ReportedParameters, Node):
         Give odom its own callback: a source that publishes it after joint_states.
 
         After ``_ODOM_MISSES_TO_SWITCH`` joint_states in a row whose odom did not come within
-        ``odom_wait_s``, waiting would skip every update; with a callback the update runs at
-        whichever of the two arrives last (``StatePairing``), at one callback more per state.
+        ``odom_wait_s``, every update would wait for the retry timer; with a callback the
+        update runs at whichever of the two arrives last (``StatePairing``), at one callback
+        more per state. The polled subscription stays until the state waiting now is
+        answered (its odom may be queued there already), then goes.
         """
-        self._polled.node.destroy_subscription(self._odom_sub)
-        self._odom_sub = None
+        self._odom_callback = True
         self.create_subscription(Odometry, 'odom', self._on_odom, STATE_QOS, raw=True)
         self.get_logger().warning(
             f'odom came after joint_states {self._misses_in_row} times in a row: odom now has '
             'its own callback (one more callback per state)')
+
+    def _retire_polled_odom(self) -> None:
+        self._odom_retry.cancel()
+        if self._odom_callback and self._odom_sub is not None:
+            self._polled.node.destroy_subscription(self._odom_sub)
+            self._odom_sub = None
 
     def _on_joint_states(self, data: bytes) -> None:
         try:
@@ -368,14 +381,27 @@ class FatControllerNode(ReportedParameters, Node):
         if self._pairing.joints(stamp):
             self._misses_in_row = 0
             self._on_tick()
-        elif self._odom_sub is not None:
+        elif not self._odom_callback:
             if self._wait_for_odom():
                 self._misses_in_row = 0
                 self._on_tick()
-            else:
-                self._misses_in_row += 1
-                if self._misses_in_row >= _ODOM_MISSES_TO_SWITCH:
-                    self._odom_late()
+                return
+            self._misses_in_row += 1
+            if self._misses_in_row >= _ODOM_MISSES_TO_SWITCH:
+                self._odom_late()
+            # keep looking (a lockstep plant sends no next state before this one's answer)
+            self._retry_since = time.perf_counter()
+            self._odom_retry.reset()
+
+    def _on_odom_retry(self) -> None:
+        """Steady 1 ms retry while a joint_states waits for a late odom; answer when it comes."""
+        if not self._pairing.waiting:
+            self._retire_polled_odom()         # answered (e.g. by the odom callback)
+        elif self._take_odom(self.get_clock().now().nanoseconds):
+            self._retire_polled_odom()
+            self._on_tick()
+        elif time.perf_counter() - self._retry_since > self._cfg.value.state_timeout_s:
+            self._retire_polled_odom()         # gone: the staleness watchdog takes over
 
     def _wait_for_odom(self) -> bool:
         """
@@ -383,7 +409,8 @@ class FatControllerNode(ReportedParameters, Node):
 
         The plant publishes odom first, so it is nearly always queued already; when it is not
         (two writers, two deliveries), it follows within microseconds. After
-        ``odom_wait_s`` the update waits for the next state (counted); a lasting absence is
+        ``odom_wait_s`` (counted) a 1 ms steady timer keeps looking and answers when it
+        comes (a lockstep plant sends no next state before the answer); a lasting absence is
         the watchdog's (zero torque), a source that always sends odom last gets an odom
         callback (:meth:`_odom_late`).
         """

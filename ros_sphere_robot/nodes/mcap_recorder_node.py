@@ -62,6 +62,7 @@ from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.recording import message_class, qos_from_rclpy, request_qos
@@ -69,7 +70,7 @@ from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.recording import (BagWriter, BagWriterOptions, new_bag_dir,
                                              topic_selected)
-from ros_sphere_robot.nodes.common import spin
+from ros_sphere_robot.nodes.common import spin, stop_on_signals
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 from ros_sphere_robot.nodes.polling import PolledReader
 
@@ -306,11 +307,12 @@ def main(argv: list[str] | None = None) -> int:
     """Run the recorder until SIGINT/SIGTERM, then finish the bag."""
     argv = list(sys.argv if argv is None else argv)
     args = _parser().parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop = stop_on_signals()
     node = None
     try:
         node = McapRecorderNode(_overrides(args))
-        spin(node)
+        spin(node, until=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SphereRobotError as exc:

@@ -19,14 +19,14 @@ from pathlib import Path
 import subprocess
 import sys
 
-PROBE = '''
+PROBE = """
 import numba
 from ros_sphere_robot.core import kernel_cache
 from ros_sphere_robot.core.actuator import ActuatorParams, applied_torque
 before = kernel_cache.kernels_cached()
 applied_torque(ActuatorParams(), [0.1, -0.2], [1.0, 2.0])   # compiles (or loads) a kernel
 print(numba.config.CACHE_DIR, before, kernel_cache.kernels_cached(), kernel_cache.cache_dir())
-'''
+"""
 
 
 def _probe(env_update):

@@ -204,8 +204,9 @@ def test_state_triggered_mode_updates_once_per_state_on_its_odom_and_joint_state
     One command per state, computed when both halves are in.
 
     odom first (as the plant sends it): taken at the joint_states, no wait. A source that
-    sends joint_states first: after three such states odom gets its own callback, and from
-    then on either order gives exactly one update per pair.
+    sends joint_states first: each state is answered when its late odom comes; after three
+    such states odom gets its own callback, and from then on either order gives exactly one
+    update per pair.
     """
     r = rig([Parameter('trigger_on_state', value=True), Parameter('state_timeout_s', value=30.0)])
     state = SphereState(position=[0.3, -0.2], q=[0.2, 0.0])
@@ -237,13 +238,23 @@ def test_state_triggered_mode_updates_once_per_state_on_its_odom_and_joint_state
     values = values_from_status(r.status())
     assert (values['odom_waits'], values['odom_misses']) == ('0', '0')
 
-    n = updates()
+    def spin_until(condition, timeout_s=10.0):
+        end = time.monotonic() + timeout_s
+        while not condition() and time.monotonic() < end:
+            r.executor.spin_once(timeout_sec=0.002)
+        return condition()
+
     for k in range(3, 6):
         odom, joints = pair(k)
+        n = updates()
         r.joints.publish(joints)
         spin_for(0.15)
+        assert updates() == n, 'joint_states alone: no update'
         r.odom.publish(odom)
-        spin_for(0.15)
+        # answered when its odom comes, even late (a lockstep plant waits for this answer)
+        assert spin_until(lambda: updates() == n + 1), f'state {k}: its late odom is answered'
+        spin_for(0.05)
+        assert updates() == n + 1, f'state {k}: exactly one update'
     assert values_from_status(r.status())['odom_misses'] == '3'
     spin_for(0.5)                       # the new odom subscription matches
     for k in range(6, 10):
