@@ -201,6 +201,7 @@ class FatControllerNode(ReportedParameters, Node):
         self._supervisor = LoopSupervisor(self._sup_params.value)
         self._period_s = 1.0 / cfg.rate_hz
         self._odom: bytes | None = None         # latest odom, serialized CDR
+        self._odom_stamp_ns = 0
         self._joints: bytes | None = None       # latest joint_states, serialized CDR
         self._joints_stamp_ns = 0
         self._odom_dog = StalenessWatchdog(cfg.state_timeout_s)
@@ -310,14 +311,24 @@ class FatControllerNode(ReportedParameters, Node):
         self.get_logger().error(f'malformed {topic} ignored ({self._rejected} so far): {exc}',
                                 throttle_duration_sec=5.0)
 
-    def _take_odom(self, now_ns: int) -> bool:
-        """Take the newest queued odom; return whether it completes a waiting joint_states."""
+    def _take_odom(self, now_ns: int, upto_ns: int | None = None) -> bool:
+        """
+        Take queued odom, oldest first; return whether one completed a waiting joint_states.
+
+        With ``upto_ns`` (the stamp of the joint_states in hand) the taking stops at the
+        first odom at least that new: later ones stay queued for the joint_states they
+        belong to, so after a backlog each update still pairs a state's two halves (and the
+        supervisor compares positions over the interval of the stamps it is given). Without
+        it every queued odom is taken (the newest is kept).
+        """
         if self._odom_sub is None:
             return False                       # odom has its own callback (see _odom_late)
-        got = PolledReader.take_newest(self._odom_sub)
-        if got is None:
-            return False
-        return self._accept_odom(got.data, now_ns)
+        completed = False
+        while (got := PolledReader.take(self._odom_sub)) is not None:
+            completed = self._accept_odom(got.data, now_ns) or completed
+            if upto_ns is not None and self._odom_stamp_ns >= upto_ns:
+                break
+        return completed
 
     def _accept_odom(self, data: bytes, now_ns: int) -> bool:
         try:
@@ -326,6 +337,7 @@ class FatControllerNode(ReportedParameters, Node):
             self._reject('odom', exc)
             return False
         self._odom = data
+        self._odom_stamp_ns = stamp
         self._odom_dog.feed(now_ns)
         return self._pairing.odom(stamp)
 
@@ -375,7 +387,7 @@ class FatControllerNode(ReportedParameters, Node):
         self._joints_stamp_ns = stamp
         self._joints_ns = now_ns
         self._joints_dog.feed(self._joints_ns)
-        self._take_odom(self._joints_ns)
+        self._take_odom(self._joints_ns, upto_ns=stamp)
         if not self._cfg.value.trigger_on_state:
             return
         if self._pairing.joints(stamp):
@@ -397,7 +409,7 @@ class FatControllerNode(ReportedParameters, Node):
         """Steady 1 ms retry while a joint_states waits for a late odom; answer when it comes."""
         if not self._pairing.waiting:
             self._retire_polled_odom()         # answered (e.g. by the odom callback)
-        elif self._take_odom(self.get_clock().now().nanoseconds):
+        elif self._take_odom(self.get_clock().now().nanoseconds, upto_ns=self._joints_stamp_ns):
             self._retire_polled_odom()
             self._on_tick()
         elif time.perf_counter() - self._retry_since > self._cfg.value.state_timeout_s:
@@ -417,7 +429,7 @@ class FatControllerNode(ReportedParameters, Node):
         self._odom_waits += 1
         deadline = time.perf_counter() + self._cfg.value.odom_wait_s
         while True:
-            if self._take_odom(self.get_clock().now().nanoseconds):
+            if self._take_odom(self.get_clock().now().nanoseconds, upto_ns=self._joints_stamp_ns):
                 return True
             if time.perf_counter() >= deadline:
                 self._odom_misses += 1

@@ -492,6 +492,31 @@ def _mode_rig(rig, *overrides):
     return r, modes
 
 
+def test_after_a_backlog_each_update_pairs_the_two_halves_of_one_state(rig):
+    """Odom is taken oldest first, up to the joint_states in hand: never a newer one."""
+    r = rig([Parameter('trigger_on_state', value=True), Parameter('state_timeout_s', value=30.0)])
+    seen = []
+    tick = r.ctrl._on_tick
+
+    def recording_tick():
+        seen.append((r.ctrl._odom_stamp_ns, r.ctrl._joints_stamp_ns))
+        tick()
+    r.ctrl._on_tick = recording_tick
+    end = time.monotonic() + 0.3
+    while time.monotonic() < end:
+        r.executor.spin_once(timeout_sec=0.01)
+    t0_ns = r.node.get_clock().now().nanoseconds
+    stamps = [t0_ns + k * 5_000_000 for k in range(6)]
+    for k, t_ns in enumerate(stamps):          # a backlog: six states before any spin
+        state = SphereState(position=[0.3 + 0.01 * k, -0.2], q=[0.2, 0.0])
+        r.odom.publish(odometry_from_state(state, ns_to_stamp(t_ns), R))
+        r.joints.publish(joint_state_from_state(state, [0.0, 0.0], ns_to_stamp(t_ns)))
+    end = time.monotonic() + 10.0
+    while len(seen) < len(stamps) and time.monotonic() < end:
+        r.executor.spin_once(timeout_sec=0.01)
+    assert seen == [(t, t) for t in stamps], 'each update on the odom of its own stamp'
+
+
 def test_states_before_the_clock_runs_wait_for_it_no_stall_stop(rig):
     """A restart in a simulated run: states come before /clock; no update, no 'stall' then."""
     r, modes = _mode_rig(rig)
