@@ -39,8 +39,8 @@ Published
     immediately after every input.
 ROS parameters
     :class:`PathInputParams` (no prefix), :class:`~ros_sphere_robot.core.paths.PathLimits`
-    (``limits.``), :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions`
-    (``pose_goal.``), :class:`~ros_sphere_robot.core.planner.PlanLimits` (``plan.``; keep
+    (``limits.``), :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions` and
+    :class:`PoseCorrectionParams` (``pose_goal.``), :class:`~ros_sphere_robot.core.planner.PlanLimits` (``plan.``; keep
     them equal to the trajectory generator's ``limits.``: a goal pose's polyline is chosen
     so that its reference stays clear of the gimbal singularity),
     :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
@@ -56,11 +56,35 @@ of compute time (a backstop on a starved machine); a goal that needs more is rej
 reason, and goals sent meanwhile are served right after it. A goal pose farther than
 ``pose_goal.max_length_m`` is rejected before any work.
 
+Closed-loop pose goals (docs/operation.md, "Pose goals"): the polyline of a goal pose turns the
+shell 1/R rad per metre rolled, so a few centimetres of tracking deviation (or a goal pose sent
+while moving, solved from a state the robot only passes through) end as a visible attitude
+error, which no controller corrects at rest. When the trajectory generator reports a pose
+goal's plan ``succeeded``, this node does not end the goal: it reads the robot's state and
+compares the measured attitude with the goal. Above ``pose_goal.orientation_tolerance_rad`` it
+solves a corrective polyline from the measured rest state (the same solver and budget as the
+goal itself) and publishes it as a new contact path of the same goal, at most
+``pose_goal.max_corrections`` times. The goal ends SUCCEEDED once within tolerance; ABORTED
+with ``orientation tolerance not reached: X rad after N corrections`` (a WARN) when the
+attempts are used up or one made the error worse, so an unreachable tolerance cannot loop.
+It lives here, not in the generator, because this node owns the goals (their status and
+ids), the goal's pose and the pose solver; the generator plans any contact path of an
+ACCEPTED goal without knowing what the goal was. Every attempt and the final errors are in the
+diagnostics (``pose_corrections``, ``pose_attitude_errors_rad``, ``pose_position_errors_m``,
+``pose_check``).
+
+How ``goal_status`` shows it: a correction is a contact path stamped with its own stamp, and
+the goal is listed once more under that stamp (same id), ``ACCEPTED`` until the generator
+takes it (the generator plans only contact paths whose stamp names an ACCEPTED entry), then
+with the goal's status. The entry under the goal's acceptance stamp stays ``EXECUTING`` until
+the final check.
+
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+import math
 import time
 from typing import Any, Callable
 
@@ -79,7 +103,7 @@ from ros_sphere_robot.core.errors import PathError, SphereRobotError
 from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalBook, GoalEvent,
                                          GoalRecord, parse_event, STATUS_NAMES)
 from ros_sphere_robot.core.model import SphereParams, SphereState
-from ros_sphere_robot.core.orientation import PoseGoalOptions
+from ros_sphere_robot.core.orientation import orientation_error, PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import (contact_path, path_length, PathLimits, prepare_path,
                                          validate_goal_position)
@@ -92,7 +116,7 @@ from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParam
 
 from std_msgs.msg import String
 
-__all__ = ['PathInputParams', 'PathInputNode', 'INPUT_QOS', 'main']
+__all__ = ['PathInputParams', 'PoseCorrectionParams', 'PathInputNode', 'INPUT_QOS', 'main']
 
 # Goals come from people and from other robots' planners: reliable, volatile (a transient_local
 # subscription would refuse volatile publishers), a few deep so a burst is not lost.
@@ -100,6 +124,9 @@ INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 # What a goal becomes: the contact path's vertices (M, 2) and a note on removed poses.
 _Made = tuple[np.ndarray, str]
+
+# action_msgs/GoalStatus.STATUS_ACCEPTED: what a corrective contact path waits for
+_ACCEPTED = 1
 
 # Compute time of the pose solver: it blocks this node's executor in wall time, and the ROS
 # clock (simulated time) does not advance inside a callback. A name tests can replace.
@@ -141,6 +168,50 @@ class PathInputParams:
         check_fields(self)
 
 
+@dataclass(frozen=True)
+class PoseCorrectionParams:
+    """
+    Closed-loop pose goals: the attitude check at the end of a plan (``pose_goal.``).
+
+    Attributes
+    ----------
+    orientation_tolerance_rad : float
+        A pose goal ends SUCCEEDED when the measured shell attitude is within this angle of
+        the goal's at the end of a plan; above it a corrective polyline is planned [rad].
+    max_corrections : int
+        Corrective polylines one goal may get; then (or when one makes the error worse) the
+        goal is ABORTED with a WARN (0: check only, never correct) [-].
+
+    """
+
+    orientation_tolerance_rad: float = param(
+        0.035, unit='rad', low=1e-6, high=math.pi,
+        description='Attitude error a pose goal may end with (measured at the end of a '
+                    'plan); above it a corrective polyline is planned.')
+    max_corrections: int = param(
+        3, unit='-', low=0, high=20,
+        description='Corrective polylines per pose goal; then, or when one makes the '
+                    'error worse, the goal is aborted with a WARN.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass
+class _PoseTrack:
+    """The pose goal whose end is checked: its goal, the stamps and errors of its attempts."""
+
+    goal_id: bytes
+    xy: np.ndarray                   # goal position (2,) [m]
+    quaternion: np.ndarray           # goal attitude (x, y, z, w)
+    stamps_ns: list[int] = field(default_factory=list)     # one per corrective contact path
+    taken: bool = True               # the generator has taken the newest contact path
+    checking: bool = False           # a state is asked for, to check the end
+    attitude_errors: list[float] = field(default_factory=list)   # one per check [rad]
+    position_errors: list[float] = field(default_factory=list)   # one per check [m]
+    outcome: str = ''
+
+
 class PathInputNode(ReportedParameters, Node):
     """Turn goal paths and goal poses into the contact path the trajectory generator plans."""
 
@@ -150,6 +221,7 @@ class PathInputNode(ReportedParameters, Node):
         self._cfg = DataclassParameters(self, PathInputParams)
         self._limits = DataclassParameters(self, PathLimits, prefix='limits.')
         self._pose_opts = DataclassParameters(self, PoseGoalOptions, prefix='pose_goal.')
+        self._correction = DataclassParameters(self, PoseCorrectionParams, prefix='pose_goal.')
         self._plan_limits = DataclassParameters(self, PlanLimits, prefix='plan.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
@@ -157,12 +229,17 @@ class PathInputNode(ReportedParameters, Node):
         self._state = StateRequest(self, {'odom': Odometry}, self._on_state)
         self._pending: tuple[str, Callable[[StampedPoses], _Made]] | None = None
         self._status = Status(OK, 'waiting for a goal', {})
-        self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0}
+        self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0,
+                        'corrections_published': 0}
         self._last_vertices: np.ndarray | None = None
         self._last_error = ''
         self._last_solve = 0                 # residual evaluations of the last goal pose
         self._goals = GoalBook(GOAL_HISTORY)
         self._last_goal: GoalRecord | None = None
+        self._track: _PoseTrack | None = None      # the pose goal in progress
+        self._checked: _PoseTrack | None = None    # the last one (diagnostics)
+        self._attempts: dict[bytes, list[int]] = {}  # goal id -> corrective stamps [ns]
+        self._pose_goal: tuple[np.ndarray, np.ndarray] | None = None  # of the goal made
         self._pub = self.create_publisher(Path, 'contact_path', LATCHED_QOS)
         self._status_pub = self.create_publisher(GoalStatusArray, 'goal_status',
                                                  GOAL_STATUS_QOS)
@@ -181,6 +258,12 @@ class PathInputNode(ReportedParameters, Node):
 
     def _on_state(self, msgs: dict[str, Any]) -> None:
         self._odom = odometry_to_poses(msgs['odom'])
+        track = self._track
+        if self._pending is None and track is not None and track.checking:
+            odom, self._odom = self._odom, None
+            track.checking = False
+            self._check_pose(track, odom)
+            return
         if self._pending is not None:
             source, make = self._pending
             self._pending = None
@@ -192,6 +275,19 @@ class PathInputNode(ReportedParameters, Node):
         except SphereRobotError as exc:
             self.get_logger().warning(f'goal_events: {exc}', throttle_duration_sec=5.0)
             return
+        track = self._track
+        if track is not None and track.goal_id == goal_id:
+            if event is GoalEvent.EXECUTING and not track.taken:
+                track.taken = True                # the correction's entry follows the goal
+                self._publish_goal_status()
+            elif event is GoalEvent.SUCCEEDED:
+                # The plan has ended; whether the goal has is decided by the attitude check.
+                if not track.checking:
+                    track.checking = True
+                    self._state.request(self._now_ns())
+                return
+            elif event in (GoalEvent.ABORTED, GoalEvent.CANCELED, GoalEvent.SUPERSEDED):
+                self._end_track(f'{event.value}: {reason}')
         # Events of ended goals, repeated events and this node's own change nothing.
         record = self._goals.apply(goal_id, event, reason)
         if record is not None:
@@ -240,16 +336,23 @@ class PathInputNode(ReportedParameters, Node):
             # plans the same polyline again from the same rest state).
             start = SphereState.at_rest(float(odom.xy[0, 0]), float(odom.xy[0, 1]),
                                         odom.quaternions[0])
-            opts = self._pose_opts.value
-            end_s = _wall_s() + self._cfg.value.pose_solve_budget_s
-            budget = WorkBudget(opts.max_evaluations, lambda: _wall_s() > end_s, 'pose goal')
-            try:
-                traj = plan_to_pose(start, goal, poses.quaternions[0], self._robot.value,
-                                    self._plan_limits.value, opts, budget=budget)
-            finally:
-                self._last_solve = budget.used
-            return traj.vertices, ''
+            vertices = self._solve_pose(start, goal, poses.quaternions[0])
+            self._pose_goal = (goal.copy(), poses.quaternions[0].copy())
+            return vertices, ''
         return make
+
+    def _solve_pose(self, start: SphereState, goal_xy: np.ndarray,
+                    goal_quaternion: np.ndarray) -> np.ndarray:
+        """Return the polyline to a goal pose from a rest state, within the work budget."""
+        opts = self._pose_opts.value
+        end_s = _wall_s() + self._cfg.value.pose_solve_budget_s
+        budget = WorkBudget(opts.max_evaluations, lambda: _wall_s() > end_s, 'pose goal')
+        try:
+            traj = plan_to_pose(start, goal_xy, goal_quaternion, self._robot.value,
+                                self._plan_limits.value, opts, budget=budget)
+        finally:
+            self._last_solve = budget.used
+        return traj.vertices
 
     def _process(self, source: str, make: Callable[[StampedPoses], _Made]) -> None:
         now = self._now_ns()
@@ -265,6 +368,7 @@ class PathInputNode(ReportedParameters, Node):
             self._state.request(now)
             return
         odom, self._odom = self._odom, None
+        self._pose_goal = None
         try:
             vertices, note = make(odom)
         except (SphereRobotError, ValueError) as exc:
@@ -280,6 +384,8 @@ class PathInputNode(ReportedParameters, Node):
             self._diag.publish()
             return
         goal = self._accept(now)
+        if self._pose_goal is not None:
+            self._track = _PoseTrack(goal.goal_id, *self._pose_goal)
         # The header stamp names the goal: a restarted generator compares it with goal_status.
         self._pub.publish(xy_to_path(vertices, self._cfg.value.frame_id, goal.stamp_ns))
         self._publish_goal_status()
@@ -295,6 +401,84 @@ class PathInputNode(ReportedParameters, Node):
             self._status = Status(OK, text, {})
         self.get_logger().info(text)
         self._diag.publish()
+
+    # --- closed-loop pose goals ------------------------------------------------------------
+
+    def _check_pose(self, track: _PoseTrack, odom: StampedPoses) -> None:
+        """Compare the measured attitude with the goal's: end the goal, or correct it."""
+        xy, quat = odom.xy[0], odom.quaternions[0]
+        error = orientation_error(quat, track.quaternion)
+        miss = float(np.hypot(*(xy - track.xy)))
+        previous = track.attitude_errors[-1] if track.attitude_errors else None
+        track.attitude_errors.append(error)
+        track.position_errors.append(miss)
+        cfg = self._correction.value
+        done = len(track.stamps_ns)
+        said = (f'attitude error {error:.4f} rad, position error {miss * 1e3:.1f} mm after '
+                f'{done} correction(s)')
+        if error <= cfg.orientation_tolerance_rad:
+            self.get_logger().info(f'goal {format_goal_id(track.goal_id)} reached: {said}')
+            self._finish(track, GoalEvent.SUCCEEDED, said, Status(OK, f'pose goal: {said}', {}))
+            return
+        worse = previous is not None and error > previous
+        if done >= cfg.max_corrections or worse:
+            reason = f'orientation tolerance not reached: {error:.4f} rad after {done} '                      f'corrections'
+            why = (f'correction {done} made it worse: {previous:.4f} -> {error:.4f} rad'
+                   if worse else f'max_corrections = {cfg.max_corrections}')
+            text = (f'{reason} ({why}; orientation_tolerance_rad = '
+                    f'{cfg.orientation_tolerance_rad:g}; position error {miss * 1e3:.1f} mm)')
+            self.get_logger().warning(f'goal {format_goal_id(track.goal_id)} aborted: {text}')
+            self._finish(track, GoalEvent.ABORTED, reason, Status(WARN, text, {}))
+            return
+        start = SphereState.at_rest(float(xy[0]), float(xy[1]), quat)
+        try:
+            vertices = self._solve_pose(start, track.xy, track.quaternion)
+        except (SphereRobotError, ValueError) as exc:
+            reason = (f'orientation tolerance not reached: {error:.4f} rad after {done} '
+                      f'corrections (corrective plan {done + 1} failed: {exc})')
+            self.get_logger().warning(f'goal {format_goal_id(track.goal_id)} aborted: {reason}')
+            self._finish(track, GoalEvent.ABORTED, reason, Status(WARN, reason, {}))
+            return
+        stamps = [r.stamp_ns for r in self._goals.records()]
+        stamps += [t for ts in self._attempts.values() for t in ts]
+        stamp = max([self._now_ns()] + [t + 1 for t in stamps])
+        track.stamps_ns.append(stamp)
+        track.taken = False
+        self._attempts[track.goal_id] = track.stamps_ns
+        # Its own stamp: the generator plans it once its entry is listed ACCEPTED.
+        self._pub.publish(xy_to_path(vertices, self._cfg.value.frame_id, stamp))
+        self._publish_goal_status()
+        self._counts['corrections_published'] += 1
+        self._last_vertices = vertices
+        text = (f'goal {format_goal_id(track.goal_id)}: attitude error {error:.4f} rad > '
+                f'{cfg.orientation_tolerance_rad:g} rad (position error {miss * 1e3:.1f} mm): '
+                f'correction {done + 1} of {cfg.max_corrections}, contact path of '
+                f'{len(vertices)} vertices, {path_length(vertices):.3f} m published')
+        self.get_logger().info(text)
+        self._status = Status(OK, text, {})
+        self._diag.publish()
+
+    def _finish(self, track: _PoseTrack, event: GoalEvent, reason: str,
+                status: Status) -> None:
+        """End a checked pose goal with its verdict (goal_status, goal_events, diagnostics)."""
+        record = self._goals.apply(track.goal_id, event, reason)
+        if record is not None:
+            self._last_goal = record
+            self._event(record, event, reason)
+        self._end_track(f'{event.value}: {reason}')
+        self._publish_goal_status()
+        self._status = status
+        self._diag.publish()
+
+    def _end_track(self, outcome: str) -> None:
+        """Forget the pose goal in progress (kept for the diagnostics)."""
+        track = self._track
+        if track is None:
+            return
+        if track.checking and self._pending is None:
+            self._state.cancel()
+        track.outcome = outcome
+        self._checked, self._track = track, None
 
     def _reject(self, source: str, reason: str) -> None:
         self._counts['rejected'] += 1
@@ -323,13 +507,29 @@ class PathInputNode(ReportedParameters, Node):
             reason = f'by {format_goal_id(goal.goal_id)}'
             if self._goals.apply(old.goal_id, GoalEvent.SUPERSEDED, reason) is not None:
                 self._event(old, GoalEvent.SUPERSEDED, reason)
+            if self._track is not None and self._track.goal_id == old.goal_id:
+                self._end_track(f'superseded: {reason}')
         return goal
 
     def _event(self, goal: GoalRecord, event: GoalEvent, reason: str = '') -> None:
         self._events_pub.publish(String(data=format_event(goal.goal_id, event, reason)))
 
     def _publish_goal_status(self) -> None:
-        self._status_pub.publish(records_to_status_array(self._goals.records()))
+        records = self._goals.records()
+        kept = {r.goal_id for r in records}
+        self._attempts = {g: s for g, s in self._attempts.items() if g in kept}
+        listed = []
+        for record in records:
+            listed.append(record)
+            # A goal's corrective contact paths: listed under their stamps, the newest
+            # ACCEPTED until the generator takes it, then as the goal.
+            stamps = self._attempts.get(record.goal_id, [])
+            for i, stamp in enumerate(stamps):
+                waiting = (self._track is not None and self._track.goal_id == record.goal_id
+                           and not self._track.taken and i == len(stamps) - 1)
+                listed.append(replace(record, stamp_ns=stamp,
+                                      status=_ACCEPTED if waiting else record.status))
+        self._status_pub.publish(records_to_status_array(listed))
 
     # --- diagnostics -----------------------------------------------------------------------
 
@@ -352,12 +552,36 @@ class PathInputNode(ReportedParameters, Node):
                                            else path_length(self._last_vertices))
         values['last_error'] = self._last_error
         values['pose_solve_evaluations'] = self._last_solve
+        values.update(self._pose_values())
         values['parameter_errors'] = len(self.parameter_errors)
         goal = self._last_goal and self._goals.get(self._last_goal.goal_id)
         values['last_goal_id'] = format_goal_id(goal.goal_id) if goal else ''
         values['last_goal_status'] = STATUS_NAMES[goal.status] if goal else ''
         values['last_goal_reason'] = goal.reason if goal else ''
         return Status(status.level, status.message, values)
+
+    def _pose_values(self) -> dict[str, Any]:
+        """Diagnostic values of the pose goal in progress (or the last one checked)."""
+        track = self._track or self._checked
+        if track is None:
+            return {'pose_check': '', 'pose_corrections': 0, 'pose_attitude_errors_rad': '',
+                    'pose_position_errors_m': '', 'pose_final_attitude_error_rad': '',
+                    'pose_final_position_error_m': ''}
+        if track is self._track:
+            check = ('checking the end' if track.checking else
+                     f'correction {len(track.stamps_ns)} running' if track.stamps_ns
+                     else 'plan running')
+        else:
+            check = track.outcome
+        final = track is self._checked and bool(track.attitude_errors)
+        return {
+            'pose_check': check, 'pose_corrections': len(track.stamps_ns),
+            'pose_attitude_errors_rad': ', '.join(f'{e:.5f}' for e in track.attitude_errors),
+            'pose_position_errors_m': ', '.join(f'{e:.5f}' for e in track.position_errors),
+            'pose_final_attitude_error_rad': (f'{track.attitude_errors[-1]:.5f}' if final
+                                              else ''),
+            'pose_final_position_error_m': (f'{track.position_errors[-1]:.5f}' if final
+                                            else '')}
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds

@@ -38,6 +38,7 @@ from ros_sphere_robot.adapters.goal_status import status_array_to_records
 from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
 from ros_sphere_robot.core.goals import format_event, GoalEvent, parse_event
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
+from ros_sphere_robot.core.paths import path_length
 from ros_sphere_robot.nodes import path_input_node as pin
 from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
 from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
@@ -447,3 +448,165 @@ def test_a_goal_pose_over_its_time_budget_is_refused(ros_context, monkeypatch):
         assert _level(status) == OK and len(paths) == 1, 'a real clock: solved'
     finally:
         r.close()
+
+
+# --- closed-loop pose goals (issue 13, part 1) ---------------------------------------------
+# The rig plays the generator (goal_events) and the robot (odom). Nothing here is timed: every
+# step waits on a condition, and the robot's "measured" attitude is whatever the test says.
+
+def _yaw(angle):
+    return (0.0, 0.0, math.sin(angle / 2.0), math.cos(angle / 2.0))
+
+
+def _entries(rig, goal_id):
+    return [r for r in _goals(rig) if r.goal_id == goal_id]
+
+
+def _start_pose_goal(rig, xy, quat):
+    status, paths = rig.send_pose(xy, quat)
+    assert _level(status) == OK and len(paths) == 1, status.message
+    assert rig.spin_until(lambda: bool(_goals(rig)))
+    goal = _goals(rig)[-1]
+    rig.event_pub.publish(String(data=format_event(goal.goal_id, GoalEvent.EXECUTING, 'plan')))
+    assert rig.spin_until(lambda: _goals(rig)[-1].status == GoalStatus.STATUS_EXECUTING)
+    return goal, paths[0]
+
+
+def _plan_ends(rig, goal, at_xy, at_quat):
+    """The robot comes to rest at (at_xy, at_quat); the generator says the plan ran out."""
+    n_paths = len(rig.paths)
+    rig.odom(*at_xy, at_quat)
+    rig.event_pub.publish(String(data=format_event(goal.goal_id, GoalEvent.SUCCEEDED,
+                                                   'the plan ran to its end')))
+    return n_paths
+
+
+def _wait_outcome(rig, goal, n_paths):
+    """Wait for a corrective contact path (returned) or the goal's end (None)."""
+    assert rig.spin_until(lambda: len(rig.paths) > n_paths
+                          or _entries(rig, goal.goal_id)[0].status
+                          in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED), 30.0), \
+        'the end of a pose plan is answered: a correction or the goal ended'
+    return rig.paths[n_paths] if len(rig.paths) > n_paths else None
+
+
+def _take(rig, goal, path):
+    """Play the generator taking a corrective contact path (as it does: ACCEPTED entries)."""
+    stamp = stamp_to_ns(path.header.stamp)
+    assert rig.spin_until(lambda: any(r.stamp_ns == stamp for r in _goals(rig)))
+    entry = next(r for r in _goals(rig) if r.stamp_ns == stamp)
+    assert entry.goal_id == goal.goal_id and entry.status == GoalStatus.STATUS_ACCEPTED, (
+        'a correction is listed under its own stamp, same goal, ACCEPTED until taken')
+    rig.event_pub.publish(String(data=format_event(goal.goal_id, GoalEvent.EXECUTING, 'plan')))
+    assert rig.spin_until(lambda: next(r for r in _goals(rig) if r.stamp_ns == stamp).status
+                          == GoalStatus.STATUS_EXECUTING)
+
+
+def test_a_pose_plan_ending_off_the_goal_attitude_gets_a_correction_from_the_measured_state(
+        rig):
+    goal_xy, goal_q = (0.3, 0.2), QUARTER_TURN
+    rig.odom(0.0, 0.0)
+    goal, _ = _start_pose_goal(rig, goal_xy, goal_q)
+    # The plan ends 4 mm short and 0.15 rad (8.6 deg) off in yaw: above the 0.035 rad.
+    measured_xy, measured_q = (0.304, 0.2), _yaw(math.pi / 2 + 0.15)
+    n = _plan_ends(rig, goal, measured_xy, measured_q)
+    path = _wait_outcome(rig, goal, n)
+    assert path is not None, 'an attitude 0.15 rad off must be corrected'
+    got = path_to_poses(path)
+    np.testing.assert_allclose(got.xy[0], measured_xy, atol=1e-9,
+                               err_msg='the correction starts at the measured position')
+    np.testing.assert_allclose(got.xy[-1], goal_xy, atol=1e-6)
+    # Rolled from the measured attitude, the corrective polyline ends at the goal's.
+    end_q = roll_polyline(measured_q, got.xy, 0.1)[-1]
+    assert orientation_error(end_q, goal_q) < 1e-6, (
+        'the corrective polyline rolls the measured attitude onto the goal (holonomy)')
+    first = _entries(rig, goal.goal_id)[0]
+    assert first.stamp_ns == goal.stamp_ns and first.status == GoalStatus.STATUS_EXECUTING, (
+        'the goal stays EXECUTING while it is being corrected')
+    values = rig.node._collect().values
+    assert values['pose_corrections'] == 1 and values['pose_attitude_errors_rad'] == '0.15000'
+    _take(rig, goal, path)
+    # The correction lands within tolerance (0.01 rad): the goal succeeds, errors reported.
+    n = _plan_ends(rig, goal, goal_xy, _yaw(math.pi / 2 + 0.01))
+    assert _wait_outcome(rig, goal, n) is None
+    assert all(r.status == GoalStatus.STATUS_SUCCEEDED for r in _entries(rig, goal.goal_id))
+    values = rig.node._collect().values
+    assert values['pose_attitude_errors_rad'] == '0.15000, 0.01000'
+    assert values['pose_final_attitude_error_rad'] == '0.01000'
+    assert values['pose_check'].startswith('succeeded: attitude error 0.0100 rad')
+    assert rig.spin_until(lambda: _reasons(rig).get(goal.goal_id, (None,))[0]
+                          is GoalEvent.SUCCEEDED)
+
+
+def test_a_pose_plan_ending_within_tolerance_is_not_corrected(rig):
+    rig.odom(0.0, 0.0)
+    goal, _ = _start_pose_goal(rig, (0.3, 0.2), QUARTER_TURN)
+    n = _plan_ends(rig, goal, (0.301, 0.2), _yaw(math.pi / 2 - 0.02))   # 0.02 < 0.035 rad
+    assert _wait_outcome(rig, goal, n) is None
+    rig.spin_until(lambda: False, 0.3)
+    assert len(rig.paths) == n, 'no corrective contact path within tolerance'
+    assert [r.status for r in _entries(rig, goal.goal_id)] == [GoalStatus.STATUS_SUCCEEDED]
+    values = rig.node._collect().values
+    assert values['pose_corrections'] == 0
+    assert values['pose_final_attitude_error_rad'] == '0.02000'
+    assert values['pose_final_position_error_m'] == '0.00100'
+
+
+def test_an_unreachable_tolerance_stops_after_max_corrections_with_a_warn(ros_context):
+    # 1e-6 rad cannot be reached by a robot that ends 0.05, 0.04, 0.03 rad off: 2 corrections,
+    # then ABORTED with the documented reason; the loop never runs away.
+    r = Rig(ros_context, overrides=[Parameter('pose_goal.orientation_tolerance_rad',
+                                              value=1e-6),
+                                    Parameter('pose_goal.max_corrections', value=2)])
+    try:
+        r.odom(0.0, 0.0)
+        goal, _ = _start_pose_goal(r, (0.3, 0.2), QUARTER_TURN)
+        for k, off in enumerate((0.05, 0.04, 0.03)):
+            n = _plan_ends(r, goal, (0.3, 0.2), _yaw(math.pi / 2 + off))
+            path = _wait_outcome(r, goal, n)
+            if k < 2:
+                assert path is not None, f'correction {k + 1} of 2'
+                _take(r, goal, path)
+            else:
+                assert path is None, 'no third correction: max_corrections = 2'
+        assert all(e.status == GoalStatus.STATUS_ABORTED for e in _entries(r, goal.goal_id))
+        assert len(_entries(r, goal.goal_id)) == 3, 'the goal and its 2 corrections'
+        assert r.spin_until(lambda: _reasons(r).get(goal.goal_id, (None,))[0]
+                            is GoalEvent.ABORTED)
+        assert _reasons(r)[goal.goal_id][1] == ('orientation tolerance not reached: '
+                                                '0.0300 rad after 2 corrections')
+        status = [d for d in r.diags if d.values][-1]
+        assert _level(status) == WARN and 'max_corrections = 2' in status.message, \
+            status.message
+        assert values_from_status(status)['pose_attitude_errors_rad'] == \
+            '0.05000, 0.04000, 0.03000'
+        assert r.spin_until(lambda: False, 0.3) is False and len(r.paths) == n
+    finally:
+        r.close()
+
+
+def test_a_correction_that_makes_the_attitude_worse_ends_the_goal(rig):
+    rig.odom(0.0, 0.0)
+    goal, _ = _start_pose_goal(rig, (0.3, 0.2), QUARTER_TURN)
+    path = _wait_outcome(rig, goal, _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 + 0.1)))
+    assert path is not None
+    _take(rig, goal, path)
+    n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - 0.2))      # worse: 0.2 > 0.1
+    assert _wait_outcome(rig, goal, n) is None, 'a diverging correction is not repeated'
+    assert _entries(rig, goal.goal_id)[0].status == GoalStatus.STATUS_ABORTED
+    status = [d for d in rig.diags if d.values][-1]
+    assert _level(status) == WARN and 'made it worse: 0.1000 -> 0.2000 rad' in status.message
+
+
+def test_an_orientation_only_goal_gets_a_loop_back_to_the_same_position(rig):
+    """Same position, 90 deg about the vertical: the shell cannot spin, so it rolls a loop."""
+    rig.odom(0.2, 0.1)
+    status, paths = rig.send_pose((0.2, 0.1), QUARTER_TURN)
+    assert _level(status) == OK and len(paths) == 1, status.message
+    xy = path_to_poses(paths[0]).xy
+    np.testing.assert_allclose(xy[0], [0.2, 0.1], atol=1e-9)
+    np.testing.assert_allclose(xy[-1], [0.2, 0.1], atol=1e-6, err_msg='a closed loop')
+    assert len(xy) >= 4 and path_length(xy) > 0.05, 'a loop, not a spin on the spot'
+    end_q = roll_polyline((0.0, 0.0, 0.0, 1.0), xy, 0.1)[-1]
+    assert orientation_error(end_q, QUARTER_TURN) < 1e-6, (
+        'the loop turns the shell by a quarter turn about the vertical (holonomy)')
