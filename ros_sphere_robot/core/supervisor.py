@@ -602,8 +602,13 @@ class LoopSupervisor:
         if not isinstance(tracking, TrackingSample):
             raise InvalidInputError('tracking must be a TrackingSample')
         p = self._p
+        previous_stamp = self._last_stamp
         jump, fault, degraded, dt, rate = self._timing(stamp_ns, now_ns)
-        moved = self._continuity(tracking, frame_id, dt)   # always: it keeps the last state
+        # the motion the speed explains is over the whole stamp interval, not the controller's
+        # dt (clamped at max_gap_s): a stalled but rolling state is a stall, not a jump
+        span = (0.0 if previous_stamp is None
+                else max(0.0, (stamp_ns - previous_stamp) * _NS))
+        moved = self._continuity(tracking, frame_id, span)  # always: it keeps the last state
         jump = jump or moved
         if fault or jump or self._healthy_since is None:
             self._healthy_since = None if (fault or jump) else now_ns

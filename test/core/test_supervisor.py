@@ -164,6 +164,20 @@ def test_rolling_fast_is_motion_not_a_discontinuity():
     assert d.mode is SupervisorMode.NOMINAL and not d.discontinuity, d.cause
 
 
+def test_a_state_stall_while_rolling_is_a_stall_not_a_discontinuity():
+    # A loaded machine: 0.35 s without a state at 0.3 m/s, then the state 0.105 m further on.
+    # The controller's dt is clamped at max_gap_s (0.1 s); the motion over the real interval
+    # explains the move: a (resumable) stall fault, never a discontinuity.
+    sup = LoopSupervisor()
+    _, t, x = _rolling(sup, 0.0, 0.3, 10_000 * MS, 100)
+    t += 350 * MS - 5 * MS
+    x += 0.3 * 0.35 - 0.3 * 0.005
+    d = sup.update(stamp_ns=t, now_ns=t, frame_id='odom',
+                   tracking=TrackingSample(speed_mps=0.3, x_m=x, y_m=0.0))
+    assert not d.discontinuity, d.cause
+    assert d.started_stop and 'stall' in d.cause, d.cause
+
+
 @pytest.mark.parametrize('kind', ['jump', 'frame', 'reboot'])
 def test_a_state_discontinuity_stops_for_good_and_is_reported_once(kind):
     sup = LoopSupervisor()
