@@ -23,6 +23,8 @@
       min_segment_m: 1.0e-09
       seed: 0
       max_evaluations: 10000       # work budget of one goal pose (deterministic)
+      orientation_tolerance_rad: 0.035   # closed-loop pose goals (docs/operation.md, Pose goals)
+      max_corrections: 3
     plan:                          # keep equal to trajectory_generator's limits.*
       max_swing_rad: 0.6
       max_torque_nm: 0.0

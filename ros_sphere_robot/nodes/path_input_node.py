@@ -40,7 +40,8 @@ Published
 ROS parameters
     :class:`PathInputParams` (no prefix), :class:`~ros_sphere_robot.core.paths.PathLimits`
     (``limits.``), :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions` and
-    :class:`PoseCorrectionParams` (``pose_goal.``), :class:`~ros_sphere_robot.core.planner.PlanLimits` (``plan.``; keep
+    :class:`PoseCorrectionParams` (``pose_goal.``),
+    :class:`~ros_sphere_robot.core.planner.PlanLimits` (``plan.``; keep
     them equal to the trajectory generator's ``limits.``: a goal pose's polyline is chosen
     so that its reference stays clear of the gimbal singularity),
     :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
@@ -422,7 +423,8 @@ class PathInputNode(ReportedParameters, Node):
             return
         worse = previous is not None and error > previous
         if done >= cfg.max_corrections or worse:
-            reason = f'orientation tolerance not reached: {error:.4f} rad after {done} '                      f'corrections'
+            reason = (f'orientation tolerance not reached: {error:.4f} rad after {done} '
+                      'corrections')
             why = (f'correction {done} made it worse: {previous:.4f} -> {error:.4f} rad'
                    if worse else f'max_corrections = {cfg.max_corrections}')
             text = (f'{reason} ({why}; orientation_tolerance_rad = '

@@ -182,3 +182,22 @@ def test_a_budget_used_up_after_solutions_were_found_returns_them():
                                PoseGoalOptions(n_solutions=4), WorkBudget(used.used + 5))
     assert 1 <= len(cut) < 4
     assert cut[0].position_error_m < 1e-9 and cut[0].orientation_error_rad < 1e-9
+
+
+def test_a_quarter_turn_at_the_current_position_plans_a_rollable_loop():
+    """The corrective case of a closed-loop pose goal: same position, 90 deg about z."""
+    from ros_sphere_robot.core.model import SphereParams, SphereState
+    from ros_sphere_robot.core.planner import PlanLimits
+    from ros_sphere_robot.core.reference import plan_to_pose
+
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    start = SphereState.at_rest(0.2, 0.1, [0.0, 0.0, 0.0, 1.0])
+    traj = plan_to_pose(start, [0.2, 0.1], qg, SphereParams(),
+                        PlanLimits(max_swing_rad=0.6, max_duration_s=4.0))
+    v = traj.vertices
+    np.testing.assert_allclose(v[0], [0.2, 0.1], atol=1e-12)
+    np.testing.assert_allclose(v[-1], [0.2, 0.1], atol=1e-9,
+                               err_msg='a closed loop back to the start')
+    assert len(v) >= 4, 'the shell cannot spin on the spot: the turn needs a loop'
+    end_q = roll_polyline([0.0, 0.0, 0.0, 1.0], v, 0.1)[-1]
+    assert orientation_error(end_q, qg) < 1e-9, 'the loop turns the shell a quarter turn'
