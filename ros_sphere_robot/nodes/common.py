@@ -352,9 +352,10 @@ class StateRequest:
         self.requests += 1
         self._got = {}
         self._since_ns = int(now_ns)
-        self._subs = [self._node.create_subscription(msg_type, name, partial(self._on_msg, name),
-                                                     STATE_QOS)
-                      for name, msg_type in self._topics.items()]
+        generation = self.requests
+        self._subs = [self._node.create_subscription(
+            msg_type, name, partial(self._on_msg, generation, name), STATE_QOS)
+            for name, msg_type in self._topics.items()]
 
     def cancel(self) -> None:
         """Drop the open request (nothing is delivered)."""
@@ -362,9 +363,9 @@ class StateRequest:
         self._subs = []
         self._since_ns = None
 
-    def _on_msg(self, name: str, msg: Any) -> None:
-        if not self._subs:
-            return                        # a retired subscription's last message
+    def _on_msg(self, generation: int, name: str, msg: Any) -> None:
+        if not self._subs or generation != self.requests:
+            return                        # a retired subscription's (older) message
         self._got[name] = msg
         if len(self._got) == len(self._topics):
             got = self._got
