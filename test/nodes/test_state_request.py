@@ -60,6 +60,7 @@ def test_a_retired_subscriptions_message_never_answers_the_next_request(ros_cont
         for _ in range(20):
             executor.spin_once(timeout_sec=0.005)
         assert answers == [1.0], 'a message older than the request answered it'
+
         def answered_after_publishing():   # until the new subscription has matched
             pub.publish(_odom(3.0))
             for _ in range(5):
