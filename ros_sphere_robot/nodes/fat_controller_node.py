@@ -249,6 +249,10 @@ class FatControllerNode(ReportedParameters, Node):
         self._odom_retry = self.create_timer(1e-3, self._on_odom_retry,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._odom_retry.cancel()
+        self._pending_joints: bytes | None = None   # a state that came before /clock
+        self._clock_retry = self.create_timer(1e-3, self._on_clock_retry,
+                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._clock_retry.cancel()
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, STATE_QOS,
                                  raw=True)
         # Plans raw too: decoded straight into arrays (adapters.plan_wire) in ~30 ms instead of
@@ -377,10 +381,14 @@ class FatControllerNode(ReportedParameters, Node):
         now_ns = self.get_clock().now().nanoseconds
         if now_ns == 0:
             # use_sim_time and no /clock yet (a restart in a simulated run): no time base to
-            # control on; the first update runs once the clock does (not a 'stall' then).
+            # control on. The state is answered as soon as the clock runs (a lockstep plant
+            # sends its /clock after the state and waits for this answer), not at time 0,
+            # which would be a 'stall' when the clock starts.
             if not self._clock_waiting:
                 self._clock_waiting = True
                 self.get_logger().info('state received, waiting for /clock')
+            self._pending_joints = data
+            self._clock_retry.reset()
             return
         self._clock_waiting = False
         self._joints = data
@@ -404,6 +412,15 @@ class FatControllerNode(ReportedParameters, Node):
             # keep looking (a lockstep plant sends no next state before this one's answer)
             self._retry_since = time.perf_counter()
             self._odom_retry.reset()
+
+    def _on_clock_retry(self) -> None:
+        """Steady 1 ms retry while a state waits for /clock; answer it once the clock runs."""
+        if self.get_clock().now().nanoseconds == 0:
+            return
+        self._clock_retry.cancel()
+        data, self._pending_joints = self._pending_joints, None
+        if data is not None:
+            self._on_joint_states(data)
 
     def _on_odom_retry(self) -> None:
         """Steady 1 ms retry while a joint_states waits for a late odom; answer when it comes."""

@@ -44,7 +44,7 @@ WALL_CAP_S = 900.0      # only stacks that stopped altogether get there
 
 
 def _lockstep_timeouts(monitor, stack):
-    """The plant's lockstep_timeouts in a status received after this call (None: no lockstep)."""
+    """Return the plant's lockstep_timeouts from a status received after this call."""
     from ros_sphere_robot.adapters.diagnostics import values_from_status
     if not stack.lockstep:
         return None
@@ -69,8 +69,13 @@ def test_two_robots_follow_their_own_goals(tmp_path):
     from nav_msgs.msg import Path
 
     a, b = f'it_a_{os.getpid()}', f'it_b_{os.getpid()}'
-    stacks = [Stack(a, tmp_path / 'a', record=False, real_time_factor=RTF, lockstep=True),
-              Stack(b, tmp_path / 'b', record=False, real_time_factor=RTF, lockstep=True)]
+    # No controller dies here: a plant waits up to 10 s of wall time for its command, so
+    # only a dead controller, not a starved one, ends a lockstep step early.
+    patient = {'plant_sim': ['-p', 'lockstep_timeout_s:=10.0']}
+    stacks = [Stack(a, tmp_path / 'a', record=False, real_time_factor=RTF, lockstep=True,
+                    node_args=patient),
+              Stack(b, tmp_path / 'b', record=False, real_time_factor=RTF, lockstep=True,
+                    node_args=patient)]
     monitors = []
     try:
         for s in stacks:

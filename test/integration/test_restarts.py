@@ -103,7 +103,7 @@ def _displacement(monitor, since_index):
 
 
 def _lockstep_timeouts(monitor):
-    """The plant's ``lockstep_timeouts`` in a status received after this call."""
+    """Return the plant's ``lockstep_timeouts`` from a status received after this call."""
     from ros_sphere_robot.adapters.diagnostics import values_from_status
     n0 = len(monitor.diag_log)
 

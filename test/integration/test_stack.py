@@ -145,7 +145,7 @@ def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
 
 def _lockstep_timeouts(monitor, stack):
     """
-    The plant's ``lockstep_timeouts`` in a status sent after this call (None off lockstep).
+    Return the plant's ``lockstep_timeouts`` from a status sent after this call (None: off).
 
     Steps the plant took without the controller's command (it waited lockstep_timeout_s of
     wall time): each one breaks the sampled-data loop the tracking bounds assume.
@@ -160,7 +160,7 @@ def _lockstep_timeouts(monitor, stack):
 
 def _predict(monitor, plan, shell_plan, span_s):
     """
-    The in-process closed loop (core harness) of the live plan from the live start state.
+    Run the in-process closed loop (core harness) of the live plan from the live start state.
 
     The same plan messages the controller rebuilt its reference from, the plant's state at
     the plan's stamp (odom + joint_states: the harness's t = 0), the installed configs.
@@ -267,10 +267,12 @@ def test_goal_pose_brings_position_and_orientation(rig):
 
 def test_every_state_and_command_arrives_over_dds(rig):
     """
+    Count one state and one command per lockstep step, over 5 s of the stack's clock.
+
     In lockstep each plant step publishes one state and the controller answers each with one
-    command: counted over 5 s of the stack's clock, odom stamps are consecutive 5 ms steps
-    and effort_cmd arrives once per state. (Rates per wall second depend on the load and are
-    measured by bench/bench_stack.py; the controller's own figure is per simulated second.)
+    command: odom stamps are consecutive 5 ms steps and effort_cmd arrives once per state.
+    (Rates per wall second depend on the load and are measured by bench/bench_stack.py; the
+    controller's own figure is per simulated second.)
     """
     stack, monitor = rig
     timeouts = _lockstep_timeouts(monitor, stack)

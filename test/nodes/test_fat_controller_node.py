@@ -530,7 +530,14 @@ def test_states_before_the_clock_runs_wait_for_it_no_stall_stop(rig):
     while time.monotonic() < end:
         r.executor.spin_once(timeout_sec=0.01)
     assert not r.cmds, 'no time base yet: no update'
-    _drive(r, rest, 3_100_000_000, 5_000_000, 60, modes)   # the clock starts, 3.1 s in
+    # The clock starts (a lockstep plant sends /clock after the state and waits for the
+    # answer): the waiting state is answered with no new state.
+    r.clock.publish(Clock(clock=ns_to_stamp(3_100_000_000)))
+    end = time.monotonic() + 10.0
+    while not r.cmds and time.monotonic() < end:
+        r.executor.spin_once(timeout_sec=0.002)
+    assert len(r.cmds) == 1, 'the state that came before the clock is answered once'
+    _drive(r, rest, 3_100_000_000, 5_000_000, 60, modes)
     assert len(r.cmds) >= 60
     assert not [m for m in modes if m.startswith('stopping')], modes
     vals = values_from_status(r.status())

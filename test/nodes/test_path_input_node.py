@@ -473,7 +473,7 @@ def _start_pose_goal(rig, xy, quat):
 
 
 def _plan_ends(rig, goal, at_xy, at_quat):
-    """The robot comes to rest at (at_xy, at_quat); the generator says the plan ran out."""
+    """Bring the robot to rest at (at_xy, at_quat); the generator says the plan ran out."""
     # The last check's odom subscription retired (destroyed by a 0.5 s housekeeping timer):
     # otherwise its queued messages of the old attitude would answer the new request.
     assert rig.spin_until(lambda: rig.odom_pub.get_subscription_count() == 0, 10.0)
