@@ -250,6 +250,7 @@ class FatControllerNode(ReportedParameters, Node):
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._odom_retry.cancel()
         self._pending_joints: bytes | None = None   # a state that came before /clock
+        self._to_supervise: tuple | None = None     # the update whose command just went out
         self._clock_retry = self.create_timer(1e-3, self._on_clock_retry,
                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._clock_retry.cancel()
@@ -584,6 +585,7 @@ class FatControllerNode(ReportedParameters, Node):
             sent_ns = self.get_clock().now().nanoseconds
             self._state_age.add((sent_ns - self._joints_stamp_ns) / _NS)
             self._receipt_age.add((sent_ns - self._joints_ns) / _NS)
+        self._supervise_update()
         self._compute.add(time.perf_counter() - start)
 
     def _tick_time_ns(self) -> int:
@@ -642,7 +644,9 @@ class FatControllerNode(ReportedParameters, Node):
             tau, diag = self._controller.update((now_ns - self._t0_ns) / _NS, dt, x,
                                                 self._reference(now_ns, x))
             self._last_diag = diag
-            self._supervise(now_ns, x, diag, odom[1])
+            # supervised right after the command is out (its decisions act from the next
+            # update on): the supervision is not in the state->command latency
+            self._to_supervise = (now_ns, x, diag, odom[1])
         except SphereRobotError as exc:
             self._errors += 1
             self._error = str(exc)
@@ -653,6 +657,19 @@ class FatControllerNode(ReportedParameters, Node):
         return tau
 
     # -- supervision ---------------------------------------------------------------------
+    def _supervise_update(self) -> None:
+        """Supervise the update whose command was just published (if it computed one)."""
+        pending, self._to_supervise = self._to_supervise, None
+        if pending is None:
+            return
+        try:
+            self._supervise(*pending)
+        except SphereRobotError as exc:
+            self._errors += 1
+            self._error = str(exc)
+            self.get_logger().error(f'supervision failed ({self._errors} so far): {exc}',
+                                    throttle_duration_sec=5.0)
+
     def _supervise(self, now_ns: int, x: NDArray[np.float64],
                    diag: ControllerDiagnostics, frame_id: str) -> None:
         """Account the update with the supervisor; start, end or resume a safe stop."""
