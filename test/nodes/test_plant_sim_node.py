@@ -570,3 +570,29 @@ def test_interface_doc_lists_every_parameter_with_its_default():
                 if not any(line.startswith(row.split(' | ')[0] + ' | ') for line in lines)]
     assert not missing, ('docs/interfaces_plant_controller.md is out of date; rows to paste:\n'
                          + '\n'.join(missing))
+
+
+def test_the_drive_stop_survives_process_stalls_on_wall_clock(probe):
+    """
+    The controller is lost while the robot rolls at 1 m/s, and the plant process stalls.
+
+    Every stall longer than max_catch_up_s (0.25 s) is integrated in one tick: the drive's
+    brake must still bring the robot to rest, braking in publication periods from the state
+    it reaches (one torque held over the whole catch-up diverged: a blow-up).
+    """
+    p = probe(_rolling_initial(1.0) + [Parameter('command_timeout_s', value=0.1)])
+    p.wait_for_odom()
+    p.spin(0.3, command=effort_to_msg([0.0, 0.0]))        # a controller, then none
+    for _ in range(30):                                    # 30 stalls of 0.3 s, each caught up
+        time.sleep(0.3)
+        p.spin(0.02)
+    st = p.status()
+    vals = values_from_status(st)
+    assert 'simulation' not in st.message or 'stopped' not in st.message, st.message
+    assert vals['drive_stop'] in ('braking', 'holding'), (st.message, vals)
+    p.spin(3.0)
+    st = p.status()
+    assert not st.message.startswith('simulation stopped'), st.message
+    assert values_from_status(st)['drive_stop'] == 'holding', st.message
+    twist = p.odom[-1][1].twist.twist.linear
+    assert math.hypot(twist.x, twist.y) < 0.05, 'braked to rest'
