@@ -432,6 +432,17 @@ class StalenessWatchdog:
         age = int(now_ns) - self._last_ns
         return age < 0 or age > self._timeout_ns
 
+    def stale_at(self, t_ns: int) -> bool:
+        """
+        Return whether the stream was stale at an earlier moment ``t_ns`` (a catch-up).
+
+        Unlike :meth:`is_stale`, a feed later than ``t_ns`` means fresh, not a clock that ran
+        backwards: it arrived during the span being caught up.
+        """
+        if self._last_ns is None:
+            return True
+        return int(t_ns) - self._last_ns > self._timeout_ns
+
     def check(self, now_ns: int) -> tuple[bool, bool]:
         """
         Return ``(stale, changed)``: the state at ``now_ns`` and whether it just flipped.

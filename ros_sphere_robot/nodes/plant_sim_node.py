@@ -413,17 +413,40 @@ class PlantSimNode(ReportedParameters, Node):
             self._t_ns += steps * self._step_ns
             return True
         stale, changed = self._watchdog.check(self._command_clock_ns())
-        dt = steps * self._step_ns / _NS
-        command = self._motor_command(stale, changed, dt)
-        try:
-            self._plant.step((self._t_ns - self._t0_ns) / _NS, dt, command)
-            self._applied = self._plant.applied_torque
-            self._limited = self._plant.limited_substeps > 0
-            self._limited_ticks += int(self._limited)
-        except SimulationError as exc:
-            self._failure = str(exc)
-            self.get_logger().error(f'simulation stopped: {exc}; call the reset service')
-        self._t_ns += steps * self._step_ns
+        # The controller's command is held over the whole span (it cannot change faster than
+        # it arrives); the drive's own stop is a fast loop in the drive: after a stall of the
+        # process (up to max_catch_up_s) it brakes in publication periods from the state it
+        # reaches, never with one torque held for the whole catch-up (which diverged).
+        # A span longer than a period is a stall being caught up: it is integrated in
+        # periods, and the drive's command watchdog is checked at each of them, as the drive
+        # would have seen it during the stall (a command older than command_timeout_s at that
+        # moment engages the drive stop mid-span instead of being held for all of it).
+        period_steps = max(1, self._period_ns // self._step_ns)
+        catching_up = steps > period_steps
+        chunk = period_steps if (catching_up or self._drive.active
+                                 or (stale and self._watchdog.ever_fed())) else steps
+        done = 0
+        while done < steps and not self._failure:
+            n = min(chunk, steps - done)
+            dt = n * self._step_ns / _NS
+            if catching_up and done > 0 and not stale:
+                stale = self._watchdog.stale_at(self._t_ns)
+                changed = changed or stale
+            command = self._motor_command(stale, changed, dt)
+            changed = False
+            try:
+                self._plant.step((self._t_ns - self._t0_ns) / _NS, dt, command)
+                self._applied = self._plant.applied_torque
+                self._limited = self._plant.limited_substeps > 0
+                self._limited_ticks += int(self._limited)
+            except SimulationError as exc:
+                self._failure = str(exc)
+                self.get_logger().error(f'simulation stopped: {exc}; call the reset service')
+            self._t_ns += n * self._step_ns
+            done += n
+            if chunk < steps and done < steps:
+                self._measured = self._plant.state   # the drive measures as it brakes
+        self._t_ns += (steps - done) * self._step_ns
         return True
 
     def _motor_command(self, stale: bool, changed: bool, dt: float) -> np.ndarray:
