@@ -541,8 +541,13 @@ class FatControllerNode(ReportedParameters, Node):
         if t >= traj.duration:
             why = f'it ended {t - traj.duration:.3g} s before its first use (a finished plan)'
         else:
+            # Near where it starts or near where it is now: a fresh plan that reaches a loaded
+            # controller late has moved on from the robot at rest at its start (seen: 0.18 m
+            # after 0.5 s), and is its own plan, not stale work.
             ref = traj.sample(max(0.0, t))
-            off = float(np.hypot(ref.position[0] - x[0], ref.position[1] - x[1]))
+            start = traj.sample(0.0)
+            off = min(float(np.hypot(ref.position[0] - x[0], ref.position[1] - x[1])),
+                      float(np.hypot(start.position[0] - x[0], start.position[1] - x[1])))
             limit = self._cfg.value.max_plan_offset_m
             if off > limit:
                 why = (f'its reference is {off:.3g} m from the robot (> max_plan_offset_m '

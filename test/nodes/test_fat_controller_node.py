@@ -633,6 +633,27 @@ def test_a_live_plan_far_from_the_robot_is_refused_a_near_one_followed(rig):
     assert 'tracking' in r.status().message
 
 
+def test_a_fresh_plan_that_reaches_the_controller_late_is_followed(rig):
+    """Its reference moved on from the robot at its start: it is its own plan, not stale."""
+    r, modes = _mode_rig(rig)
+    here = SphereState.at_rest(0.0, 0.0)
+    t = _drive(r, here, 2_000_000_000, 5_000_000, 20, modes)
+    rest, there = SphereState.at_rest(0.0, 0.0), SphereState.at_rest(0.5, 0.0)
+    two = np.ones((2, 1))
+    arrays = ReferenceArrays(
+        t=np.array([0.0, 1.0]), position=np.vstack([rest.position, there.position]),
+        quaternion=two * rest.quaternion, omega=np.zeros((2, 3)), omega_dot=np.zeros((2, 3)),
+        q=two * rest.q, q_dot=np.zeros((2, 2)), q_ddot=np.zeros((2, 2)),
+        tau_ff=np.zeros((2, 2)), residual=np.zeros((2, 3)), segment=np.zeros(2, dtype=np.int64))
+    start_ns = t - 500_000_000                     # first used 0.5 s in: 0.25 m ahead
+    r.jtraj.publish(trajectory_to_joint_trajectory(arrays, start_ns))
+    r.straj.publish(trajectory_to_shell_trajectory(arrays, start_ns, R))
+    _drive(r, here, t, 5_000_000, 20, modes)
+    st = r.status()
+    assert 'not executed' not in st.message, st.message
+    assert values_from_status(st)['reference'] in ('trajectory', 'brake'), st.message
+
+
 def test_a_position_jump_drops_the_plan_holds_and_reports_it(rig):
     """A state discontinuity (a rebooted or relocalised plant) never resumes the old plan."""
     r, modes = _mode_rig(rig)
