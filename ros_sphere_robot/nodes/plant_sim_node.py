@@ -62,9 +62,9 @@ stream is lost. The plant, standing in for the motor drivers, then runs their sa
 (``core.drive_stop.DriveSafeStop``, like SS1 of IEC 61800-5-2): a planned brake from the
 measured state to rest with the pendulum hanging, then a hold at rest (or torque off,
 ``drive_stop.hold_at_rest``), reported as ERROR ``controller lost: drive safe stop: ...``
-with one log line per transition. A stop once begun completes: commands that come back while
-it brakes are ignored; the first fresh command after the robot is at rest takes the motors
-back (a restarted controller then holds where the robot is). With ``drive_stop.enabled``
+with one log line per transition. The first fresh command takes the motors back at once,
+mid-brake too (the answering controller saw the gap and brakes itself; a restarted one holds
+where the robot is). With ``drive_stop.enabled``
 false the torque is zero (the robot coasts), a WARN. In lockstep a lost controller would stall
 the simulated time (one step per ``lockstep_timeout_s``): once commands had come and one
 lockstep wait timed out, the plant stops waiting and simulates on at ``real_time_factor``
@@ -461,13 +461,12 @@ class PlantSimNode(ReportedParameters, Node):
         lost = stale and self._watchdog.ever_fed()
         timeout = self._watchdog.timeout_s
         if drive.active and not stale:
-            if drive.at_rest:
-                self._end_drive_stop()
-                return self._command
-            if not self._drive_ignored:
-                self._drive_ignored = True
-                self.get_logger().warning('effort_cmd back during the drive safe stop: '
-                                          'ignored until the robot is at rest')
+            # A controller that answers again has its own supervisor (it saw the gap: a stall
+            # stop, braking from the measured state): it gets the motors back at once. Keeping
+            # them until the drive's rest left the robot stuck in a drive brake the controller
+            # fought (run_stack --wall-clock under load, 2026-12-17).
+            self._end_drive_stop()
+            return self._command
         elif lost and not drive.active:
             if not self._drive_params.value.enabled:
                 if changed:

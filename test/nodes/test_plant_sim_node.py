@@ -461,8 +461,8 @@ def test_controller_lost_the_drive_stop_brakes_to_rest_and_hands_back(probe):
 
     Zero torque would coast on at 1 m/s. The drive stop brakes within the bound of the brake
     limits: the command held for command_timeout_s, then v0^2/(2a) + 3 v0/p
-    (core.drive_stop); commands that return while it brakes are ignored, the first after
-    rest takes the motors back.
+    (core.drive_stop); the first command after rest takes the motors back (one that returns
+    mid-brake takes them at once: the next test).
     """
     v0, timeout = 1.0, 0.1
     limits = BrakeLimits()
@@ -483,14 +483,7 @@ def test_controller_lost_the_drive_stop_brakes_to_rest_and_hands_back(probe):
     assert st.level == DiagnosticStatus.ERROR and st.message.startswith(
         'controller lost: drive safe stop: braking to rest'), st.message
     assert values_from_status(st)['lockstep_suspended'] == 'true'
-    # A command while braking is ignored (and lockstep is back).
-    push = effort_to_msg([0.3, 0.0])
-    n = len(p.joints)
-    _spin_until(p, lambda: len(p.joints) > n + 20, command=push)
-    assert all(list(m.effort) != [0.3, 0.0] for m in p.joints[n:]), (
-        'a stop once begun completes: returning commands must not take over mid-brake')
-    assert 'ignored until at rest' in p.status().message
-    # Silence again: at rest, holding.
+    # Silence on: at rest, holding.
     _spin_until(p, lambda: phase() == 'holding', timeout=60.0)
     p.spin(0.5)
     last = p.odom[-1][1]
@@ -596,3 +589,21 @@ def test_the_drive_stop_survives_process_stalls_on_wall_clock(probe):
     assert values_from_status(st)['drive_stop'] == 'holding', st.message
     twist = p.odom[-1][1].twist.twist.linear
     assert math.hypot(twist.x, twist.y) < 0.05, 'braked to rest'
+
+
+def test_a_controller_that_answers_again_mid_brake_gets_the_motors_at_once(probe):
+    """The answering controller brakes itself (its supervisor saw the gap): no two brakes."""
+    p = probe(_lockstep(Parameter('command_timeout_s', value=0.1),
+                        Parameter('lockstep_timeout_s', value=0.2), *_rolling_initial(1.0)))
+    p.wait_for_odom()
+    zero = effort_to_msg([0.0, 0.0])
+    _spin_until(p, lambda: stamp_to_ns(p.odom[-1][1].header.stamp) >= 300 * MS, command=zero)
+
+    def phase():
+        return values_from_status(p.status())['drive_stop']
+    _spin_until(p, lambda: phase() == 'braking', timeout=30.0)
+    push = effort_to_msg([0.05, 0.0])
+    n = len(p.joints)
+    _spin_until(p, lambda: len(p.joints) > n + 20, command=push)
+    assert list(p.joints[-1].effort) == [0.05, 0.0], 'the returning command is applied'
+    assert phase() == 'off'
