@@ -597,7 +597,11 @@ def test_a_correction_that_makes_the_attitude_worse_ends_the_goal(rig):
     n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - 0.2))      # worse: 0.2 > 0.1
     assert _wait_outcome(rig, goal, n) is None, 'a diverging correction is not repeated'
     assert _entries(rig, goal.goal_id)[0].status == GoalStatus.STATUS_ABORTED
-    status = [d for d in rig.diags if d.values][-1]
+    # the status of the ended goal: a diagnostic published after it (not one already in flight)
+    n = len(rig.diags)
+    rig.node._diag.publish()
+    assert rig.spin_until(lambda: any(d.values for d in rig.diags[n:]), 10.0)
+    status = [d for d in rig.diags[n:] if d.values][-1]
     assert _level(status) == WARN and 'made it worse: 0.1000 -> 0.2000 rad' in status.message
 
 
