@@ -236,7 +236,6 @@ class PlantSimNode(ReportedParameters, Node):
         self._drive = self._make_drive_stop()
         self._drive_rebuild = False           # parameters changed during a stop
         self._drive_phase = DriveStopPhase.OFF
-        self._drive_ignored = False           # commands came back during the brake
         self._free_run = False                # lockstep suspended: the controller is lost
         self._t_ns: int | None = None        # node-clock time of the plant state
         self._t0_ns = 0                       # node-clock time of the core's t = 0
@@ -507,7 +506,6 @@ class PlantSimNode(ReportedParameters, Node):
     def _end_drive_stop(self) -> None:
         self._drive.release()
         self._drive_phase = DriveStopPhase.OFF
-        self._drive_ignored = False
         if self._drive_rebuild:
             self._drive, self._drive_rebuild = self._make_drive_stop(), False
         self.get_logger().info('effort_cmd back: drive safe stop ended, the controller has '
@@ -599,10 +597,8 @@ class PlantSimNode(ReportedParameters, Node):
         if drive.active:
             what = (f'at rest, {self._drive_hold_text()}' if drive.at_rest
                     else 'braking to rest')
-            back = ('; effort_cmd back, ignored until at rest'
-                    if self._drive_ignored and not drive.at_rest else '')
             return Status(ERROR, f'controller lost: drive safe stop: {what} (no effort_cmd for '
-                                 f'{self._watchdog.timeout_s:g} s){back}', values)
+                                 f'{self._watchdog.timeout_s:g} s)', values)
         if not self._watchdog.ever_fed():
             return Status(OK, 'simulating; no effort_cmd received yet (zero torque)', values)
         if self._watchdog.is_stale(now_ns):
