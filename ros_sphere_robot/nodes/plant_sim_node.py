@@ -27,7 +27,10 @@ the simulation slows down rather than skipping) and publishes it on ``/clock`` r
 the state of that instant; the other nodes then run with ``use_sim_time:=true``. With
 ``lockstep`` the next step waits (up to ``lockstep_timeout_s`` of wall time) until an
 ``effort_cmd`` has arrived after the last published state: the closed loop is then the exact
-sampled-data loop of the in-process harness, whatever the load of the machine.
+sampled-data loop of the in-process harness, whatever the load of the machine. An expired wait
+counts as ``lockstep_timeouts`` once commands have come (a step the loop lost); before the
+first command (no controller yet, or one still discovering the plant) as
+``lockstep_start_waits``: a step at rest with zero torque, no loop broken.
 
 Commands: without ``publish_clock`` each tick takes the newest queued ``effort_cmd`` from a
 polled subscription (``nodes.polling``: no executor callback per command) and holds it over
@@ -277,7 +280,8 @@ class PlantSimNode(ReportedParameters, Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._sent_wall_ns: int | None = None  # lockstep: wall time of the last publication
         self._replied = False                  # lockstep: an effort_cmd arrived since then
-        self._lockstep_timeouts = 0
+        self._lockstep_timeouts = 0            # waits that expired once commands had come
+        self._lockstep_start_waits = 0         # ... and before any controller answered
         if cfg.publish_clock:
             self._t_ns = 0
             self.create_timer(1.0 / (cfg.publish_rate_hz * cfg.real_time_factor),
@@ -374,8 +378,12 @@ class PlantSimNode(ReportedParameters, Node):
                 and not self._free_run):
             if wall_ns - self._sent_wall_ns < cfg.lockstep_timeout_s * _NS:
                 return                                   # wait for the controller
-            self._lockstep_timeouts += 1
-            if self._watchdog.ever_fed():
+            if not self._watchdog.ever_fed():
+                # No controller yet (it is starting, or discovery is slow): a step at rest
+                # with zero torque; no loop is broken, so it is not a lockstep timeout.
+                self._lockstep_start_waits += 1
+            else:
+                self._lockstep_timeouts += 1
                 # Commands had come: the controller is lost. Waiting would run the drive
                 # stop at one step per timeout; simulate on until a command arrives.
                 self._free_run = True
@@ -588,6 +596,7 @@ class PlantSimNode(ReportedParameters, Node):
         if self._clock_pub is not None:
             values['real_time_factor_achieved'] = ticks.rate_hz / self._cfg.value.publish_rate_hz
             values['lockstep_timeouts'] = self._lockstep_timeouts
+            values['lockstep_start_waits'] = self._lockstep_start_waits
             values['lockstep_suspended'] = self._free_run
         rejected_now = self._rejected > self._rejected_reported
         self._rejected_reported = self._rejected

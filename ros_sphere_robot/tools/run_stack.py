@@ -340,6 +340,7 @@ class Monitor:
         self.effort: list[tuple[float, float, float]] = []
         self.diagnostics: dict[str, Any] = {}
         self.diag_log: list[Any] = []
+        self.diag_stamps: list[int] = []   # [ns] the header stamp of each diag_log entry
         #: ``'<status name>: <message>'`` of the plant's first simulation-failure diagnostic.
         self.plant_failure: str | None = None
         self.plans: list[Any] = []
@@ -379,13 +380,40 @@ class Monitor:
 
     def _on_diag(self, msg: Any) -> None:
         from ros_sphere_robot.adapters.diagnostics import ERROR
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         for status in msg.status:
             self.diagnostics[status.name] = status
             self.diag_log.append(status)
+            self.diag_stamps.append(stamp_ns)
             if (self.plant_failure is None and 'plant_sim' in status.name
                     and int.from_bytes(status.level, 'little') == ERROR
                     and status.message.startswith(PLANT_FAILURE_PREFIX)):
                 self.plant_failure = f'{status.name}: {status.message}'
+
+    def status_after(self, node: str, timeout_s: float, after_ns: int | None = None,
+                     stack: Stack | None = None) -> Any:
+        """
+        Return the first status of ``<namespace>/<node>`` published after ``after_ns``.
+
+        ``after_ns`` is on the publishing node's clock (default: the system clock now, the
+        clock of a node on wall time, which a plant publishing ``/clock`` is). A status
+        already in flight at the call is older than the call: only the array stamp tells.
+        None when none came within ``timeout_s`` of wall time or a process of ``stack`` died.
+        """
+        if after_ns is None:
+            after_ns = time.time_ns()
+        prefix = f'{self.namespace}/{node}'
+        seen = 0
+
+        def found() -> Any:
+            nonlocal seen
+            for i in range(seen, len(self.diag_log)):
+                if self.diag_stamps[i] > after_ns and self.diag_log[i].name.startswith(prefix):
+                    return self.diag_log[i]
+            seen = len(self.diag_log)
+            return None
+        self.spin_until(lambda: found() is not None or bool(stack and stack.dead()), timeout_s)
+        return found()
 
     def spin_for(self, seconds: float) -> None:
         """Process callbacks for ``seconds``."""

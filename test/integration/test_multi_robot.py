@@ -44,18 +44,13 @@ WALL_CAP_S = 900.0      # only stacks that stopped altogether get there
 
 
 def _lockstep_timeouts(monitor, stack):
-    """Return the plant's lockstep_timeouts from a status received after this call."""
+    """Return the plant's lockstep_timeouts from a status published after this call."""
     from ros_sphere_robot.adapters.diagnostics import values_from_status
     if not stack.lockstep:
         return None
-    n0 = len(monitor.diag_log)
-
-    def latest():
-        found = [st for st in monitor.diag_log[n0:]
-                 if st.name.startswith(f'{stack.namespace}/plant_sim')]
-        return found[-1] if found else None
-    assert monitor.spin_until(lambda: latest() is not None or bool(stack.dead()), WALL_CAP_S)
-    return int(values_from_status(latest())['lockstep_timeouts'])
+    status = monitor.status_after('plant_sim', WALL_CAP_S, stack=stack)
+    assert status is not None, f'no plant status of {stack.namespace}'
+    return int(values_from_status(status)['lockstep_timeouts'])
 
 
 def _controller_value(monitor, stack, key):

@@ -103,15 +103,11 @@ def _displacement(monitor, since_index):
 
 
 def _lockstep_timeouts(monitor):
-    """Return the plant's ``lockstep_timeouts`` from a status received after this call."""
+    """Return the plant's ``lockstep_timeouts`` from a status published after this call."""
     from ros_sphere_robot.adapters.diagnostics import values_from_status
-    n0 = len(monitor.diag_log)
-
-    def latest():
-        found = [s for s in monitor.diag_log[n0:] if s.name.startswith(f'/{NS}/plant_sim')]
-        return found[-1] if found else None
-    assert monitor.spin_until(lambda: latest() is not None, TIMEOUT_S), 'no plant status'
-    return int(values_from_status(latest())['lockstep_timeouts'])
+    status = monitor.status_after('plant_sim', TIMEOUT_S)
+    assert status is not None, 'no plant status'
+    return int(values_from_status(status)['lockstep_timeouts'])
 
 
 def _subscribed(monitor, topic, node):
@@ -148,9 +144,12 @@ def test_a_restarted_controller_holds_after_a_finished_plan(rig):
     # simulated time its first update may come before its clock: then the plan's start is
     # what it compares with the robot, 0.5 m away; either rule refuses it)
     log = base / 'fat_controller.1.log'
+    n_odom = len(monitor.odom)
     assert monitor.spin_until(lambda: log.is_file() and 'planned trajectory not executed' in
-                              log.read_text(errors='replace'), TIMEOUT_S), \
-        'no report of the finished plan'
+                              log.read_text(errors='replace'), TIMEOUT_S), (
+        f'no report of the finished plan; odom since the restart: {len(monitor.odom) - n_odom}'
+        f'\n--- restarted controller ---\n{log.read_text(errors="replace")[-3000:]}'
+        f'\n--- plant ---\n{stack.log_tail("plant_sim")}')
     n_effort = len(monitor.effort)
     assert monitor.spin_until(lambda: len(monitor.effort) > n_effort + 200, TIMEOUT_S), \
         'the restarted controller does not command'

@@ -145,17 +145,17 @@ def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
 
 def _lockstep_timeouts(monitor, stack):
     """
-    Return the plant's ``lockstep_timeouts`` from a status sent after this call (None: off).
+    Return the plant's ``lockstep_timeouts`` from a status published after this call (None: off).
 
-    Steps the plant took without the controller's command (it waited lockstep_timeout_s of
-    wall time): each one breaks the sampled-data loop the tracking bounds assume.
+    Steps the plant took without the controller's command once commands had come (it waited
+    lockstep_timeout_s of wall time): each one breaks the sampled-data loop the tracking
+    bounds assume.
     """
     if not stack.lockstep:
         return None
-    n0 = len(monitor.diag_log)
-    assert monitor.spin_until(lambda: _status(monitor, 'plant_sim', n0) is not None
-                              or bool(stack.dead()), WALL_CAP_S), 'no plant status'
-    return int(values_from_status(_status(monitor, 'plant_sim', n0))['lockstep_timeouts'])
+    status = monitor.status_after('plant_sim', WALL_CAP_S, stack=stack)
+    assert status is not None, 'no plant status' + _tails(stack)
+    return int(values_from_status(status)['lockstep_timeouts'])
 
 
 def _predict(monitor, plan, shell_plan, span_s):

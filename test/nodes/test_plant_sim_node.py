@@ -399,7 +399,9 @@ def test_lockstep_waits_for_the_controller(probe):
     assert len(clocks) <= answered + 1, (
         f'{len(clocks)} steps for {answered} answers: lockstep must never run ahead')
     vals = values_from_status(p.status())
-    assert int(vals['lockstep_timeouts']) >= 1
+    assert int(vals['lockstep_start_waits']) >= 1, 'the wait before any command is counted'
+    assert int(vals['lockstep_timeouts']) == 0, (
+        'no step of an answering controller was lost: no lockstep timeout')
 
 
 def _lockstep(*extra):
@@ -408,15 +410,22 @@ def _lockstep(*extra):
 
 
 def _spin_until(p, condition, timeout=60.0, command=None):
-    """Spin until ``condition()``; answer every state with ``command`` (a message) if given."""
+    """
+    Spin until ``condition()``; answer every state with ``command`` (a message) if given.
+
+    Returns the number of commands published.
+    """
     end = time.monotonic() + timeout
     answered = len(p.odom)
+    sent = 0
     while time.monotonic() < end and not condition():
         p.executor.spin_once(timeout_sec=0.005)
         if command is not None and len(p.odom) > answered:
             answered = len(p.odom)
             p.cmd.publish(command)
+            sent += 1
     assert condition(), f'not within {timeout} s'
+    return sent
 
 
 def test_lockstep_command_watchdog_runs_on_simulated_time(probe):
@@ -466,11 +475,20 @@ def test_controller_lost_the_drive_stop_brakes_to_rest_and_hands_back(probe):
     """
     v0, timeout = 1.0, 0.1
     limits = BrakeLimits()
+    # While this test answers, each step waits for its answer however loaded the machine
+    # (a patient lockstep); when it goes silent, the wait expires after 0.2 s.
+    patient, short = 30.0, 0.2
     p = probe(_lockstep(Parameter('command_timeout_s', value=timeout),
-                        Parameter('lockstep_timeout_s', value=0.2), *_rolling_initial(v0)))
+                        Parameter('lockstep_timeout_s', value=patient),
+                        *_rolling_initial(v0)))
     p.wait_for_odom()
     zero = effort_to_msg([0.0, 0.0])
-    _spin_until(p, lambda: stamp_to_ns(p.odom[-1][1].header.stamp) >= 300 * MS, command=zero)
+    sent = _spin_until(p, lambda: stamp_to_ns(p.odom[-1][1].header.stamp) >= 300 * MS,
+                       command=zero)
+    # Silence from here: once every answer sent is in (a late one would be a fresh command
+    # that ends the stop, and a second stop would follow), the wait expires after 0.2 s.
+    _spin_until(p, lambda: p.plant._watchdog.count >= sent)
+    p.plant.set_parameters([Parameter('lockstep_timeout_s', value=short)])
     last = p.odom[-1][1]
     x_lost = last.pose.pose.position.x
     t_lost = stamp_to_ns(last.header.stamp) / 1e9
@@ -483,6 +501,8 @@ def test_controller_lost_the_drive_stop_brakes_to_rest_and_hands_back(probe):
     assert st.level == DiagnosticStatus.ERROR and st.message.startswith(
         'controller lost: drive safe stop: braking to rest'), st.message
     assert values_from_status(st)['lockstep_suspended'] == 'true'
+    assert int(values_from_status(st)['lockstep_timeouts']) >= 1, (
+        'a wait that expired after commands had come is a lockstep timeout')
     # Silence on: at rest, holding.
     _spin_until(p, lambda: phase() == 'holding', timeout=60.0)
     p.spin(0.5)
@@ -503,13 +523,20 @@ def test_controller_lost_the_drive_stop_brakes_to_rest_and_hands_back(probe):
     st = p.status()
     assert st.level == DiagnosticStatus.ERROR and 'at rest, holding' in st.message
     assert int(values_from_status(st)['drive_stops']) == 1
-    # Commands back after rest: the controller has the motors again.
+    # Commands back after rest: the controller has the motors again. (The plant simulates
+    # on without waiting until the first command arrives; from then on each step waits.)
+    p.plant.set_parameters([Parameter('lockstep_timeout_s', value=patient)])
     cmd = effort_to_msg([0.01, 0.0])
-    n = len(p.joints)
-    _spin_until(p, lambda: len(p.joints) > n + 5, command=cmd)
-    assert list(p.joints[-1].effort) == [0.01, 0.0], 'the fresh command is applied'
+    _spin_until(p, lambda: not p.plant._drive.active, command=cmd)
+    back_ns = p.plant._t_ns
+    _spin_until(p, lambda: stamp_to_ns(p.joints[-1].header.stamp) > back_ns + 5 * 5 * MS,
+                command=cmd)
+    after = [m for m in p.joints if stamp_to_ns(m.header.stamp) > back_ns]
+    assert len(after) >= 5 and all(list(m.effort) == [0.01, 0.0] for m in after), (
+        'every step after the hand-back applies the fresh command')
     st = p.status()
     assert values_from_status(st)['drive_stop'] == 'off' and st.level == DiagnosticStatus.OK
+    assert int(values_from_status(st)['drive_stops']) == 1, 'no second stop'
 
 
 def test_installed_config_applies_to_a_namespaced_plant(probe, tmp_path):
