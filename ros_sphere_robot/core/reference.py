@@ -52,7 +52,10 @@ frame, so a long segment in an unlucky direction passes near it (limit
 ``ReferenceOptions.min_gimbal_cos``). :func:`plan_polyline` then replaces the segment by a
 zigzag through the same end points (``auto_tack``), or raises
 :class:`~ros_sphere_robot.core.errors.UnreachableError`; :func:`plan_to_pose` (where a zigzag
-would change the final orientation) tries the next candidate polyline instead.
+would change the final orientation) tries the next candidate polyline instead. A start at
+rest inside the margin gets an escape leg first (``_escape_vertex``: 1-2 cm that tilt the
+gimbal axis away from the vertical, the pendulum never nearer to it than at the start); only
+a start nearer than ``_ESCAPE_FLOOR`` of the margin is refused.
 
 Bounded work: :func:`plan_polyline` and :func:`plan_to_pose` take a
 :class:`~ros_sphere_robot.core.budget.WorkBudget`; its deadline is checked before every
@@ -785,12 +788,23 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
         planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params),
                                         shape=options.swing_shape)
     q_start, branch, q2_offset = _start_gimbal(start_state)
-    if len(poly) > 1 and abs(math.cos(float(q_start[1]))) < options.min_gimbal_cos:
-        raise UnreachableError(
-            f'at the start orientation the hanging pendulum sits at |cos q2| = '
-            f'{abs(math.cos(float(q_start[1]))):.3g} < min_gimbal_cos = '
-            f'{options.min_gimbal_cos:g} (the first shell gimbal axis nearly vertical: the '
-            f'gimbal singularity); no reference can start there')
+    c2_start = abs(math.cos(float(q_start[1])))
+    escape_options = None
+    if len(poly) > 1 and c2_start < options.min_gimbal_cos:
+        # At rest inside the margin (a stop, a tracking deviation left it there): a short
+        # first leg in the direction that tilts the gimbal axis away from the vertical
+        # fastest, checked against a floor below the start, then the path from there.
+        if c2_start < _ESCAPE_FLOOR * options.min_gimbal_cos:
+            raise UnreachableError(
+                f'at the start orientation the hanging pendulum sits at |cos q2| = '
+                f'{c2_start:.3g} < {_ESCAPE_FLOOR:g} x min_gimbal_cos = '
+                f'{_ESCAPE_FLOOR * options.min_gimbal_cos:g} (the first shell gimbal axis '
+                f'nearly vertical: the gimbal singularity); no reference can start there')
+        escape_xy = _escape_vertex(start_state.quaternion, start_xy, poly[1], c2_start,
+                                   params.shell_radius, options)
+        poly = np.vstack([poly[:1], escape_xy[None, :], poly[1:]])
+        escape_options = dataclasses.replace(options, min_gimbal_cos=0.5 * c2_start,
+                                             auto_tack=False)
     swings: list[_Swing] = []
     boundaries = [0.0]
     verts = [poly[0]]
@@ -805,11 +819,12 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
             raise BudgetExceededError(f'{exc}: {k} of {len(poly) - 1} segment(s) planned '
                                       f'({t:.6g} s of motion)') from exc
         # legs are planned from time 0 and then placed on the timeline
+        leg_options = escape_options if k == 0 and escape_options is not None else options
         try:
             legs = [_plan_leg(planner, poly[k], poly[k + 1], quats[-1], q1, branch, q2_offset,
-                              len(verts) - 1, params, limits, options)]
+                              len(verts) - 1, params, limits, leg_options)]
         except _GimbalError as exc:
-            if not options.auto_tack:
+            if not leg_options.auto_tack:
                 raise
             legs = _tack(planner, poly[k], poly[k + 1], quats[-1], q1, branch, q2_offset,
                          len(verts) - 1, params, limits, options, exc, budget)
@@ -829,6 +844,39 @@ def plan_polyline(start_state: SphereState, vertices: ArrayLike,
         end_q = _swing_q(swings[-1], np.array([swings[-1].plan.duration + 1.0]), R)[0]
     return Trajectory(params, np.array(verts), np.array(quats), swings, np.array(boundaries),
                       q_start, end_q)
+
+
+#: A start nearer the gimbal singularity than this fraction of ``min_gimbal_cos`` is refused
+#: (the escape leg's pendulum rates grow as 1 / |cos q2|).
+_ESCAPE_FLOOR = 0.2
+
+
+def _escape_vertex(quat: FloatArray, xy: FloatArray, toward: FloatArray, c2_start: float,
+                   radius: float, options: ReferenceOptions) -> FloatArray:
+    """
+    End of the escape leg from a rest inside the gimbal margin.
+
+    ``|cos q2|`` is the sine of the angle between the pendulum and the first gimbal axis g
+    (the shell's y axis), which at rest is near the vertical here. The leg rolls about the
+    horizontal axis along g's tilt: g's component along the rolling axis stays, its vertical
+    part turns into the travel direction, so g tilts further from the vertical as the shell
+    rolls either way, and the pendulum, which swings in the vertical plane of travel, never
+    comes nearer g than at the start. It rolls the angle that brings ``|cos q2|`` at rest to
+    twice ``min_gimbal_cos``, in whichever of the two headings is nearer the next vertex.
+    """
+    target = min(0.9, 2.0 * options.min_gimbal_cos)
+    g = quats_to_matrices(quat)[:, 1]
+    cos_tilt = math.sqrt(max(1e-12, 1.0 - c2_start * c2_start))
+    phi = math.acos(min(1.0, math.sqrt(1.0 - target * target) / cos_tilt))
+    toward_heading = math.atan2(float(toward[1] - xy[1]), float(toward[0] - xy[0]))
+    if math.hypot(float(g[0]), float(g[1])) < 1e-9:
+        heading = toward_heading                  # g vertical: every heading tilts it
+    else:
+        heading = math.atan2(-float(g[0]), float(g[1]))   # rolling axis (-sin a, cos a) = g
+        if math.cos(heading - toward_heading) < 0.0:
+            heading += math.pi
+    length = radius * phi
+    return np.array([xy[0] + length * math.cos(heading), xy[1] + length * math.sin(heading)])
 
 
 class _GimbalError(UnreachableError):

@@ -507,20 +507,26 @@ class Monitor:
         self.pose_pub.publish(msg)
 
     def at_goal(self, goal_xy: Sequence[float], tolerance_m: float, rest_speed_mps: float,
-                hold_s: float, after: float) -> bool:
+                hold_s: float, after: float, goal_quaternion: Sequence[float] | None = None,
+                orientation_tolerance_rad: float = math.inf) -> bool:
         """
         Return whether the robot stayed at the goal and at rest for ``hold_s``.
 
         ``hold_s`` is in seconds of the stack's clock (odom stamps); only odometry received
-        since the monotonic time ``after`` counts.
+        since the monotonic time ``after`` counts. With ``goal_quaternion`` (a goal pose) the
+        shell's orientation must also be within ``orientation_tolerance_rad`` of it.
         """
         if not self.odom:
             return False
+        from ros_sphere_robot.core.orientation import orientation_error
         t_end = self.odom_stamps[-1]
-        for (arrival, x, y, _, speed), t in zip(reversed(self.odom),
+        for (arrival, x, y, q, speed), t in zip(reversed(self.odom),
                                                 reversed(self.odom_stamps)):
             if arrival < after or math.hypot(x - goal_xy[0], y - goal_xy[1]) > tolerance_m \
                     or speed > rest_speed_mps:
+                return False
+            if goal_quaternion is not None \
+                    and orientation_error(q, goal_quaternion) > orientation_tolerance_rad:
                 return False
             if t <= t_end - hold_s:
                 return True
@@ -612,6 +618,9 @@ def _parser() -> argparse.ArgumentParser:
                              '(90)')
     parser.add_argument('--tolerance', type=float, default=0.05,
                         help='position tolerance at the goal [m] (0.05)')
+    parser.add_argument('--orientation-tolerance', type=float, default=0.035,
+                        help='shell orientation tolerance at a goal pose [rad] (0.035, 2 deg: '
+                             "path_input's pose_goal.orientation_tolerance_rad)")
     parser.add_argument('--rest-speed', type=float, default=0.01,
                         help='speed below which the robot is at rest [m/s] (0.01)')
     parser.add_argument('--hold', type=float, default=0.5,
@@ -690,8 +699,9 @@ def run(args: argparse.Namespace) -> int:
         # A failed plant never moves again: waiting out the timeout would only hide it.
         reached = monitor.spin_until(
             lambda: bool(stack.dead()) or monitor.plant_failure is not None or (
-                bool(monitor.plans) and monitor.at_goal(goal_xy, args.tolerance,
-                                                        args.rest_speed, args.hold, since)),
+                bool(monitor.plans) and monitor.at_goal(
+                    goal_xy, args.tolerance, args.rest_speed, args.hold, since, goal_q,
+                    args.orientation_tolerance)),
             args.timeout * scale)
         summary.reached = reached and not stack.dead() and monitor.plant_failure is None
         if stack.dead():
@@ -724,9 +734,31 @@ def run(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _attach_values(argv: Sequence[str]) -> list[str]:
+    """
+    Write ``--pose V`` / ``--path V`` as ``--pose=V`` when V starts with a minus sign.
+
+    argparse takes ``-0.3,0,0,0,0,1`` for an option (only a lone negative number is
+    recognised as a value), so ``--pose -0.3,...`` would be refused as written.
+    """
+    out: list[str] = []
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        if (args[i] in ('--pose', '--path') and i + 1 < len(args)
+                and args[i + 1].startswith('-') and args[i + 1][1:2] in '0123456789.'
+                and args[i + 1][1:2] != ''):
+            out.append(f'{args[i]}={args[i + 1]}')
+            i += 2
+            continue
+        out.append(args[i])
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``run_stack`` (``--help`` prints the usage)."""
-    args = _parser().parse_args(sys.argv[1:] if argv is None else list(argv))
+    args = _parser().parse_args(_attach_values(sys.argv[1:] if argv is None else argv))
     return run(args)
 
 

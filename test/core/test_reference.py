@@ -254,10 +254,43 @@ def test_gimbal_singularity_is_refused(planner):
     with pytest.raises(UnreachableError, match='gimbal'):
         plan_to_pose(START, [0.3, 0.0], Rotation.from_euler('x', 90, degrees=True).as_quat(),
                      PARAMS, planner=planner)
-    upright_axis = SphereState.at_rest(quaternion=Rotation.from_euler('x', 88, degrees=True)
+    upright_axis = SphereState.at_rest(quaternion=Rotation.from_euler('x', 89.5, degrees=True)
                                        .as_quat())
     with pytest.raises(UnreachableError, match='start orientation'):
         plan_polyline(upright_axis, [[0.3, 0.0]], PARAMS, planner=planner)
+
+
+@pytest.mark.parametrize('tilt_deg', [84.43, 88.0])
+def test_a_rest_inside_the_gimbal_margin_escapes_first(planner, tilt_deg):
+    """
+    A robot at rest with |cos q2| below min_gimbal_cos (a stop left it there) can still go.
+
+    The plan starts with a short escape leg that tilts the gimbal axis away from the vertical
+    (to twice the margin), then rolls the path; the reference keeps the gimbal clear and the
+    open-loop torques reach every vertex (so the plan is physically exact).
+    """
+    start = SphereState.at_rest(quaternion=Rotation.from_euler('x', tilt_deg, degrees=True)
+                                .as_quat())
+    c2_start = abs(math.cos(math.radians(tilt_deg)))
+    margin = ReferenceOptions().min_gimbal_cos
+    assert c2_start < margin
+    traj = plan_polyline(start, [[0.3, 0.0], [0.3, 0.2]], PARAMS, planner=planner)
+    escape = float(np.hypot(*(traj.vertices[1] - traj.vertices[0])))
+    assert 0.0 < escape < 0.03, f'escape leg of {escape:.4f} m'
+    np.testing.assert_allclose(traj.vertices[-2:], [[0.3, 0.0], [0.3, 0.2]], atol=1e-12)
+    ref = traj.sample_rate(200.0)
+    c2 = np.abs(np.cos(ref.q[:, 1]))
+    assert c2.min() >= 0.5 * c2_start - 1e-3
+    after = ref.t >= traj.segment_boundaries[1]
+    assert c2[after].min() >= margin - 1e-3, 'out of the margin after the escape leg'
+    assert np.abs(ref.residual).max() < 1e-12
+    # Near the singularity the model is stiffer: RK4 at 2.5e-4 s drifts 2e-5 m open loop
+    # from the 88 deg start (4th order: 1e-6 m at half the step).
+    dt = 1.25e-4
+    ts, xs = _rk4_open_loop(traj, start.to_array(), dt)
+    idx = np.rint(traj.segment_boundaries / dt).astype(int)
+    err = np.linalg.norm(xs[idx, :2] - traj.vertices, axis=1)
+    assert err.max() <= 1e-5, f'vertex errors {err}'
 
 
 def test_square_is_rolled_by_tacking():

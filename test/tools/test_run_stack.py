@@ -20,13 +20,14 @@ initial state that blows up within the first simulated second (the pendulum spin
 100 rad/s at a near-singular gimbal angle).
 """
 
+import math
 import os
 import subprocess
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import pytest
 
-from ros_sphere_robot.tools.run_stack import executable_path, Monitor
+from ros_sphere_robot.tools.run_stack import _attach_values, _parser, executable_path, Monitor
 
 NS = f'rs_fail_{os.getpid()}'
 BLOW_UP = ('simulation stopped: simulation failed at t = 1.2 s: |omega| exceeded 1000 rad/s '
@@ -59,6 +60,62 @@ def test_monitor_flags_the_plants_simulation_failure_and_nothing_else(ros_contex
         assert monitor.plant_failure == f'{plant}: {BLOW_UP}', 'the first failure is kept'
     finally:
         monitor.close()
+
+
+@pytest.mark.ros
+def test_status_after_skips_a_status_stamped_before_the_call(ros_context):
+    from builtin_interfaces.msg import Time
+    monitor = Monitor(NS, context=ros_context)
+    try:
+        plant = f'/{NS}/plant_sim: plant'
+        call_ns = 5_000_000_000
+        old = _array((DiagnosticStatus.OK, plant, 'in flight at the call'))
+        old.header.stamp = Time(sec=4, nanosec=900_000_000)
+        monitor._on_diag(old)
+        assert monitor.status_after('plant_sim', 0.05, after_ns=call_ns) is None, (
+            'a status published before the call does not count, though received after it')
+        new = _array((DiagnosticStatus.OK, f'/{NS}/fat_controller: controller', 'other'),
+                     (DiagnosticStatus.OK, plant, 'published after the call'))
+        new.header.stamp = Time(sec=5, nanosec=1)
+        monitor._on_diag(new)
+        found = monitor.status_after('plant_sim', 0.05, after_ns=call_ns)
+        assert found is not None and found.message == 'published after the call'
+    finally:
+        monitor.close()
+
+
+@pytest.mark.ros
+def test_at_goal_of_a_pose_needs_the_orientation_too(ros_context):
+    from ros_sphere_robot.core.orientation import orientation_error
+    monitor = Monitor(NS, context=ros_context)
+    try:
+        goal_q = (0.0, 0.0, math.sin(0.25), math.cos(0.25))       # 0.5 rad about z
+        near_q = (0.0, 0.0, math.sin(0.24), math.cos(0.24))       # 0.02 rad from it
+        level = (0.0, 0.0, 0.0, 1.0)
+        assert orientation_error(near_q, goal_q) == pytest.approx(0.02, abs=1e-9)
+        for k in range(200):                                       # 1 s at rest at (1, 0)
+            monitor.odom.append((float(k), 1.0, 0.0, level, 0.0))
+            monitor.odom_stamps.append(k * 0.005)
+        assert monitor.at_goal((1.0, 0.0), 0.005, 0.01, 0.5, 0.0)
+        assert not monitor.at_goal((1.0, 0.0), 0.005, 0.01, 0.5, 0.0, goal_q, 0.035), (
+            'at the position, 0.5 rad off the goal orientation: not at the goal pose')
+        for k in range(200, 400):
+            monitor.odom.append((float(k), 1.0, 0.0, near_q, 0.0))
+            monitor.odom_stamps.append(k * 0.005)
+        assert monitor.at_goal((1.0, 0.0), 0.005, 0.01, 0.5, 0.0, goal_q, 0.035)
+    finally:
+        monitor.close()
+
+
+def test_negative_first_coordinates_are_values_as_written():
+    args = _parser().parse_args(_attach_values(['--pose', '-0.3,0.2,0,0,0,1']))
+    assert args.pose == (-0.3, 0.2, 0.0, 0.0, 0.0, 1.0)
+    args = _parser().parse_args(_attach_values(['--path', '-1,0;-0.5,-.5', '--no-record']))
+    assert args.path == [(-1.0, 0.0), (-0.5, -0.5)] and args.no_record
+    args = _parser().parse_args(_attach_values(['--pose=-0.3,0,0,0,0,1', '--timeout', '5']))
+    assert args.pose[0] == -0.3 and args.timeout == 5.0
+    with pytest.raises(SystemExit):     # an option after --pose is still an option
+        _parser().parse_args(_attach_values(['--pose', '--no-record']))
 
 
 @pytest.mark.integration
