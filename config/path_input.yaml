@@ -27,6 +27,7 @@
       max_corrections: 3
     plan:                          # keep equal to trajectory_generator's limits.*
       max_swing_rad: 0.6
+      max_swing_rate_rad_s: 8.0
       max_torque_nm: 0.0
       max_speed_mps: 0.0
       min_duration_s: 0.2

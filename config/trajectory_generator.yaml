@@ -16,6 +16,9 @@
     planning_budget_s: 1.0   # compute time of one plan (docs/operation.md, Preemption)
     limits:
       max_swing_rad: 0.6     # ours: robust to control-rate drops (default 1.2)
+      max_swing_rate_rad_s: 8.0  # ours: a short move is otherwise a fast swing (16.5 rad/s
+                             # for 1 cm) that the controller's supervisor stops at 12 rad/s
+                             # (default 0: none)
       max_torque_nm: 0.0
       max_speed_mps: 0.0
       min_duration_s: 0.2

@@ -445,13 +445,19 @@ class RestToRestPlan:
         return (float(np.max(np.abs(smp.physical_input))),
                 float(self.system.speed_scale * np.max(np.abs(smp.phi_dot))))
 
+    def peak_swing_rate(self, n: int = 1025) -> float:
+        """Return the peak base rate ``|theta_dot|`` over ``n`` uniform samples [rad/s]."""
+        smp = self.sample(np.linspace(0.0, self.duration, n))
+        return float(np.max(np.abs(smp.theta_dot)))
+
 
 @dataclass(frozen=True)
 class PlanLimits:
     """
     Limits from which the planner chooses swing durations (ROS parameters of the generator).
 
-    A zero for ``max_torque_nm``, ``max_speed_mps`` or ``max_duration_s`` means "no limit";
+    A zero for ``max_torque_nm``, ``max_speed_mps``, ``max_swing_rate_rad_s`` or
+    ``max_duration_s`` means "no limit";
     ``fixed_duration_s > 0`` imposes the duration of every swing (splitting into several swings
     still happens when one cannot reach or respect the limits).
     """
@@ -466,6 +472,11 @@ class PlanLimits:
     max_speed_mps: float = param(0.0, unit='m/s', low=0.0, high=100.0,
                                  description='Maximum speed R |phi_dot| of the shell centre; '
                                              '0: no limit.')
+    max_swing_rate_rad_s: float = param(0.0, unit='rad/s', low=0.0, high=1000.0,
+                                        description='Maximum base rate |theta_dot| (the '
+                                                    "pendulum's angular rate; a short move "
+                                                    'is otherwise a fast swing); 0: no '
+                                                    'limit.')
     min_duration_s: float = param(0.2, unit='s', low=0.01, high=100.0,
                                   description='Shortest swing duration considered.')
     max_duration_s: float = param(0.0, unit='s', low=0.0, high=1000.0,
@@ -1091,8 +1102,11 @@ def _check_shape(shape: str, kernel: tuple[int, FloatArray] | None,
 
 
 def _within(plan: RestToRestPlan, limits: PlanLimits) -> bool:
-    """Whether a plan respects the swing, input and speed limits."""
+    """Whether a plan respects the swing, swing-rate, input and speed limits."""
     if plan.peak_swing > limits.max_swing_rad:
+        return False
+    if limits.max_swing_rate_rad_s > 0.0 \
+            and plan.peak_swing_rate() > limits.max_swing_rate_rad_s:
         return False
     if limits.max_torque_nm > 0.0 or limits.max_speed_mps > 0.0:
         peak_input, peak_speed = plan.peaks()

@@ -219,6 +219,8 @@ def _check_respects(plans, limits, phi_des):
             assert peak_input <= limits.max_torque_nm * (1 + 1e-12), 'torque limit'
         if limits.max_speed_mps:
             assert peak_speed <= limits.max_speed_mps * (1 + 1e-12), 'speed limit'
+        if limits.max_swing_rate_rad_s:
+            assert p.peak_swing_rate() <= limits.max_swing_rate_rad_s * (1 + 1e-12), 'rate'
         if limits.max_duration_s:
             assert p.duration <= limits.max_duration_s + 1e-12, 'duration limit'
         assert abs(p.phi_end - p.phi_des) < 1e-9
@@ -229,8 +231,10 @@ def _check_respects(plans, limits, phi_des):
     PlanLimits(max_swing_rad=0.6),
     PlanLimits(max_torque_nm=0.3),
     PlanLimits(max_speed_mps=0.5),
-    PlanLimits(max_swing_rad=1.5, max_torque_nm=0.5, max_speed_mps=1.0),
-], ids=['default', 'swing', 'torque', 'speed', 'all'])
+    PlanLimits(max_swing_rate_rad_s=3.0),
+    PlanLimits(max_swing_rad=1.5, max_torque_nm=0.5, max_speed_mps=1.0,
+               max_swing_rate_rad_s=4.0),
+], ids=['default', 'swing', 'torque', 'speed', 'rate', 'all'])
 def test_chosen_duration_is_the_shortest_that_respects_the_limits(limits):
     planner = GeometricPhasePlanner(HOOP)
     phi_des = 12.0  # 1.2 m of travel
@@ -246,8 +250,25 @@ def test_chosen_duration_is_the_shortest_that_respects_the_limits(limits):
     peak_input, peak_speed = plan.peaks()
     violated = (plan.peak_swing > limits.max_swing_rad
                 or (limits.max_torque_nm and peak_input > limits.max_torque_nm)
-                or (limits.max_speed_mps and peak_speed > limits.max_speed_mps))
+                or (limits.max_speed_mps and peak_speed > limits.max_speed_mps)
+                or (limits.max_swing_rate_rad_s
+                    and plan.peak_swing_rate() > limits.max_swing_rate_rad_s))
     assert violated, f'T = {shorter:.4f} s would also respect the limits: not the shortest'
+
+
+def test_a_short_move_is_slowed_to_the_swing_rate_limit():
+    """Without a rate limit 1 cm is a 0.25 s swing at 16.5 rad/s; with 8 rad/s, slower."""
+    planner = GeometricPhasePlanner(HOOP, shape='optimised')
+    fast = planner.plan_with_limits(0.1, PlanLimits(max_swing_rad=0.6))[0]
+    assert fast.peak_swing_rate() > 12.0, 'the case the limit is for'
+    slow = planner.plan_with_limits(0.1, PlanLimits(max_swing_rad=0.6,
+                                                    max_swing_rate_rad_s=8.0))[0]
+    assert slow.peak_swing_rate() <= 8.0 * (1 + 1e-12) and slow.duration > fast.duration
+    assert abs(slow.phi_end - 0.1) < 1e-9
+    # a long move is not slowed: its swing is slower than the limit already
+    long = PlanLimits(max_swing_rad=0.6)
+    assert planner.plan_with_limits(10.0, long)[0].duration == planner.plan_with_limits(
+        10.0, PlanLimits(max_swing_rad=0.6, max_swing_rate_rad_s=8.0))[0].duration
 
 
 def test_splitting_into_several_swings_when_a_maximum_duration_is_set():
