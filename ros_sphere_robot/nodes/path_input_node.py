@@ -182,6 +182,12 @@ class PoseCorrectionParams:
     max_corrections : int
         Corrective polylines one goal may get; then (or when one makes the error worse) the
         goal is ABORTED with a WARN (0: check only, never correct) [-].
+    settle_speed_mps : float
+        The check waits until the shell centre is slower than this: at the generator's
+        "at rest" (0.01 m/s) the shell still turns 0.1 rad/s, and the controller is still
+        settling the last millimetres [m/s].
+    settle_timeout_s : float
+        Longest wait for that (simulated or wall time of the node); then it checks anyway [s].
 
     """
 
@@ -193,6 +199,13 @@ class PoseCorrectionParams:
         3, unit='-', low=0, high=20,
         description='Corrective polylines per pose goal; then, or when one makes the '
                     'error worse, the goal is aborted with a WARN.')
+    settle_speed_mps: float = param(
+        0.002, unit='m/s', low=0.0, high=1.0,
+        description='The end of a pose plan is checked once the shell centre is slower '
+                    'than this.')
+    settle_timeout_s: float = param(
+        3.0, unit='s', low=0.0, high=60.0,
+        description='Longest wait for the robot to settle before the check.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -208,6 +221,7 @@ class _PoseTrack:
     stamps_ns: list[int] = field(default_factory=list)     # one per corrective contact path
     taken: bool = True               # the generator has taken the newest contact path
     checking: bool = False           # a state is asked for, to check the end
+    check_since_ns: int = 0          # when the plan was reported ended [ns, node clock]
     attitude_errors: list[float] = field(default_factory=list)   # one per check [rad]
     position_errors: list[float] = field(default_factory=list)   # one per check [m]
     outcome: str = ''
@@ -228,6 +242,9 @@ class PathInputNode(ReportedParameters, Node):
         self._done_declaring()
         self._odom: StampedPoses | None = None
         self._state = StateRequest(self, {'odom': Odometry}, self._on_state)
+        # A pose goal's end is checked at rest: a state still moving is asked for again.
+        self._settle_timer = self.create_timer(0.05, self._on_settle_timer)
+        self._settle_timer.cancel()
         self._pending: tuple[str, Callable[[StampedPoses], _Made]] | None = None
         self._status = Status(OK, 'waiting for a goal', {})
         self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0,
@@ -262,6 +279,13 @@ class PathInputNode(ReportedParameters, Node):
         track = self._track
         if self._pending is None and track is not None and track.checking:
             odom, self._odom = self._odom, None
+            v = msgs['odom'].twist.twist.linear
+            cfg = self._correction.value
+            waited_s = (self._now_ns() - track.check_since_ns) / 1e9
+            if math.hypot(v.x, v.y, v.z) > cfg.settle_speed_mps \
+                    and waited_s < cfg.settle_timeout_s:
+                self._settle_timer.reset()           # not settled yet: look again soon
+                return
             track.checking = False
             self._check_pose(track, odom)
             return
@@ -285,6 +309,7 @@ class PathInputNode(ReportedParameters, Node):
                 # The plan has ended; whether the goal has is decided by the attitude check.
                 if not track.checking:
                     track.checking = True
+                    track.check_since_ns = self._now_ns()
                     self._state.request(self._now_ns())
                 return
             elif event in (GoalEvent.ABORTED, GoalEvent.CANCELED, GoalEvent.SUPERSEDED):
@@ -294,6 +319,12 @@ class PathInputNode(ReportedParameters, Node):
         if record is not None:
             self._last_goal = record
             self._publish_goal_status()
+
+    def _on_settle_timer(self) -> None:
+        self._settle_timer.cancel()
+        track = self._track
+        if track is not None and track.checking and self._pending is None:
+            self._state.request(self._now_ns())
 
     def _on_goal_path(self, msg: Path) -> None:
         self._counts['goal_paths'] += 1
@@ -479,6 +510,7 @@ class PathInputNode(ReportedParameters, Node):
             return
         if track.checking and self._pending is None:
             self._state.cancel()
+            self._settle_timer.cancel()
         track.outcome = outcome
         self._checked, self._track = track, None
 
