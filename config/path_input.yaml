@@ -23,11 +23,13 @@
       min_segment_m: 1.0e-09
       seed: 0
       max_evaluations: 10000       # work budget of one goal pose (deterministic)
-      orientation_tolerance_rad: 0.035   # closed-loop pose goals (docs/operation.md, Pose goals)
+      orientation_tolerance_rad: 0.03    # closed-loop pose goals (docs/operation.md, Pose goals);
+                                   # ours (default 0.035, 2 deg): a margin under 2 deg for
+                                   # the creep after the check
       max_corrections: 3
     plan:                          # keep equal to trajectory_generator's limits.*
-      max_swing_rad: 0.6
-      max_swing_rate_rad_s: 8.0
+      max_swing_rad: 0.2
+      max_swing_rate_rad_s: 2.0
       max_torque_nm: 0.0
       max_speed_mps: 0.0
       min_duration_s: 0.2

@@ -15,10 +15,14 @@
     rest_speed_mps: 0.01
     planning_budget_s: 1.0   # compute time of one plan (docs/operation.md, Preemption)
     limits:
-      max_swing_rad: 0.6     # ours: robust to control-rate drops (default 1.2)
-      max_swing_rate_rad_s: 8.0  # ours: a short move is otherwise a fast swing (16.5 rad/s
-                             # for 1 cm) that the controller's supervisor stops at 12 rad/s
-                             # (default 0: none)
+      # ours (defaults 1.2 rad, no rate limit): gentle swings. The shell's attitude is the
+      # holonomy of the rolled path, so it integrates every millimetre of tracking deviation:
+      # in the in-process loop (= the lockstep stack) 8 random goal poses ended 1.9-17.7 deg
+      # off at 0.6 rad / 8 rad/s, 0.4-4.1 deg at 0.3 / 3, 0.1-2.0 deg at 0.2 / 2 (mean plan
+      # 4.3, 5.9, 7.2 s). A short move is otherwise a fast swing (16.5 rad/s for 1 cm at
+      # 0.6 rad) that the controller's supervisor stops at 12 rad/s.
+      max_swing_rad: 0.2
+      max_swing_rate_rad_s: 2.0
       max_torque_nm: 0.0
       max_speed_mps: 0.0
       min_duration_s: 0.2

@@ -434,6 +434,12 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 self._last_plan_ms = (time.perf_counter() - wall0) * 1e3
             from_ns = self._now_ns()
             if not moving:
+                if state_msgs is not None:
+                    # The state is stamped on the plant's clock: a node clock behind it (on
+                    # simulated time its /clock can lag the state, e.g. while discovery
+                    # completes at start) would date the plan in the robot's past, and the
+                    # controller would find its reference far ahead of the robot at rest.
+                    from_ns = max(from_ns, stamp_to_ns(state_msgs[0].header.stamp))
                 cut_ns = start_ns = from_ns + int(round(cfg.start_delay_s * _NS))
                 break
             start_ns = cut_ns

@@ -415,6 +415,29 @@ class Monitor:
         self.spin_until(lambda: found() is not None or bool(stack and stack.dead()), timeout_s)
         return found()
 
+    def set_parameters(self, node: str, values: dict[str, Any],
+                       timeout_s: float = 60.0) -> list[Any]:
+        """
+        Set parameters of ``<namespace>/<node>`` through its ``set_parameters`` service.
+
+        Returns the ``SetParametersResult`` of each (``successful``, ``reason``); raises
+        ``TimeoutError`` when the service or its answer does not come within ``timeout_s``.
+        """
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        client = self.node.create_client(SetParameters,
+                                         f'{self.namespace}/{node}/set_parameters')
+        try:
+            if not self.spin_until(client.service_is_ready, timeout_s):
+                raise TimeoutError(f'{self.namespace}/{node}/set_parameters not available')
+            future = client.call_async(SetParameters.Request(parameters=[
+                Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]))
+            if not self.spin_until(future.done, timeout_s):
+                raise TimeoutError(f'{self.namespace}/{node}/set_parameters did not answer')
+            return list(future.result().results)
+        finally:
+            self.node.destroy_client(client)
+
     def spin_for(self, seconds: float) -> None:
         """Process callbacks for ``seconds``."""
         self.spin_until(lambda: False, seconds)

@@ -252,8 +252,19 @@ def test_goal_pose_brings_position_and_orientation(rig):
     goal_q = tuple(quat_multiply(yaw, monitor.odom[-1][3]))
     start_err = orientation_error(monitor.odom[-1][3], goal_q)
     timeouts = _lockstep_timeouts(monitor, stack)
+    n0 = len(monitor.diag_log)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_pose(goal, goal_q),
                          timeout=45.0)
+    # The goal ends with path_input's attitude check (and its corrections): wait for the
+    # verdict and the rest after it, so the next test starts from a robot at rest.
+    assert _spin_on_stack_clock(monitor, stack, lambda: any(
+        'path_input' in st.name and (st.message.startswith('pose goal:')
+                                     or 'orientation tolerance not reached' in st.message)
+        for st in monitor.diag_log[n0:]), 3 * GOAL_TIMEOUT_S), \
+        'no verdict on the goal pose' + _tails(stack)
+    after = monitor.odom[-1][0]
+    ok = _spin_on_stack_clock(monitor, stack, lambda: monitor.at_goal(
+        goal, TOL_M, REST_MPS, 0.5, after), GOAL_TIMEOUT_S)
     s = monitor.summary(goal, since, goal_q)
     print('goal pose:', *s.lines(), sep='\n  ')
     assert ok, f'robot not at the goal pose: {s.lines()}' + _tails(stack)
@@ -303,18 +314,7 @@ def test_every_state_and_command_arrives_over_dds(rig):
 
 
 def _set_parameters(monitor, node, **values):
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-    client = monitor.node.create_client(SetParameters, f'/{NS}/{node}/set_parameters')
-    try:
-        assert monitor.spin_until(client.service_is_ready, 60.0)
-        future = client.call_async(SetParameters.Request(parameters=[
-            Parameter(k.replace('__', '.'), value=v).to_parameter_msg()
-            for k, v in values.items()]))
-        assert monitor.spin_until(future.done, 60.0)
-        return future.result().results
-    finally:
-        monitor.node.destroy_client(client)
+    return monitor.set_parameters(node, {k.replace('__', '.'): v for k, v in values.items()})
 
 
 def test_bad_inputs_are_refused_and_the_robot_stays(rig):
