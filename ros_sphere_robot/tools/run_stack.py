@@ -211,6 +211,11 @@ class Stack:
             return ''
         return '\n'.join(path.read_text(errors='replace').splitlines()[-lines:])
 
+    def log_tails(self, lines: int = 15) -> str:
+        """Return the last lines of every process's log, each under a ``--- exe ---`` line."""
+        return ''.join(f'\n--- {exe} ---\n{self.log_tail(exe, lines)}'
+                       for exe in self.executables)
+
     def __enter__(self) -> Stack:
         """Start the stack."""
         self.start()

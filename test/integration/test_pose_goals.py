@@ -71,7 +71,7 @@ def rig(tmp_path_factory):
 
 
 def _tails(stack):
-    return ''.join(f'\n--- {exe} ---\n{stack.log_tail(exe, 25)}' for exe in stack.executables)
+    return stack.log_tails(25)
 
 
 def _lockstep_timeouts(monitor, stack):

@@ -85,7 +85,7 @@ def rig(tmp_path_factory):
 
 
 def _tails(stack):
-    return ''.join(f'\n--- {exe} ---\n{stack.log_tail(exe)}' for exe in stack.executables)
+    return stack.log_tails()
 
 
 def _record_full_state(monitor):
