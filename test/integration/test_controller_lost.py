@@ -54,7 +54,12 @@ def _plant_status(monitor, since):
 
 
 def test_a_killed_controller_mid_motion_the_plant_brakes_to_rest(tmp_path):
-    stack = Stack(NS, tmp_path / 'logs', record=False, real_time_factor=RTF, lockstep=True)
+    # The fast swings of the default PlanLimits (our YAML's gentle ones, for attitude
+    # accuracy, never reach 0.5 m/s on this path): the drive stop is tested at speed.
+    fast = {'trajectory_generator': ['-p', 'limits.max_swing_rad:=0.6',
+                                     '-p', 'limits.max_swing_rate_rad_s:=0.0']}
+    stack = Stack(NS, tmp_path / 'logs', record=False, real_time_factor=RTF, lockstep=True,
+                  node_args=fast)
     monitor = None
     try:
         stack.start()

@@ -93,7 +93,7 @@ def _pose_goal(monitor, stack, goal_xy, goal_q):
 
 
 def _random_attitude(rng):
-    """A uniformly random rotation (Shoemake), as a quaternion (x, y, z, w)."""
+    """Return a uniformly random rotation (Shoemake) as a quaternion (x, y, z, w)."""
     u1, u2, u3 = rng.uniform(0.0, 1.0, 3)
     a, b = math.sqrt(1.0 - u1), math.sqrt(u1)
     return (a * math.sin(2 * math.pi * u2), a * math.cos(2 * math.pi * u2),
