@@ -126,6 +126,10 @@ INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # What a goal becomes: the contact path's vertices (M, 2) and a note on removed poses.
 _Made = tuple[np.ndarray, str]
 
+#: A goal pose read at a speed above this [m/s] (the generator's rest_speed_mps) is rolled to
+#: its position first; its attitude is corrected from rest.
+_MOVING_MPS = 0.01
+
 # action_msgs/GoalStatus.STATUS_ACCEPTED: what a corrective contact path waits for
 _ACCEPTED = 1
 
@@ -241,6 +245,7 @@ class PathInputNode(ReportedParameters, Node):
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
         self._odom: StampedPoses | None = None
+        self._odom_speed = 0.0                # [m/s] of the state in self._odom
         self._state = StateRequest(self, {'odom': Odometry}, self._on_state)
         # A pose goal's end is checked at rest: a state still moving is asked for again.
         self._settle_timer = self.create_timer(0.05, self._on_settle_timer)
@@ -276,6 +281,8 @@ class PathInputNode(ReportedParameters, Node):
 
     def _on_state(self, msgs: dict[str, Any]) -> None:
         self._odom = odometry_to_poses(msgs['odom'])
+        v = msgs['odom'].twist.twist.linear
+        self._odom_speed = math.hypot(v.x, v.y, v.z)
         track = self._track
         if self._pending is None and track is not None and track.checking:
             odom, self._odom = self._odom, None
@@ -363,13 +370,22 @@ class PathInputNode(ReportedParameters, Node):
             if not np.any(poses.quaternions[0]):
                 # No orientation asked for: roll straight to the position.
                 return contact_path(odom.xy[0], goal[None, :], limits)[0], ''
+            self._pose_goal = (goal.copy(), poses.quaternions[0].copy())
+            if self._odom_speed > _MOVING_MPS:
+                # Rolling: the generator plans on from the end of the current segment, not
+                # from this passing state, so a polyline solved here would turn the shell
+                # by the wrong holonomy (0.96 rad off in a test). Roll to the position;
+                # the attitude is then corrected from rest (the end check below).
+                self.get_logger().info(
+                    f'goal_pose while moving ({self._odom_speed:.2f} m/s): rolling to its '
+                    'position first; the attitude is corrected from rest')
+                return contact_path(odom.xy[0], goal[None, :], limits)[0], ''
             # The shortest polyline whose reference stays clear of the gimbal singularity
             # (plan_to_pose tries the solver's candidates in order; the trajectory generator
             # plans the same polyline again from the same rest state).
             start = SphereState.at_rest(float(odom.xy[0, 0]), float(odom.xy[0, 1]),
                                         odom.quaternions[0])
             vertices = self._solve_pose(start, goal, poses.quaternions[0])
-            self._pose_goal = (goal.copy(), poses.quaternions[0].copy())
             return vertices, ''
         return make
 

@@ -54,8 +54,14 @@ class Rig:
     """A path_input node plus a peer node that plays odometry and goals and listens."""
 
     def __init__(self, ctx, overrides=(), cli_args=None, namespace='/pi_test'):
+        # The pose solver's wall-time budget is a backstop for a starved machine (the
+        # deterministic budget is pose_goal.max_evaluations): loaded, 2 s were used up by one
+        # correction. Tests not about it get a patient one; the budget test sets its own.
+        overrides = list(overrides)
+        if not any(p.name == 'pose_solve_budget_s' for p in overrides):
+            overrides.append(Parameter('pose_solve_budget_s', value=600.0))
         self.node = PathInputNode(context=ctx, namespace=namespace,
-                                  parameter_overrides=list(overrides), cli_args=cli_args)
+                                  parameter_overrides=overrides, cli_args=cli_args)
         self.peer = Node('peer', context=ctx, namespace=namespace)
         self.executor = SingleThreadedExecutor(context=ctx)
         self.executor.add_node(self.node)
@@ -85,9 +91,10 @@ class Rig:
                 return True
         return False
 
-    def odom(self, x=0.0, y=0.0, quat=(0.0, 0.0, 0.0, 1.0)):
-        """Play a robot at rest at (x, y): odometry every 20 ms (read only on a goal)."""
+    def odom(self, x=0.0, y=0.0, quat=(0.0, 0.0, 0.0, 1.0), vx=0.0):
+        """Play a robot at (x, y), at rest or rolling at vx: odometry every 20 ms."""
         self._pose = (x, y, quat)
+        self._vx = vx
         if self._odom_timer is None:
             self._odom_timer = self.peer.create_timer(0.02, self._publish_odom)
         self._publish_odom()
@@ -100,6 +107,7 @@ class Rig:
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         o = msg.pose.pose.orientation
         o.x, o.y, o.z, o.w = quat
+        msg.twist.twist.linear.x = getattr(self, '_vx', 0.0)
         self.odom_pub.publish(msg)
 
     def send_path(self, points, frame='odom'):
@@ -218,6 +226,24 @@ def test_goal_pose_gives_a_polyline_that_rolls_to_the_orientation(rig):
     rolled = roll_polyline([0, 0, 0, 1.0], xy, 0.1)[-1]
     assert orientation_error(rolled, goal_q) < 1e-6, \
         'rolling the published polyline without slip or spin must reach the goal orientation'
+
+
+def test_a_goal_pose_while_moving_rolls_to_its_position_then_corrects_from_rest(rig):
+    """
+    A polyline solved from a passing state turns the shell by the wrong holonomy.
+
+    The generator plans on from the end of the current segment, not from where the goal
+    found the robot: the goal pose is rolled to its position first (a straight contact
+    path), and its attitude is checked and corrected at rest like any pose goal's.
+    """
+    rig.odom(0.1, 0.0, vx=0.3)
+    goal_q = (0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8))
+    status, paths = rig.send_pose((0.5, 0.3), goal_q)
+    assert _level(status) == OK, status.message
+    np.testing.assert_allclose(path_to_poses(paths[0]).xy, [[0.1, 0.0], [0.5, 0.3]],
+                               atol=1e-12)
+    assert rig.node._track is not None, 'the attitude is still checked at the end'
+    rig.odom(0.0, 0.0)
 
 
 def test_goal_pose_without_orientation_goes_straight(rig):
