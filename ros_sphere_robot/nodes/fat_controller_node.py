@@ -49,7 +49,10 @@ Stale work and discontinuities (docs/operation.md, "Goal lifecycle"): a planned 
 checked on the first update that would use it (a restarted node reads the latched one before
 its first state, and on simulated time before its clock): one that has already ended is
 ignored, and one whose reference at that instant is more than ``max_plan_offset_m`` from the
-measured position is refused; the robot is held where it is (WARN diagnostic). A state
+measured position is refused; the robot is held where it is (WARN diagnostic). A plan from
+rest first used after its start, with the robot still at rest at its start (it reached a
+loaded controller late), is executed from its start at that first use
+(``late_plans_retimed``) instead of chasing a reference that has moved on. A state
 discontinuity (a rebooted plant: clock or stamps back; a position jump; a frame change; the
 supervisor's rules) drops the plan and brakes to a hold from the new state, reported as
 ``stopping: state discontinuity: <what>``; like a requested stop it never resumes by itself.
@@ -103,7 +106,7 @@ from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerP
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
-from ros_sphere_robot.core.reference import SampledTrajectory
+from ros_sphere_robot.core.reference import ReferenceSample, SampledTrajectory
 from ros_sphere_robot.core.supervisor import (LoopSupervisor, stop_controller_params,
                                               SupervisorMode, SupervisorParams,
                                               tracking_sample)
@@ -124,6 +127,8 @@ __all__ = ['FatControllerParams', 'HoldReference', 'FatControllerNode', 'main']
 _NS = 1_000_000_000
 _ODOM_POLL_S = 1e-4      # poll interval while a joint_states waits for its odom [s]
 _ODOM_MISSES_TO_SWITCH = 3  # joint_states in a row before their odom: odom gets a callback
+_REST_RAD_S = 0.05        # shell and gimbal rates below this: at rest (a late plan re-timed)
+_RETIME_M = 0.01          # ... and this near the late plan's start [m]
 
 
 @dataclass(frozen=True)
@@ -211,6 +216,7 @@ class FatControllerNode(ReportedParameters, Node):
         self._trajectory: SampledTrajectory | None = None
         self._trajectory_start_ns = 0
         self._trajectory_checked = True       # a new plan is checked on its first use
+        self._late_plans = 0                  # plans from rest re-timed to their first use
         self._hold: HoldReference | None = None
         self._brake: BrakeReference | None = None
         self._brake_t0_ns = 0
@@ -546,18 +552,39 @@ class FatControllerNode(ReportedParameters, Node):
             # after 0.5 s), and is its own plan, not stale work.
             ref = traj.sample(max(0.0, t))
             start = traj.sample(0.0)
-            off = min(float(np.hypot(ref.position[0] - x[0], ref.position[1] - x[1])),
-                      float(np.hypot(start.position[0] - x[0], start.position[1] - x[1])))
+            d_ref = float(np.hypot(ref.position[0] - x[0], ref.position[1] - x[1]))
+            d_start = float(np.hypot(start.position[0] - x[0], start.position[1] - x[1]))
             limit = self._cfg.value.max_plan_offset_m
-            if off > limit:
-                why = (f'its reference is {off:.3g} m from the robot (> max_plan_offset_m '
-                       f'{limit:g} m)')
+            if min(d_ref, d_start) > limit:
+                why = (f'its reference is {min(d_ref, d_start):.3g} m from the robot (> '
+                       f'max_plan_offset_m {limit:g} m)')
+            elif t > 0.0 and d_start < d_ref and self._at_rest_start(start, x):
+                # A plan from rest that reached us after its start (a loaded machine, a
+                # large message): its reference has moved on from the robot still at rest
+                # at its start (0.15 m error seen, a safe stop). It is executed from its
+                # start now: a rest-to-rest plan is exact at any start time.
+                self._trajectory_start_ns = now_ns
+                self._late_plans += 1
+                self.get_logger().info(f'planned trajectory first used {t:.3g} s after its '
+                                       'start with the robot at rest at its start: executed '
+                                       'from its start now')
         if why:
             self._trajectory = None
             self._hold = None
             self._trajectory_error = f'not executed: {why}'
             self.get_logger().warning(f'planned trajectory {self._trajectory_error}; '
                                       'holding where the robot is')
+
+    def _at_rest_start(self, start: ReferenceSample, x: NDArray[np.float64]) -> bool:
+        """Whether the plan starts at rest and the robot is at rest at that start."""
+        if float(np.abs(start.omega).max()) > _REST_RAD_S \
+                or float(np.abs(start.q_dot).max()) > _REST_RAD_S:
+            return False
+        state = SphereState.from_array(x)
+        if float(np.abs(state.omega).max()) > _REST_RAD_S \
+                or float(np.abs(state.q_dot).max()) > _REST_RAD_S:
+            return False
+        return float(np.hypot(*(start.position - state.position))) <= _RETIME_M
 
     # -- control -------------------------------------------------------------------------
     def _on_tick(self) -> None:
@@ -739,6 +766,7 @@ class FatControllerNode(ReportedParameters, Node):
                           else 'hold' if self._hold is not None else 'none'),
             'mode': self._mode.name.lower(),
             'safe_stops': self._stops,
+            'late_plans_retimed': self._late_plans,
             'torque_nm': f'{self._last_tau[0]:.6g}, {self._last_tau[1]:.6g}',
             'control_errors': self._errors,
             'rejected_messages': self._rejected,

@@ -651,7 +651,13 @@ def test_a_fresh_plan_that_reaches_the_controller_late_is_followed(rig):
     _drive(r, here, t, 5_000_000, 20, modes)
     st = r.status()
     assert 'not executed' not in st.message, st.message
-    assert values_from_status(st)['reference'] in ('trajectory', 'brake'), st.message
+    vals = values_from_status(st)
+    assert vals['reference'] == 'trajectory', st.message
+    # A plan from rest first used with the robot at rest at its start: executed from its
+    # start now, not chased 0.25 m behind its reference (which ended in a safe stop).
+    assert vals['late_plans_retimed'] == '1', vals
+    assert float(vals['position_error_m']) < 0.01, vals
+    assert not any(m.startswith('stopping') for m in modes), modes
 
 
 def test_a_position_jump_drops_the_plan_holds_and_reports_it(rig):
