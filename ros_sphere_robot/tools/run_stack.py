@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import math
 import os
 from pathlib import Path as FsPath
+import re
 import signal
 import subprocess
 import sys
@@ -420,6 +421,56 @@ class Monitor:
         self.spin_until(lambda: found() is not None or bool(stack and stack.dead()), timeout_s)
         return found()
 
+    def lockstep_timeouts(self, stack: Stack | None = None,
+                          timeout_s: float = 900.0) -> int | None:
+        """
+        Return the plant's ``lockstep_timeouts`` from a status published after this call.
+
+        Steps the plant took without the controller's command once commands had come, each
+        one a break of the sampled-data loop. None when ``stack`` is not in lockstep; raises
+        ``TimeoutError`` when no plant status comes within ``timeout_s`` of wall time.
+        """
+        from ros_sphere_robot.adapters.diagnostics import values_from_status
+        if stack is not None and not stack.lockstep:
+            return None
+        status = self.status_after('plant_sim', timeout_s, stack=stack)
+        if status is None:
+            raise TimeoutError(f'no plant_sim status in {self.namespace}')
+        return int(values_from_status(status)['lockstep_timeouts'])
+
+    def spin_on_stack_clock(self, cond: Callable[[], bool], sim_s: float,
+                            stack: Stack | None = None, wall_cap_s: float = 900.0) -> bool:
+        """
+        Spin until ``cond()``, a process of ``stack`` dies, or the stack's clock advanced.
+
+        The deadline is ``sim_s`` on the stack's clock (odom stamps): a loaded machine slows a
+        lockstep stack down, which must not end a wait (``wall_cap_s`` only ends a stack that
+        stopped altogether). Returns ``cond()``.
+        """
+        t0 = self.odom_stamps[-1]
+        self.spin_until(lambda: cond() or bool(stack and stack.dead())
+                        or self.odom_stamps[-1] >= t0 + sim_s, wall_cap_s)
+        return cond()
+
+    def pose_verdict(self, since_index: int) -> Any:
+        """
+        Return path_input's verdict on the goal pose sent at ``diag_log[since_index]``.
+
+        Its status (``pose goal: ...`` when SUCCEEDED, ``... orientation tolerance not
+        reached ...`` with a WARN when ABORTED), or None yet. Only a verdict after that goal's
+        acceptance counts: the periodic status repeats the last one, the previous goal's too.
+        """
+        accepted = False
+        for st in self.diag_log[since_index:]:
+            if 'path_input' not in st.name:
+                continue
+            if st.message.startswith('goal_pose: contact path'):
+                accepted = True
+            elif accepted and (st.message.startswith('pose goal:')
+                               or 'orientation tolerance not reached' in st.message):
+                return st
+        return None
+
     def set_parameters(self, node: str, values: dict[str, Any],
                        timeout_s: float = 60.0) -> list[Any]:
         """
@@ -770,17 +821,11 @@ def _attach_values(argv: Sequence[str]) -> list[str]:
     recognised as a value), so ``--pose -0.3,...`` would be refused as written.
     """
     out: list[str] = []
-    args = list(argv)
-    i = 0
-    while i < len(args):
-        if (args[i] in ('--pose', '--path') and i + 1 < len(args)
-                and args[i + 1].startswith('-') and args[i + 1][1:2] in '0123456789.'
-                and args[i + 1][1:2] != ''):
-            out.append(f'{args[i]}={args[i + 1]}')
-            i += 2
-            continue
-        out.append(args[i])
-        i += 1
+    for arg in argv:
+        if out and out[-1] in ('--pose', '--path') and re.match(r'-[\d.]', arg):
+            out[-1] = f'{out[-1]}={arg}'
+        else:
+            out.append(arg)
     return out
 
 

@@ -43,16 +43,6 @@ GOAL_TIMEOUT_S = 30.0   # [s of the stacks' clocks]
 WALL_CAP_S = 900.0      # only stacks that stopped altogether get there
 
 
-def _lockstep_timeouts(monitor, stack):
-    """Return the plant's lockstep_timeouts from a status published after this call."""
-    from ros_sphere_robot.adapters.diagnostics import values_from_status
-    if not stack.lockstep:
-        return None
-    status = monitor.status_after('plant_sim', WALL_CAP_S, stack=stack)
-    assert status is not None, f'no plant status of {stack.namespace}'
-    return int(values_from_status(status)['lockstep_timeouts'])
-
-
 def _controller_value(monitor, stack, key):
     from ros_sphere_robot.adapters.diagnostics import values_from_status
     found = [st for st in monitor.diag_log
@@ -84,7 +74,7 @@ def test_two_robots_follow_their_own_goals(tmp_path):
         # A node of robot a that tasks robot b (absolute topic name into b's namespace).
         leader_pub = ma.node.create_publisher(Path, f'/{b}/goal_path', INPUT_QOS)
         assert ma.spin_until(lambda: leader_pub.get_subscription_count() > 0, 60.0)
-        timeouts = [_lockstep_timeouts(m, s) for m, s in zip((ma, mb), stacks)]
+        timeouts = [m.lockstep_timeouts(s, WALL_CAP_S) for m, s in zip((ma, mb), stacks)]
         goal_a, goal_b = (0.5, 0.0), (-0.4, 0.0)
         since = ma.odom[-1][0]
         ma.send_path([(0.0, 0.0), goal_a])
@@ -108,7 +98,7 @@ def test_two_robots_follow_their_own_goals(tmp_path):
         assert len(ma.plans) == 1 and len(mb.plans) == 1, \
             'each stack planned once: its own goal only (no crosstalk)'
         assert len(ma.contact_paths) == 1 and len(mb.contact_paths) == 1
-        after = [_lockstep_timeouts(m, s) for m, s in zip((ma, mb), stacks)]
+        after = [m.lockstep_timeouts(s, WALL_CAP_S) for m, s in zip((ma, mb), stacks)]
         assert after == timeouts, (
             f"every plant step of both robots waits for its own controller's command: "
             f'lockstep timeouts {timeouts} -> {after}; controller odom_misses '

@@ -75,12 +75,6 @@ def _tails(stack):
     return stack.log_tails(25)
 
 
-def _lockstep_timeouts(monitor, stack):
-    status = monitor.status_after('plant_sim', WALL_CAP_S, stack=stack)
-    assert status is not None, 'no plant status' + _tails(stack)
-    return int(values_from_status(status)['lockstep_timeouts'])
-
-
 def _pose_goal(monitor, stack, goal_xy, goal_q, send=None):
     """
     Send a goal pose; wait for path_input's verdict and the rest after it.
@@ -96,9 +90,9 @@ def _pose_goal(monitor, stack, goal_xy, goal_q, send=None):
             'path_input did not answer the goal pose'
     else:
         send()
-    assert _spin_on_clock(monitor, stack, lambda: _verdict(monitor, n0) is not None,
+    assert _spin_on_clock(monitor, stack, lambda: monitor.pose_verdict(n0) is not None,
                           3 * GOAL_TIMEOUT_S), 'no verdict on the goal pose' + _tails(stack)
-    verdict = _verdict(monitor, n0)
+    verdict = monitor.pose_verdict(n0)
     succeeded = verdict.message.startswith('pose goal:')
     if succeeded:
         there = _spin_on_clock(monitor, stack, lambda: monitor.at_goal(
@@ -132,7 +126,7 @@ def test_random_goal_poses_end_at_rest_with_a_verdict_true_to_the_pose(rig):
     test suites (issue 13's note).
     """
     stack, monitor = rig
-    timeouts = _lockstep_timeouts(monitor, stack)
+    timeouts = monitor.lockstep_timeouts(stack, WALL_CAP_S)
     rng = np.random.default_rng(2026)
     succeeded = 0
     for k in range(N_RANDOM):
@@ -145,7 +139,7 @@ def test_random_goal_poses_end_at_rest_with_a_verdict_true_to_the_pose(rig):
               f'{s.final_error_m * 1e3:.2f} mm, '
               f'{math.degrees(s.final_orientation_error_rad):.2f} deg, {s.duration_s:.1f} s')
     print(f'{succeeded} of {N_RANDOM} goal poses within 5 mm and 2 deg')
-    assert _lockstep_timeouts(monitor, stack) == timeouts, \
+    assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts, \
         'every plant step waited for its command: the loop was the sampled-data loop'
 
 
@@ -163,30 +157,9 @@ def test_an_orientation_only_goal_turns_the_shell_90_deg_in_place(rig):
 
 def _spin_on_clock(monitor, stack, cond, sim_s):
     """Spin until ``cond()``, a death, or ``sim_s`` of the stack's clock; return ``cond()``."""
-    t0 = monitor.odom_stamps[-1]
-    monitor.spin_until(lambda: cond() or bool(stack.dead())
-                       or monitor.odom_stamps[-1] > t0 + sim_s, WALL_CAP_S)
+    ok = monitor.spin_on_stack_clock(cond, sim_s, stack, WALL_CAP_S)
     assert not stack.dead(), f'a process died: {stack.dead()}' + _tails(stack)
-    return cond()
-
-
-def _verdict(monitor, n0):
-    """
-    path_input's verdict on the goal pose sent at diag_log[n0]: its status, or None.
-
-    Only after the goal's acceptance ('goal_pose: contact path ... published'): the periodic
-    status repeats the last one, the previous goal's verdict included.
-    """
-    accepted = False
-    for st in monitor.diag_log[n0:]:
-        if 'path_input' not in st.name:
-            continue
-        if st.message.startswith('goal_pose: contact path'):
-            accepted = True
-        elif accepted and (st.message.startswith('pose goal:')
-                           or 'orientation tolerance not reached' in st.message):
-            return st
-    return None
+    return ok
 
 
 def test_a_goal_pose_given_while_moving_takes_over_and_ends_at_it(rig):
@@ -233,10 +206,10 @@ def test_an_unreachable_tolerance_stops_cleanly_after_the_corrections(rig):
                                      monitor.odom[-1][3]))
         n0 = len(monitor.diag_log)
         assert monitor.deliver(lambda: monitor.send_pose(goal, goal_q))
-        assert _spin_on_clock(monitor, stack, lambda: _verdict(monitor, n0) is not None,
+        assert _spin_on_clock(monitor, stack, lambda: monitor.pose_verdict(n0) is not None,
                               3 * GOAL_TIMEOUT_S), \
             'no verdict on an unreachable tolerance' + _tails(stack)
-        st = _verdict(monitor, n0)
+        st = monitor.pose_verdict(n0)
         assert int.from_bytes(st.level, 'little') == WARN, st.message
         assert 'orientation tolerance not reached' in st.message, st.message
         since = monitor.odom[-1][0]

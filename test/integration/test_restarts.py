@@ -102,14 +102,6 @@ def _displacement(monitor, since_index):
     return max(math.hypot(o[1] - x0, o[2] - y0) for o in monitor.odom[since_index:])
 
 
-def _lockstep_timeouts(monitor):
-    """Return the plant's ``lockstep_timeouts`` from a status published after this call."""
-    from ros_sphere_robot.adapters.diagnostics import values_from_status
-    status = monitor.status_after('plant_sim', TIMEOUT_S)
-    assert status is not None, 'no plant status'
-    return int(values_from_status(status)['lockstep_timeouts'])
-
-
 def _subscribed(monitor, topic, node):
     infos = monitor.node.get_subscriptions_info_by_topic(f'/{NS}/{topic}')
     return any(i.node_name == node for i in infos)
@@ -119,7 +111,7 @@ def test_goal_is_reached_and_succeeds(rig):
     stack, monitor, _ = rig
     x0, y0 = monitor.position()
     goal = (x0 + 0.5, y0)
-    timeouts = _lockstep_timeouts(monitor)
+    timeouts = monitor.lockstep_timeouts(timeout_s=TIMEOUT_S)
     assert monitor.deliver(lambda: monitor.send_path([(x0, y0), goal])), 'goal not answered'
     assert monitor.spin_until(lambda: bool(monitor.contact_paths), TIMEOUT_S)
     stamp = monitor.contact_paths[-1].header.stamp
@@ -130,7 +122,7 @@ def test_goal_is_reached_and_succeeds(rig):
     since = monitor.odom[-1][0]
     assert monitor.spin_until(lambda: monitor.at_goal(goal, 0.03, 0.01, 0.5, since),
                               TIMEOUT_S), 'not at rest at the goal'
-    assert _lockstep_timeouts(monitor) == timeouts, \
+    assert monitor.lockstep_timeouts(timeout_s=TIMEOUT_S) == timeouts, \
         'every plant step waited for its command: the loop ran as the sampled-data loop'
 
 
@@ -163,7 +155,7 @@ def test_a_restarted_controller_holds_after_a_finished_plan(rig):
 def test_a_restarted_generator_does_not_replan_the_reached_goal(rig):
     stack, monitor, base = rig
     n_plans = sum(1 for p in monitor.plans if p.points)
-    timeouts = _lockstep_timeouts(monitor)
+    timeouts = monitor.lockstep_timeouts(timeout_s=TIMEOUT_S)
     start = len(monitor.odom) - 1
     _restart(stack, base, 'trajectory_generator', 1)
     assert monitor.spin_until(
@@ -182,5 +174,5 @@ def test_a_restarted_generator_does_not_replan_the_reached_goal(rig):
         'no plan may be published for an ended goal'
     assert _goal_status(monitor, monitor.goal_stamp_ns) == SUCCEEDED
     assert not stack.dead()
-    assert _lockstep_timeouts(monitor) == timeouts, \
+    assert monitor.lockstep_timeouts(timeout_s=TIMEOUT_S) == timeouts, \
         'the controller kept answering every step while the generator restarted'

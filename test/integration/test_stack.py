@@ -120,16 +120,7 @@ def _stamp_ns(msg):
 
 
 def _spin_on_stack_clock(monitor, stack, cond, sim_s):
-    """
-    Spin until ``cond()``, a process dies, or the stack's clock advanced ``sim_s``.
-
-    The deadline is on the stack's clock (odom stamps): a loaded machine slows a lockstep
-    stack down, which must not fail a test (WALL_CAP_S only ends a stack that stopped).
-    """
-    t0 = monitor.odom_stamps[-1]
-    monitor.spin_until(lambda: cond() or bool(stack.dead())
-                       or monitor.odom_stamps[-1] >= t0 + sim_s, WALL_CAP_S)
-    return cond()
+    return monitor.spin_on_stack_clock(cond, sim_s, stack, WALL_CAP_S)
 
 
 def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
@@ -141,21 +132,6 @@ def _roll_to(monitor, stack, goal_xy, send, timeout=GOAL_TIMEOUT_S):
                               timeout)
     assert not stack.dead(), f'a process died: {stack.dead()}' + _tails(stack)
     return ok, since
-
-
-def _lockstep_timeouts(monitor, stack):
-    """
-    Return the plant's ``lockstep_timeouts`` from a status published after this call (None: off).
-
-    Steps the plant took without the controller's command once commands had come (it waited
-    lockstep_timeout_s of wall time): each one breaks the sampled-data loop the tracking
-    bounds assume.
-    """
-    if not stack.lockstep:
-        return None
-    status = monitor.status_after('plant_sim', WALL_CAP_S, stack=stack)
-    assert status is not None, 'no plant status' + _tails(stack)
-    return int(values_from_status(status)['lockstep_timeouts'])
 
 
 def _predict(monitor, plan, shell_plan, span_s):
@@ -204,7 +180,7 @@ def test_goal_path_rolls_the_robot_to_the_goal_and_stops(rig):
     stack, monitor = rig
     x0, y0 = monitor.position()
     goal = (x0 + 0.6, y0)
-    timeouts = _lockstep_timeouts(monitor, stack)
+    timeouts = monitor.lockstep_timeouts(stack, WALL_CAP_S)
     n_plans, n_shell = len(monitor.plans), len(monitor.shell_plans)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_path([(x0, y0), goal]))
     s = monitor.summary(goal, since)
@@ -215,7 +191,7 @@ def test_goal_path_rolls_the_robot_to_the_goal_and_stops(rig):
     assert len(monitor.plans) == n_plans + 1, 'a straight path is one plan'
     if timeouts is None:
         return                     # wall clock (RSR_TEST_RTF=wall): no exact loop to compare
-    assert _lockstep_timeouts(monitor, stack) == timeouts, \
+    assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts, \
         'every plant step waited for its command: the loop ran as the sampled-data loop'
     # The same plan in-process, from the state at its stamp: the lockstep loop is that loop.
     assert monitor.spin_until(lambda: len(monitor.shell_plans) > n_shell, 30.0)
@@ -251,16 +227,14 @@ def test_goal_pose_brings_position_and_orientation(rig):
     yaw = (0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8))
     goal_q = tuple(quat_multiply(yaw, monitor.odom[-1][3]))
     start_err = orientation_error(monitor.odom[-1][3], goal_q)
-    timeouts = _lockstep_timeouts(monitor, stack)
+    timeouts = monitor.lockstep_timeouts(stack, WALL_CAP_S)
     n0 = len(monitor.diag_log)
     ok, since = _roll_to(monitor, stack, goal, lambda: monitor.send_pose(goal, goal_q),
                          timeout=45.0)
     # The goal ends with path_input's attitude check (and its corrections): wait for the
     # verdict and the rest after it, so the next test starts from a robot at rest.
-    assert _spin_on_stack_clock(monitor, stack, lambda: any(
-        'path_input' in st.name and (st.message.startswith('pose goal:')
-                                     or 'orientation tolerance not reached' in st.message)
-        for st in monitor.diag_log[n0:]), 3 * GOAL_TIMEOUT_S), \
+    assert _spin_on_stack_clock(monitor, stack, lambda: monitor.pose_verdict(n0) is not None,
+                                3 * GOAL_TIMEOUT_S), \
         'no verdict on the goal pose' + _tails(stack)
     after = monitor.odom[-1][0]
     ok = _spin_on_stack_clock(monitor, stack, lambda: monitor.at_goal(
@@ -270,7 +244,7 @@ def test_goal_pose_brings_position_and_orientation(rig):
     assert ok, f'robot not at the goal pose: {s.lines()}' + _tails(stack)
     assert start_err > 0.5, 'the test must ask for a real change of orientation'
     if timeouts is not None:
-        assert _lockstep_timeouts(monitor, stack) == timeouts, \
+        assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts, \
             'every plant step waited for its command: the loop ran as the sampled-data loop'
     assert s.final_orientation_error_rad < 0.15, \
         f'orientation error {s.final_orientation_error_rad:.3f} rad (from {start_err:.2f})'
@@ -286,7 +260,7 @@ def test_every_state_and_command_arrives_over_dds(rig):
     controller's own figure is per simulated second.)
     """
     stack, monitor = rig
-    timeouts = _lockstep_timeouts(monitor, stack)
+    timeouts = monitor.lockstep_timeouts(stack, WALL_CAP_S)
     n0 = len(monitor.diag_log)
     k_odom, k_eff = len(monitor.odom), len(monitor.effort)
     t0 = monitor.odom_stamps[-1]
@@ -307,7 +281,8 @@ def test_every_state_and_command_arrives_over_dds(rig):
         f'every plant step is published and delivered: steps {sorted(steps)[:5]} ns'
     assert abs(n_eff - n_odom) <= 1, \
         f'one command per state in lockstep: {n_eff} commands for {n_odom} states'
-    assert _lockstep_timeouts(monitor, stack) == timeouts, 'no step went without its command'
+    assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts, \
+        'no step went without its command'
     ctrl = values_from_status(_status(monitor, 'fat_controller', n0))
     assert float(ctrl['control_rate_hz']) == pytest.approx(200.0, rel=0.05), \
         'the controller updates once per 5 ms of its (simulated) clock'
