@@ -9,6 +9,7 @@
     state_timeout_s: 0.05             # no odom/joint_states this long -> zero torque [s]
     trigger_on_state: true            # compute on every joint_states (false: on a timer)
     diagnostics_rate_hz: 1.0          # [Hz]
+    realtime_priority: 50             # SCHED_FIFO on the wall clock when allowed (0: off)
     # Gains, FAT settings and the torque limit (controller.position_gain, ...,
     # controller.torque_limit, controller.fat_gain) keep the defaults of
     # core/controller.py ControllerParams unless overridden here.

@@ -16,6 +16,7 @@
     publish_clock: false          # true: the plant drives /clock (others use_sim_time)
     real_time_factor: 1.0         # simulated s per wall s with publish_clock
     lockstep: false               # with publish_clock: each step waits for an effort_cmd
+    realtime_priority: 50         # SCHED_FIFO on the wall clock when allowed (0: off)
     robot.shell_radius: 0.1       # [m]
     robot.shell_mass: 1.0         # [kg]
     robot.pendulum_mass: 1.5      # [kg]

@@ -42,6 +42,8 @@ Run-time helpers
   Its subscription callbacks take the message only (rclpy 7.1.6 raises ``SystemError`` for a
   ``(msg, info)`` callback), and its ``spin()`` never returns on shutdown in 7.1.6, so the
   loop here spins in bounded slices.
+* :func:`request_realtime` gives a loop node on the wall clock ``SCHED_FIFO`` priority
+  (``nodes.realtime``), or one WARN saying why not.
 * :class:`StalenessWatchdog` and :class:`RateMonitor` are plain Python (time is an argument,
   integer nanoseconds of the node's clock), so they are tested without ROS.
 * :class:`StateRequest` gives a node that needs the robot's state only now and then (to plan
@@ -81,10 +83,11 @@ from rclpy.utilities import remove_ros_args
 from ros_sphere_robot.adapters.diagnostics import (array_to_msg, ERROR, OK, STALE,
                                                    status_to_msg, WARN)
 from ros_sphere_robot.core.kernel_cache import cache_dir, kernels_cached
+from ros_sphere_robot.nodes.realtime import request_fifo, SchedulingOutcome
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'MODE_QOS', 'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin',
-           'limit_blas_threads', 'StopRequest', 'stop_on_signals',
+           'limit_blas_threads', 'StopRequest', 'stop_on_signals', 'request_realtime',
            'StalenessWatchdog', 'StatePairing', 'StateRequest', 'RateStats', 'RateMonitor',
            'DurationWindow', 'NodeDiagnostics', 'Status']
 
@@ -188,6 +191,8 @@ def run_node(node_cls: Callable[[], Node], argv: Sequence[str] | None = None,
                 f'first start: compiling the numerical kernels into {cache_dir()} (once per '
                 'installation; a minute or two on a 2-core machine)')
         node = node_cls()
+        if hasattr(node, 'request_realtime_scheduling'):
+            node.request_realtime_scheduling()      # a loop node (request_realtime)
         spin(node, until=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -263,6 +268,32 @@ def spin(node: Node, slice_s: float = 0.25, until: StopRequest | None = None) ->
             executor.spin_until_future_complete(never, timeout_sec=slice_s)
     finally:
         executor.remove_node(node)
+
+
+def request_realtime(node: Node, priority: int, wall_clock: bool) -> SchedulingOutcome:
+    """
+    Give a loop node's process ``SCHED_FIFO`` at ``priority`` when it runs on the wall clock.
+
+    Called by the executable (:func:`run_node`, through the node's
+    ``request_realtime_scheduling``) once the node is built: its middleware threads exist,
+    later threads inherit the policy, and a node built in a library user's or a test's
+    process leaves that process's scheduling alone. On simulated time nothing is asked: the
+    loop's timing is then the lockstep protocol's, and an unpaced lockstep pair at a
+    real-time priority would leave the rest of the machine 5 % of its cores. One INFO when
+    applied, one WARN with the reason when asked for and refused (the node runs on,
+    time-shared).
+    """
+    if not wall_clock:
+        return SchedulingOutcome(0, 0, 'simulated time (real-time scheduling is for the '
+                                 'wall clock)')
+    outcome = request_fifo(priority)
+    if outcome.applied:
+        node.get_logger().info(f'real-time scheduling: SCHED_FIFO priority {outcome.priority} '
+                               f'on {outcome.threads} threads')
+    elif priority > 0:
+        node.get_logger().warning(f'real-time scheduling refused, running time-shared: '
+                                  f'{outcome.reason}')
+    return outcome
 
 
 class StatePairing:

@@ -111,11 +111,12 @@ from ros_sphere_robot.core.supervisor import (LoopSupervisor, stop_controller_pa
                                               SupervisorMode, SupervisorParams,
                                               tracking_sample)
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, LATCHED_QOS,
-                                           MODE_QOS, NodeDiagnostics, OK, RateMonitor, run_node,
-                                           StalenessWatchdog, STATE_QOS, StatePairing, Status,
-                                           WARN)
+                                           MODE_QOS, NodeDiagnostics, OK, RateMonitor,
+                                           request_realtime, run_node, StalenessWatchdog,
+                                           STATE_QOS, StatePairing, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
+from ros_sphere_robot.nodes.realtime import NOT_REQUESTED
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -157,6 +158,12 @@ class FatControllerParams:
                                      description='A planned trajectory whose reference, when '
                                                  'first used, is farther than this from the '
                                                  'robot is refused (hold where it is).')
+    realtime_priority: int = param(50, unit='-', low=0, high=99, read_only=True,
+                                   description='SCHED_FIFO priority of every thread of the '
+                                               'node when it runs on the wall clock (as '
+                                               'ros2_control; needs an rtprio limit or '
+                                               'CAP_SYS_NICE, else one WARN and time-shared '
+                                               'scheduling); 0: time-shared.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -284,6 +291,14 @@ class FatControllerNode(ReportedParameters, Node):
             'fat_controller ready: '
             f'{"on every joint_states" if cfg.trigger_on_state else f"{cfg.rate_hz:g} Hz"}, '
             f'FAT {"on" if self._law.value.adaptive else "off"}')
+        self._realtime = NOT_REQUESTED         # the executable asks (run_node)
+
+    def request_realtime_scheduling(self) -> None:
+        """Ask for ``realtime_priority`` when on the wall clock (the executable's ``main``)."""
+        cfg = self._cfg.value
+        self._realtime = request_realtime(
+            self, cfg.realtime_priority,
+            wall_clock=not self.get_parameter('use_sim_time').value)
 
     def destroy_node(self) -> None:
         """Destroy the node and the node of its polled subscriptions."""
@@ -772,6 +787,7 @@ class FatControllerNode(ReportedParameters, Node):
             'rejected_messages': self._rejected,
             'odom_waits': self._odom_waits,
             'odom_misses': self._odom_misses,
+            'realtime_priority': self._realtime.priority,
         }
         d = self._last_diag
         if d is not None:

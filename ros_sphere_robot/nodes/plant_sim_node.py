@@ -103,10 +103,11 @@ from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.simulation import ADAPTIVE_METHODS, SpherePlant
 from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DurationWindow, ERROR,
                                            MARKERS_QOS, NodeDiagnostics, OK, RateMonitor,
-                                           run_node, StalenessWatchdog, STATE_QOS, Status,
-                                           WARN)
+                                           request_realtime, run_node, StalenessWatchdog,
+                                           STATE_QOS, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
+from ros_sphere_robot.nodes.realtime import NOT_REQUESTED
 
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -165,6 +166,12 @@ class PlantSimParams:
     method: str = param('rk4', unit='-', read_only=True, choices=('rk4',) + ADAPTIVE_METHODS,
                         description="Integrator: 'rk4' (compiled fixed step) or a scipy "
                                     'adaptive method (slow; offline checks only).')
+    realtime_priority: int = param(50, unit='-', low=0, high=99, read_only=True,
+                                   description='SCHED_FIFO priority of every thread of the '
+                                               'node when it runs on the wall clock (as '
+                                               'ros2_control; needs an rtprio limit or '
+                                               'CAP_SYS_NICE, else one WARN and time-shared '
+                                               'scheduling); 0: time-shared.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -296,6 +303,14 @@ class PlantSimNode(ReportedParameters, Node):
             f'plant_sim: {cfg.publish_rate_hz:g} Hz publication, '
             f'{1.0 / cfg.integration_step_s:g} Hz RK4 integration'
             + (', publishing /clock' if cfg.publish_clock else ''))
+        self._realtime = NOT_REQUESTED         # the executable asks (run_node)
+
+    def request_realtime_scheduling(self) -> None:
+        """Ask for ``realtime_priority`` when on the wall clock (the executable's ``main``)."""
+        cfg = self._cfg.value
+        self._realtime = request_realtime(
+            self, cfg.realtime_priority,
+            wall_clock=not (cfg.publish_clock or self.get_parameter('use_sim_time').value))
 
     def destroy_node(self) -> None:
         """Destroy the node and the node of its polled subscription."""
@@ -592,6 +607,7 @@ class PlantSimNode(ReportedParameters, Node):
             'clock_jumps': self._clock_jumps,
             'drive_stop': self._drive.phase.value,
             'drive_stops': self._drive.stops,
+            'realtime_priority': self._realtime.priority,
         }
         if self._clock_pub is not None:
             values['real_time_factor_achieved'] = ticks.rate_hz / self._cfg.value.publish_rate_hz

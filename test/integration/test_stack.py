@@ -191,6 +191,10 @@ def test_goal_path_rolls_the_robot_to_the_goal_and_stops(rig):
     assert len(monitor.plans) == n_plans + 1, 'a straight path is one plan'
     if timeouts is None:
         return                     # wall clock (RSR_TEST_RTF=wall): no exact loop to compare
+    for node in ('plant_sim', 'fat_controller'):
+        # on simulated time the loop's timing is the lockstep protocol's: no real-time priority
+        assert 'real-time scheduling' not in \
+            (stack.log_dir / f'{node}.log').read_text(errors='replace'), node
     assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts, \
         'every plant step waited for its command: the loop ran as the sampled-data loop'
     # The same plan in-process, from the state at its stamp: the lockstep loop is that loop.
@@ -527,6 +531,17 @@ def test_wall_clock_stack_reaches_the_goal_or_stops_safely(tmp_path):
         stack.start()
         monitor = Monitor(ns, name='wall_monitor')
         assert monitor.wait_ready(2, WALL_CAP_S, stack), 'stack did not come up' + _tails(stack)
+        for node in ('plant_sim', 'fat_controller'):
+            # the loop nodes run under SCHED_FIFO when allowed, or said why not (as root
+            # in CI they are allowed); the diagnostics give the priority in force
+            log = (stack.log_dir / f'{node}.log').read_text(errors='replace')
+            applied = 'real-time scheduling: SCHED_FIFO priority 50 on' in log
+            assert applied or 'real-time scheduling refused, running time-shared' in log, \
+                f'{node} said nothing of its scheduling:\n{log[-2000:]}'
+            status = monitor.status_after(node, 30.0, stack=stack)
+            assert status is not None, f'no {node} diagnostics' + _tails(stack)
+            values = values_from_status(status)
+            assert values['realtime_priority'] == ('50' if applied else '0'), values
         since = time.monotonic()
         goal = (0.6, 0.0)
         assert monitor.deliver(lambda: monitor.send_path([(0.0, 0.0), goal]), wait_s=30.0), \
