@@ -127,6 +127,10 @@ class TrajectorySchedule:
         starts = np.array([s for s, _ in self.pieces], dtype=np.int64)
         return np.clip(np.searchsorted(starts, t_ns, side='right') - 1, 0, len(starts) - 1)
 
+    def delayed(self, by_ns: int) -> TrajectorySchedule:
+        """Return the same plan started ``by_ns`` later (every piece shifted)."""
+        return TrajectorySchedule([(start + by_ns, traj) for start, traj in self.pieces])
+
     def replace_after(self, cut_ns: int, start_ns: int, traj: Trajectory) -> None:
         """Drop every piece from ``cut_ns`` on and append ``traj`` starting at ``start_ns``."""
         self.pieces = [(s, t) for s, t in self.pieces if s < cut_ns] + [(start_ns, traj)]

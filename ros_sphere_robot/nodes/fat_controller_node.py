@@ -52,7 +52,10 @@ ignored, and one whose reference at that instant is more than ``max_plan_offset_
 measured position is refused; the robot is held where it is (WARN diagnostic). A plan from
 rest first used after its start, with the robot still at rest at its start (it reached a
 loaded controller late), is executed from its start at that first use
-(``late_plans_retimed``) instead of chasing a reference that has moved on. A state
+(``late_plans_retimed``) instead of chasing a reference that has moved on. Both are told
+on ``control_mode``, as notices that change no mode: ``retimed: plan <stamp> started <ns>
+ns late`` and ``refused: plan <stamp>: <why>`` (``<stamp>``: the plan's header stamp [ns]),
+so the trajectory generator's schedule, and the end it reports, follow what runs. A state
 discontinuity (a rebooted plant: clock or stamps back; a position jump; a frame change; the
 supervisor's rules) drops the plan and brakes to a hold from the new state, reported as
 ``stopping: state discontinuity: <what>``; like a requested stop it never resumes by itself.
@@ -222,6 +225,7 @@ class FatControllerNode(ReportedParameters, Node):
         self._shell_traj: ShellTrajectoryArrays | None = None
         self._trajectory: SampledTrajectory | None = None
         self._trajectory_start_ns = 0
+        self._plan_stamp_ns = 0                # header stamp of the plan adopted last
         self._trajectory_checked = True       # a new plan is checked on its first use
         self._late_plans = 0                  # plans from rest re-timed to their first use
         self._hold: HoldReference | None = None
@@ -539,6 +543,7 @@ class FatControllerNode(ReportedParameters, Node):
                 return
             self._end_stop('a new plan released the stop')
         self._trajectory, self._trajectory_start_ns = trajectory, start_ns
+        self._plan_stamp_ns = j.stamp_ns
         self._trajectory_checked = False
         self.get_logger().info(f'new planned trajectory: {j.t.size} points, '
                                f'{self._trajectory.duration:.3g} s')
@@ -583,12 +588,16 @@ class FatControllerNode(ReportedParameters, Node):
                 self.get_logger().info(f'planned trajectory first used {t:.3g} s after its '
                                        'start with the robot at rest at its start: executed '
                                        'from its start now')
+                # the generator's schedule (its goal's end, its replans) follows the plan
+                self._publish_mode(f'retimed: plan {self._plan_stamp_ns} started '
+                                   f'{int(round(t * _NS))} ns late')
         if why:
             self._trajectory = None
             self._hold = None
             self._trajectory_error = f'not executed: {why}'
             self.get_logger().warning(f'planned trajectory {self._trajectory_error}; '
                                       'holding where the robot is')
+            self._publish_mode(f'refused: plan {self._plan_stamp_ns}: {why}')
 
     def _at_rest_start(self, start: ReferenceSample, x: NDArray[np.float64]) -> bool:
         """Whether the plan starts at rest and the robot is at rest at that start."""

@@ -25,7 +25,10 @@ Subscribed (relative names, one namespace per robot)
     drops the running plan (an empty plan is published, so no node executes it again) and
     keeps the vertices still ahead; ``resume`` plans those from the robot's measured state.
     A stop requested by the ``stop`` service cancels the goal, a ``state discontinuity``
-    aborts it (neither resumes).
+    aborts it (neither resumes). The notices ``retimed: plan <stamp> started <ns> ns late``
+    (a plan from rest that reached the controller late runs from its first use: the
+    schedule, and the goal's end, move by as much) and ``refused: plan <stamp>: <why>``
+    (not executed: the goal is ABORTED) concern the plan published last only.
     ``goal_status`` (action_msgs/GoalStatusArray, latched, from path_input): a contact path
     is planned only while the goal its header stamp names (``GoalInfo.stamp``) is
     ``ACCEPTED``; a contact path whose goal is executing or has ended (a latched one, read
@@ -73,6 +76,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import re
 import time
 from typing import Any
 
@@ -119,6 +123,9 @@ _MAX_CUT_TRIES = 3
 _ACCEPTED = 1         # action_msgs/GoalStatus.STATUS_ACCEPTED
 # How often a running plan's end is checked for the goal's success [s of the node clock].
 _END_CHECK_S = 0.1
+# fat_controller's notices on control_mode about the plan it adopted (its header stamp)
+_PLAN_NOTICE = re.compile(r'(?:retimed|refused): plan (?P<stamp>\d+)'
+                          r'(?: started (?P<late>\d+) ns late$|: (?P<why>.*))', re.DOTALL)
 # Compute time of the planner: it blocks this node's executor in wall time, and the ROS clock
 # (simulated time) does not advance inside a callback. A name tests can replace.
 _wall_s = time.monotonic
@@ -213,7 +220,9 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._schedule = TrajectorySchedule()
         self._status = Status(OK, 'waiting for a contact path', {})
         self._counts = {'contact_paths': 0, 'plans': 0, 'rejected': 0, 'replans': 0,
-                        'safe_stops': 0, 'resumed': 0, 'stale_contact_paths': 0}
+                        'safe_stops': 0, 'resumed': 0, 'stale_contact_paths': 0,
+                        'plans_retimed': 0}
+        self._published_ns: int | None = None    # header stamp of the plan published last
         # Goals by acceptance stamp (goal_status), the goal served, a path waiting for its goal.
         self._goal_table: dict[int, GoalRecord] = {}
         self._goal: GoalRecord | None = None
@@ -291,6 +300,9 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._serve_pending(fresh_state=False)
 
     def _on_control_mode(self, msg: String) -> None:
+        if msg.data.startswith(('retimed: ', 'refused: ')):
+            self._on_plan_notice(msg.data)   # a notice of the controller's, not a mode
+            return
         was = self._controller_mode
         mode = self._controller_mode = msg.data
         now = self._now_ns()
@@ -332,6 +344,37 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                                    'where the robot stopped')
             self._pending = targets          # vertices to visit: planned from the state
             self._serve_pending(fresh_state=False)
+
+    def _on_plan_notice(self, text: str) -> None:
+        """
+        Follow what the controller made of the plan published last.
+
+        ``retimed: plan <stamp> started <ns> ns late``: a plan from rest that reached the
+        controller after its start is executed from its first use; the schedule moves by as
+        much, so the goal's end (SUCCEEDED) and the rest points of a replan are those of the
+        robot, not of the plan as published. ``refused: plan <stamp>: <why>``: it is not
+        executed at all; the goal ends ABORTED. A notice of another plan (an earlier one, in
+        the latched history a restarted node reads) changes nothing.
+        """
+        m = _PLAN_NOTICE.match(text)
+        if m is None:
+            self.get_logger().warning(f'control_mode: unreadable notice {text!r}',
+                                      throttle_duration_sec=5.0)
+            return
+        if int(m['stamp']) != self._published_ns or not self._schedule:
+            return
+        if m['late'] is not None:
+            late_ns = int(m['late'])
+            self._schedule = self._schedule.delayed(late_ns)
+            self._counts['plans_retimed'] += 1
+            self.get_logger().info(f'the controller started the plan {late_ns / _NS:.3g} s '
+                                   'late: its end follows')
+            return
+        self._schedule = TrajectorySchedule()
+        text = f"the controller did not execute the plan: {m['why']}"
+        self._end_goal(GoalEvent.ABORTED, text)
+        self.get_logger().warning(text)
+        self._status = Status(WARN, text, {})
 
     # --- planning --------------------------------------------------------------------------
 
@@ -462,6 +505,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         samples = candidate.sample(from_ns, cfg.sample_rate_hz)
         self._schedule = candidate
         self._publish(samples, from_ns)
+        self._published_ns = from_ns
         self._counts['plans'] += 1
         if moving:
             self._counts['replans'] += 1

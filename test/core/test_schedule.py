@@ -120,3 +120,18 @@ def test_a_new_plan_waits_at_most_one_swing_for_its_rest_point():
                            PlanLimits(max_swing_rad=0.6))
     lone = TrajectorySchedule([(t0, single)])
     assert lone.cut_time_ns(t0 + 1) - t0 > 10 * NS
+
+
+def test_a_delayed_schedule_is_the_same_plan_later(plans):
+    first, second = plans
+    sched = TrajectorySchedule()
+    sched.replace_after(0, 2 * NS, first)
+    sched.replace_after(sched.end_ns, sched.end_ns, second)
+    late = sched.delayed(NS // 2)
+    assert late.end_ns == sched.end_ns + NS // 2
+    np.testing.assert_array_equal(late.rest_points_ns(), sched.rest_points_ns() + NS // 2)
+    t = 3 * NS
+    np.testing.assert_array_equal(late.sample_at(t + NS // 2).position,
+                                  sched.sample_at(t).position)
+    assert sched.end_ns == 2 * NS + round(first.duration * NS) + round(second.duration * NS), \
+        'the original is unchanged'

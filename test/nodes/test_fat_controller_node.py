@@ -22,6 +22,7 @@ achieved rates and that the closed loop holds the robot at rest.
 import math
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import time
@@ -615,6 +616,10 @@ def test_a_finished_latched_plan_is_not_executed_the_robot_is_held(rig):
     vals = values_from_status(st)
     assert vals['reference'] == 'hold' and 'ended' in st.message, st.message
     assert not any(m.startswith('stopping') for m in modes), modes
+    refused = [m for m in modes if m.startswith('refused: ')]
+    assert len(refused) == 1 and re.fullmatch(
+        r'refused: plan 200000000: it ended [\d.]+ s before its first use \(a finished plan\)',
+        refused[0]), modes
     assert max(abs(float(c[0])) + abs(float(c[1])) for c in r.cmds[-50:]) < 1e-9, (
         'held where it is: at rest with the pendulum hanging no torque is needed')
 
@@ -658,6 +663,11 @@ def test_a_fresh_plan_that_reaches_the_controller_late_is_followed(rig):
     assert vals['late_plans_retimed'] == '1', vals
     assert float(vals['position_error_m']) < 0.01, vals
     assert not any(m.startswith('stopping') for m in modes), modes
+    # told on control_mode, so the generator's schedule follows (the plan named by its stamp)
+    notices = [re.fullmatch(rf'retimed: plan {start_ns} started (\d+) ns late', m)
+               for m in modes]
+    late = [int(n[1]) for n in notices if n]
+    assert len(late) == 1 and late[0] >= 500_000_000, modes
 
 
 def test_a_position_jump_drops_the_plan_holds_and_reports_it(rig):

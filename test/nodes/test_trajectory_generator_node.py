@@ -390,6 +390,39 @@ def test_a_goal_waiting_for_the_state_when_a_stop_comes_is_planned_on_resume(ros
         r.close()
 
 
+def test_the_goal_ends_when_the_plan_the_controller_retimed_ends(ros_context):
+    """A late plan the controller runs from its first use: SUCCEEDED follows the robot."""
+    r = Rig(ros_context, overrides=[Parameter('start_delay_s', value=0.0)])
+    mode = r.peer.create_publisher(String, 'control_mode', MODE_QOS)
+    try:
+        traj, start_ns = r.send([[0.0, 0.0], [0.3, 0.0]])
+        goal = r.book.records()[-1]
+        stamp_ns = stamp_to_ns(r.joints[-1].header.stamp)
+        late_ns = 1_500_000_000
+        mode.publish(String(data=f'retimed: plan {stamp_ns - 1} started 7 ns late'))
+        mode.publish(String(data=f'retimed: plan {stamp_ns} started {late_ns} ns late'))
+        assert r.spin_until(lambda: r.node._counts['plans_retimed'] == 1, 5.0), \
+            'the notice of this plan is taken (the other one names another plan)'
+        end_ns = start_ns + int(traj.duration * 1e9)
+
+        def succeeded():
+            return any(g == goal.goal_id and e is GoalEvent.SUCCEEDED for g, e, _ in r.events)
+        assert r.spin_until(succeeded, 30.0)
+        assert r.node._now_ns() >= end_ns + late_ns, 'not at the end of the plan as published'
+        # a refused plan: its goal is aborted with the controller's reason
+        r.send([[0.3, 0.0], [0.6, 0.0]])
+        goal = r.book.records()[-1]
+        stamp_ns = stamp_to_ns(r.joints[-1].header.stamp)
+        mode.publish(String(data=f'refused: plan {stamp_ns}: it ended 2 s before its first '
+                                 'use (a finished plan)'))
+        assert r.spin_until(lambda: any(g == goal.goal_id and e is GoalEvent.ABORTED
+                                        and 'did not execute the plan: it ended 2 s' in why
+                                        for g, e, why in r.events), 5.0), r.events
+        assert not r.node._schedule, 'nothing is taken to run'
+    finally:
+        r.close()
+
+
 def _restart(r):
     """Destroy the generator and start a new one in its place (a kill and restart)."""
     r.executor.remove_node(r.node)
