@@ -16,11 +16,11 @@
 Goal poses through the whole stack, in closed loop (issue 13).
 
 One lockstep stack (plant_sim, fat_controller, trajectory_generator, path_input; no
-recording) serves the tests in order, each from where the previous one left the robot: a goal
+recording) serves the tests in order, each from where the previous one left the robot: 10
 random goal poses (position and any shell attitude), a pure turn in place and a goal pose
 sent while the robot rolls, each to end SUCCEEDED within 5 mm and 2 deg, at rest for 0.5 s
-of the stack's clock (``Monitor.at_goal`` with the attitude), or ABORTED with its WARN at
-rest at the position; and an unreachable attitude tolerance.
+of the stack's clock (``Monitor.at_goal`` with the attitude); and an unreachable attitude
+tolerance, which ends ABORTED with its WARN at rest at the position.
 path_input's closed loop (``pose_goal.*``) checks the attitude at rest after each plan and
 corrects it, or ends the goal with a WARN. Lockstep: every plant step
 waits for the command of the step before (up to 10 s of wall time: no controller dies here),
@@ -115,30 +115,33 @@ def _random_attitude(rng):
             b * math.sin(2 * math.pi * u3), b * math.cos(2 * math.pi * u3))
 
 
-def test_random_goal_poses_end_at_rest_with_a_verdict_true_to_the_pose(rig):
+def test_random_goal_poses_each_end_within_5_mm_and_2_deg(rig):
     """
-    10 random goal poses: each ends SUCCEEDED within 5 mm and 2 deg, or ABORTED with its WARN.
+    10 random goal poses (0.2-0.6 m away, any shell attitude): each ends SUCCEEDED.
 
-    How many succeed is printed, not asserted: it varies from run to run although each step
-    is lockstepped (the FAT weights a plan starts with have adapted over however long the
-    robot held before the goal came), and a correction that leaves the attitude worse ends
-    the goal. On 2026-12-17: 10/10, 20/20 and 10/10 on a quiet machine, 7/10 beside two full
-    test suites (issue 13's note).
+    SUCCEEDED means path_input measured the attitude at rest within its tolerance (0.03 rad),
+    and ``_pose_goal`` asserts the robot then at rest within 5 mm and 2 deg for 0.5 s. Before
+    the controller told the generator of a plan it re-timed (``retimed:`` on control_mode),
+    a late plan's goal was checked before the plan had run, and the correction planned from
+    there left 3 of 10 goals 3.7-11.3 deg off beside two test suites (issue 13's note).
     """
     stack, monitor = rig
     timeouts = monitor.lockstep_timeouts(stack, WALL_CAP_S)
     rng = np.random.default_rng(2026)
-    succeeded = 0
+    verdicts = []
     for k in range(N_RANDOM):
         x0, y0 = monitor.position()
         r, heading = rng.uniform(0.2, 0.6), rng.uniform(-math.pi, math.pi)
         goal = (x0 + r * math.cos(heading), y0 + r * math.sin(heading))
         ok, s = _pose_goal(monitor, stack, goal, _random_attitude(rng))
-        succeeded += ok
-        print(f'pose {k}: {"SUCCEEDED" if ok else "ABORTED"}, '
-              f'{s.final_error_m * 1e3:.2f} mm, '
-              f'{math.degrees(s.final_orientation_error_rad):.2f} deg, {s.duration_s:.1f} s')
+        verdicts.append(f'pose {k}: {"SUCCEEDED" if ok else "ABORTED"}, '
+                        f'{s.final_error_m * 1e3:.2f} mm, '
+                        f'{math.degrees(s.final_orientation_error_rad):.2f} deg, '
+                        f'{s.duration_s:.1f} s')
+        print(verdicts[-1])
+    succeeded = sum(v.split(': ')[1].startswith('SUCCEEDED') for v in verdicts)
     print(f'{succeeded} of {N_RANDOM} goal poses within 5 mm and 2 deg')
+    assert succeeded == N_RANDOM, '\n'.join(verdicts) + _tails(stack)
     assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts, \
         'every plant step waited for its command: the loop was the sampled-data loop'
 
@@ -152,6 +155,7 @@ def test_an_orientation_only_goal_turns_the_shell_90_deg_in_place(rig):
     assert orientation_error(monitor.odom[-1][3], goal_q) == pytest.approx(math.pi / 2)
     ok, s = _pose_goal(monitor, stack, (x0, y0), goal_q)
     print('turn in place:', 'SUCCEEDED' if ok else 'ABORTED', *s.lines(), sep='\n  ')
+    assert ok, f'the turn in place was not reached: {s.lines()}' + _tails(stack)
     assert s.distance_m > 0.05, 'a turn about the vertical needs a rolled loop (holonomy)'
 
 
@@ -187,6 +191,7 @@ def test_a_goal_pose_given_while_moving_takes_over_and_ends_at_it(rig):
                        send=lambda: monitor.send_pose(goal, goal_q))
     print(f'goal pose sent at {speed:.2f} m/s:', 'SUCCEEDED' if ok else 'ABORTED', *s.lines(),
           sep='\n  ')
+    assert ok, f'the goal pose given while moving was not reached: {s.lines()}' + _tails(stack)
     n_plans = len(monitor.plans)
     _spin_on_clock(monitor, stack, lambda: False, 3.0)
     assert len(monitor.plans) == n_plans, 'nothing is planned after the verdict (the path too)'
