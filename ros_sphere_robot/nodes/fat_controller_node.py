@@ -542,6 +542,9 @@ class FatControllerNode(ReportedParameters, Node):
                 self.get_logger().warning(f'{self._trajectory_error}: holding')
                 return
             self._end_stop('a new plan released the stop')
+            # out of the stop for the generator too: it reports the goal's end and handles
+            # the next stop only once it knows ('stopped: ...' was the last it heard)
+            self._publish_mode('nominal')
         self._trajectory, self._trajectory_start_ns = trajectory, start_ns
         self._plan_stamp_ns = j.stamp_ns
         self._trajectory_checked = False

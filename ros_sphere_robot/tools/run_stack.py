@@ -168,6 +168,29 @@ class Stack:
             finally:
                 log.close()
 
+    def restart(self, exe: str, sig: int = signal.SIGKILL) -> FsPath:
+        """
+        Kill one process with ``sig`` (by PID; default SIGKILL, a crash) and start it again.
+
+        The same command line; the new process logs to ``<exe>.<n>.log`` (n = 1, 2, ...), the
+        path returned. For fault-injection tests: a restarted node reads only what its
+        peers and the latched topics give it.
+        """
+        proc = self.procs[exe]
+        if proc.poll() is None:
+            proc.send_signal(sig)
+            proc.wait(30.0)
+        n = 1
+        while (self.log_dir / f'{exe}.{n}.log').exists():
+            n += 1
+        path = self.log_dir / f'{exe}.{n}.log'
+        with open(path, 'wb') as log:
+            self.procs[exe] = subprocess.Popen(self.command(exe), stdout=log,
+                                               stderr=subprocess.STDOUT,
+                                               stdin=subprocess.DEVNULL,
+                                               start_new_session=True)
+        return path
+
     def dead(self) -> dict[str, int]:
         """Return ``{exe: return code}`` of the processes that have exited."""
         return {exe: p.returncode for exe, p in self.procs.items() if p.poll() is not None}
@@ -314,6 +337,7 @@ class Monitor:
         from rclpy.node import Node
         from rclpy.task import Future
 
+        from action_msgs.msg import GoalStatusArray
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped
         from nav_msgs.msg import Odometry, Path
@@ -323,6 +347,7 @@ class Monitor:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         from ros_sphere_robot.nodes.common import DIAGNOSTICS_QOS, LATCHED_QOS
+        from ros_sphere_robot.nodes.goals import GOAL_STATUS_QOS
         from ros_sphere_robot.nodes.path_input_node import INPUT_QOS
 
         if share is not None:
@@ -361,6 +386,10 @@ class Monitor:
         n.create_subscription(JointTrajectory, 'planned_trajectory', self.plans.append,
                               LATCHED_QOS)
         n.create_subscription(Path, 'contact_path', self.contact_paths.append, LATCHED_QOS)
+        #: path_input's latched ``goal_status`` arrays, as received (newest last).
+        self.goal_status: list[Any] = []
+        n.create_subscription(GoalStatusArray, 'goal_status', self.goal_status.append,
+                              GOAL_STATUS_QOS)
         self.path_pub = n.create_publisher(Path, 'goal_path', INPUT_QOS)
         self.pose_pub = n.create_publisher(PoseStamped, 'goal_pose', INPUT_QOS)
         self._pose_type = PoseStamped
@@ -470,6 +499,19 @@ class Monitor:
                                or 'orientation tolerance not reached' in st.message):
                 return st
         return None
+
+    def goal_statuses(self) -> dict[int, int]:
+        """
+        Return ``{goal stamp [ns]: status}`` of the latest ``goal_status`` (empty if none).
+
+        The status codes are ``action_msgs/GoalStatus``'s (1 accepted, 2 executing, 4
+        succeeded, 5 canceled, 6 aborted); the stamp of a goal is the header stamp of its
+        contact path.
+        """
+        if not self.goal_status:
+            return {}
+        from ros_sphere_robot.adapters.goal_status import status_array_to_records
+        return {r.stamp_ns: r.status for r in status_array_to_records(self.goal_status[-1])}
 
     def set_parameters(self, node: str, values: dict[str, Any],
                        timeout_s: float = 60.0) -> list[Any]:

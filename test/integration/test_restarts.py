@@ -26,13 +26,9 @@ state before, so the run is the sampled-data loop whatever the load.
 
 import math
 import os
-import signal
-import subprocess
 
 import pytest
 
-from ros_sphere_robot.adapters.goal_status import status_array_to_records
-from ros_sphere_robot.nodes.goals import GOAL_STATUS_QOS
 from ros_sphere_robot.tools.run_stack import Monitor, Stack
 
 pytestmark = pytest.mark.integration
@@ -45,16 +41,12 @@ HOLD_M = 0.01         # the robot at rest may not move more than this after a re
 
 @pytest.fixture(scope='module')
 def rig(tmp_path_factory):
-    from action_msgs.msg import GoalStatusArray
     base = tmp_path_factory.mktemp('restart')
     stack = Stack(NS, base / 'logs', record=False, real_time_factor=RTF, lockstep=True)
     monitor = None
     try:
         stack.start()
         monitor = Monitor(NS, name='it_restart_monitor')
-        monitor.goal_status = []
-        monitor.node.create_subscription(GoalStatusArray, 'goal_status',
-                                         monitor.goal_status.append, GOAL_STATUS_QOS)
         # Monitor.wait_ready looks for fat_controller on odom, which its polled reader now
         # takes under another node name: wait for each node's own input here instead.
         assert monitor.spin_until(lambda: bool(stack.dead()) or (
@@ -62,31 +54,11 @@ def rig(tmp_path_factory):
             and _subscribed(monitor, 'contact_path', 'trajectory_generator')
             and _subscribed(monitor, 'joint_states', 'fat_controller')), TIMEOUT_S) \
             and not stack.dead(), f'stack not up: {stack.dead()}'
-        yield stack, monitor, base
+        yield stack, monitor
     finally:
         if monitor is not None:
             monitor.close()
         stack.stop()
-
-
-def _goal_status(monitor, goal_stamp_ns):
-    if not monitor.goal_status:
-        return None
-    for r in status_array_to_records(monitor.goal_status[-1]):
-        if r.stamp_ns == goal_stamp_ns:
-            return r.status
-    return None
-
-
-def _restart(stack, base, exe, n):
-    """SIGKILL one process (by PID) and start it again with the same command line."""
-    proc = stack.procs[exe]
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(30.0)
-    with open(base / f'{exe}.{n}.log', 'wb') as log:
-        stack.procs[exe] = subprocess.Popen(stack.command(exe), stdout=log,
-                                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                            start_new_session=True)
 
 
 def _sim_span(monitor, seconds):
@@ -108,7 +80,7 @@ def _subscribed(monitor, topic, node):
 
 
 def test_goal_is_reached_and_succeeds(rig):
-    stack, monitor, _ = rig
+    stack, monitor = rig
     x0, y0 = monitor.position()
     goal = (x0 + 0.5, y0)
     timeouts = monitor.lockstep_timeouts(timeout_s=TIMEOUT_S)
@@ -117,7 +89,7 @@ def test_goal_is_reached_and_succeeds(rig):
     stamp = monitor.contact_paths[-1].header.stamp
     monitor.goal_stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
     assert monitor.spin_until(
-        lambda: _goal_status(monitor, monitor.goal_stamp_ns) == SUCCEEDED, TIMEOUT_S), \
+        lambda: monitor.goal_statuses().get(monitor.goal_stamp_ns) == SUCCEEDED, TIMEOUT_S), \
         f'goal never succeeded: {stack.log_tail("trajectory_generator")}'
     since = monitor.odom[-1][0]
     assert monitor.spin_until(lambda: monitor.at_goal(goal, 0.03, 0.01, 0.5, since),
@@ -127,15 +99,14 @@ def test_goal_is_reached_and_succeeds(rig):
 
 
 def test_a_restarted_controller_holds_after_a_finished_plan(rig):
-    stack, monitor, base = rig
+    stack, monitor = rig
     start = len(monitor.odom) - 1
-    _restart(stack, base, 'fat_controller', 1)
+    log = stack.restart('fat_controller')
     assert monitor.spin_until(lambda: _subscribed(monitor, 'planned_trajectory',
                                                   'fat_controller'), TIMEOUT_S)
     # it read the generator's latched plan, which ended long ago, and holds instead (on
     # simulated time its first update may come before its clock: then the plan's start is
     # what it compares with the robot, 0.5 m away; either rule refuses it)
-    log = base / 'fat_controller.1.log'
     n_odom = len(monitor.odom)
     assert monitor.spin_until(lambda: log.is_file() and 'planned trajectory not executed' in
                               log.read_text(errors='replace'), TIMEOUT_S), (
@@ -148,16 +119,16 @@ def test_a_restarted_controller_holds_after_a_finished_plan(rig):
     _sim_span(monitor, 3.0)
     moved = _displacement(monitor, start)
     assert moved < HOLD_M, f'the robot moved {moved:.3f} m after the controller restarted'
-    assert _goal_status(monitor, monitor.goal_stamp_ns) == SUCCEEDED
+    assert monitor.goal_statuses().get(monitor.goal_stamp_ns) == SUCCEEDED
     assert not stack.dead()
 
 
 def test_a_restarted_generator_does_not_replan_the_reached_goal(rig):
-    stack, monitor, base = rig
+    stack, monitor = rig
     n_plans = sum(1 for p in monitor.plans if p.points)
     timeouts = monitor.lockstep_timeouts(timeout_s=TIMEOUT_S)
     start = len(monitor.odom) - 1
-    _restart(stack, base, 'trajectory_generator', 1)
+    stack.restart('trajectory_generator')
     assert monitor.spin_until(
         lambda: _subscribed(monitor, 'contact_path', 'trajectory_generator')
         and _subscribed(monitor, 'goal_status', 'trajectory_generator'), TIMEOUT_S)
@@ -172,7 +143,7 @@ def test_a_restarted_generator_does_not_replan_the_reached_goal(rig):
     # (an empty plan, which cancels, may come: the controller's latched control_mode history)
     assert sum(1 for p in monitor.plans if p.points) == n_plans, \
         'no plan may be published for an ended goal'
-    assert _goal_status(monitor, monitor.goal_stamp_ns) == SUCCEEDED
+    assert monitor.goal_statuses().get(monitor.goal_stamp_ns) == SUCCEEDED
     assert not stack.dead()
     assert monitor.lockstep_timeouts(timeout_s=TIMEOUT_S) == timeouts, \
         'the controller kept answering every step while the generator restarted'
