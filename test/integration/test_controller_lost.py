@@ -27,7 +27,6 @@ generous timeout; spans are measured on the stack's clock (odom stamps).
 import math
 import os
 import signal
-import subprocess
 
 import pytest
 
@@ -109,10 +108,7 @@ def test_a_killed_controller_mid_motion_the_plant_brakes_to_rest(tmp_path):
         assert log.count('controller lost: no effort_cmd') == 1, 'one log line per event'
         # A restarted controller takes the motors back and holds where the robot is.
         held = len(monitor.odom) - 1
-        with open(tmp_path / 'logs' / 'fat_controller.1.log', 'wb') as out:
-            stack.procs['fat_controller'] = subprocess.Popen(
-                stack.command('fat_controller'), stdout=out, stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL, start_new_session=True)
+        stack.restart('fat_controller')         # (the killed process is gone: only started)
         n_diag = len(monitor.diag_log)
 
         def handed_back():
