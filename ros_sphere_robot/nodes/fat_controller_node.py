@@ -119,7 +119,7 @@ from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, L
                                            STATE_QOS, StatePairing, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
-from ros_sphere_robot.nodes.realtime import NOT_REQUESTED
+from ros_sphere_robot.nodes.realtime import NOT_REQUESTED, realtime_priority_param
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -161,12 +161,7 @@ class FatControllerParams:
                                      description='A planned trajectory whose reference, when '
                                                  'first used, is farther than this from the '
                                                  'robot is refused (hold where it is).')
-    realtime_priority: int = param(50, unit='-', low=0, high=99, read_only=True,
-                                   description='SCHED_FIFO priority of every thread of the '
-                                               'node when it runs on the wall clock (as '
-                                               'ros2_control; needs an rtprio limit or '
-                                               'CAP_SYS_NICE, else one WARN and time-shared '
-                                               'scheduling); 0: time-shared.')
+    realtime_priority: int = realtime_priority_param()
 
     def __post_init__(self) -> None:
         check_fields(self)

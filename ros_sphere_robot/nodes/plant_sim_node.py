@@ -107,7 +107,7 @@ from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DurationWindo
                                            STATE_QOS, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
-from ros_sphere_robot.nodes.realtime import NOT_REQUESTED
+from ros_sphere_robot.nodes.realtime import NOT_REQUESTED, realtime_priority_param
 
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -166,12 +166,7 @@ class PlantSimParams:
     method: str = param('rk4', unit='-', read_only=True, choices=('rk4',) + ADAPTIVE_METHODS,
                         description="Integrator: 'rk4' (compiled fixed step) or a scipy "
                                     'adaptive method (slow; offline checks only).')
-    realtime_priority: int = param(50, unit='-', low=0, high=99, read_only=True,
-                                   description='SCHED_FIFO priority of every thread of the '
-                                               'node when it runs on the wall clock (as '
-                                               'ros2_control; needs an rtprio limit or '
-                                               'CAP_SYS_NICE, else one WARN and time-shared '
-                                               'scheduling); 0: time-shared.')
+    realtime_priority: int = realtime_priority_param()
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -39,8 +39,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 import os
+from typing import Any
 
-__all__ = ['FIFO_PRIORITY_MAX', 'NOT_REQUESTED', 'SchedulingOutcome', 'request_fifo']
+from ros_sphere_robot.core.parameters import param
+
+__all__ = ['FIFO_PRIORITY_MAX', 'NOT_REQUESTED', 'SchedulingOutcome', 'realtime_priority_param',
+           'request_fifo']
 
 FIFO_PRIORITY_MAX = 99          # Linux's SCHED_FIFO range is 1..99
 
@@ -77,6 +81,15 @@ class SchedulingOutcome:
 
 
 NOT_REQUESTED = SchedulingOutcome(0, 0, 'not requested')
+
+
+def realtime_priority_param() -> Any:
+    """Return the ``realtime_priority`` parameter field of a loop node's dataclass."""
+    return param(50, unit='-', low=0, high=FIFO_PRIORITY_MAX, read_only=True,
+                 description='SCHED_FIFO priority of every thread of the node when it runs on '
+                             'the wall clock (as ros2_control; needs an rtprio limit or '
+                             'CAP_SYS_NICE, else one WARN and time-shared scheduling); 0: '
+                             'time-shared.')
 
 
 def request_fifo(priority: int, task_dir: str = '/proc/self/task',
