@@ -565,13 +565,18 @@ class Monitor:
         (its odom is polled, by a hidden node of its own; counts of subscribers would be met
         by the recorder, which subscribes to every topic it sees). ``n_odom_subscribers`` is
         the least number of ``odom`` subscribers: the controller, this monitor and the
-        recorder when recording. Returns False at once when a process of ``stack`` dies or the
-        plant reports a simulation failure.
+        recorder when recording. With a controller in the stack, its ``effort_cmd`` must flow
+        too: the loop is closed. (In lockstep the plant's first state can reach a controller
+        still discovering it and be lost; the plant then waits ``lockstep_timeout_s`` before
+        it steps on, and a goal sent meanwhile waits as long for the robot's state.) Returns
+        False at once when a process of ``stack`` dies or the plant reports a simulation
+        failure.
         """
         wanted = {'goal_path': 'path_input', 'goal_pose': 'path_input',
                   'contact_path': 'trajectory_generator', 'joint_states': 'fat_controller'}
         if stack is not None:
             wanted = {t: n for t, n in wanted.items() if n in stack.executables}
+        closed = stack is None or 'fat_controller' in stack.executables
 
         def subscribed(topic: str, node: str) -> bool:
             infos = self.node.get_subscriptions_info_by_topic(f'{self.namespace}/{topic}')
@@ -580,7 +585,8 @@ class Monitor:
         def ready() -> bool:
             if stack is not None and stack.dead() or self.plant_failure is not None:
                 return True
-            return (bool(self.odom) and self.path_pub.get_subscription_count() > 0
+            return (bool(self.odom) and (bool(self.effort) or not closed)
+                    and self.path_pub.get_subscription_count() > 0
                     and self.node.count_subscribers(self.namespace + '/odom')
                     >= n_odom_subscribers
                     and all(subscribed(t, n) for t, n in wanted.items()))
