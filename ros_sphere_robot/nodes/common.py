@@ -303,15 +303,21 @@ class StatePairing:
     The robot's state comes on two topics (``odom``, ``joint_states``) that may arrive in
     either order; an update on odometry one step older than the joints would make the closed
     loop depend on delivery timing. ``joints`` / ``odom`` take each arrival's stamp [ns] and
-    return whether to update now: at the joints when an odom of the same stamp (or newer: a
-    source that stamps the two differently) is already in, else at the first such odom. A
-    backlog of joints is answered once, for the newest.
+    return whether to update now: at the joints when an odom of the same stamp (or newer by at
+    most ``max_lead_ns``: a source that stamps the two differently) is already in, else at the
+    first such odom. An odom further ahead is of another timeline (a rebooted plant's clock
+    starts again at 0, and its first joint_states can come before its first odom): it never
+    completes a state. A backlog of joints is answered once, for the newest.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, max_lead_ns: int = 100_000_000) -> None:
         self._odom_ns: int | None = None
         self._joints_ns: int | None = None
         self._waiting = False
+        self._max_lead_ns = max_lead_ns
+
+    def _pairs(self, odom_ns: int | None, joints_ns: int) -> bool:
+        return odom_ns is not None and joints_ns <= odom_ns <= joints_ns + self._max_lead_ns
 
     @property
     def waiting(self) -> bool:
@@ -321,13 +327,14 @@ class StatePairing:
     def joints(self, stamp_ns: int) -> bool:
         """Record a joint_states stamp; return whether the update runs now."""
         self._joints_ns = stamp_ns
-        self._waiting = self._odom_ns is None or self._odom_ns < stamp_ns
+        self._waiting = not self._pairs(self._odom_ns, stamp_ns)
         return not self._waiting
 
     def odom(self, stamp_ns: int) -> bool:
         """Record an odom stamp; return whether it completes a waiting joint_states."""
         self._odom_ns = stamp_ns
-        if self._waiting and self._joints_ns is not None and stamp_ns >= self._joints_ns:
+        if self._waiting and self._joints_ns is not None \
+                and self._pairs(stamp_ns, self._joints_ns):
             self._waiting = False
             return True
         return False

@@ -22,7 +22,7 @@ the faults in order, each from where the one before left the robot:
 * path_input SIGKILLed and restarted while the robot rolls, then a new goal;
 * a goal flood: eight goals back to back;
 * the ``stop`` service mid-swing, then a new goal;
-* plant_sim SIGKILLed (a dead clock), then restarted at its initial pose (a reboot).
+* plant_sim SIGKILLed mid-motion (a dead clock), then restarted at its initial pose (a reboot).
 
 Each asserts that the robot never moves without a goal (displacement bounds on the stack's
 clock), that every goal gets a status, and that the diagnostics report the fault. Lockstep:
@@ -222,9 +222,20 @@ def test_the_stop_service_mid_swing_brakes_to_rest_and_a_new_goal_releases_it(ri
                      10.0), f'the goal after the stop never succeeded: {monitor.goal_statuses()}'
 
 
-def test_a_dead_plant_is_reported_and_its_reboot_moves_nothing(rig):
+def test_a_plant_killed_mid_motion_is_reported_and_its_reboot_moves_nothing(rig):
+    """
+    The plant dies while the robot rolls and reboots at its initial pose, its clock at 0.
+
+    Before issue 12 the controller drove the rebooted robot with the old plan (1.5 m of motion
+    without a goal). Now every node reports the dead clock, the controller finds the state
+    discontinuity (time and position jump back), drops the plan and holds; the goal is
+    aborted, nothing is planned, and the next goal is served from where the robot is.
+    """
     stack, monitor = rig
     nodes = ('fat_controller', 'trajectory_generator', 'path_input')
+    x0, y0 = monitor.position()
+    stamp = _goal(monitor, stack, (x0 - 0.6, y0), 'the goal')
+    assert _on_clock(monitor, stack, lambda: _moving(monitor, 0.1), GOAL_S), 'it never rolled'
     proc = stack.procs['plant_sim']
     proc.kill()
     proc.wait(30.0)
@@ -246,6 +257,7 @@ def test_a_dead_plant_is_reported_and_its_reboot_moves_nothing(rig):
     moved = _stays(monitor, stack, 5.0)
     assert moved < HOLD_M, f'the rebooted robot moved {moved:.3f} m without a goal'
     assert _plans(monitor) == n_plans, 'nothing is planned for the rebooted robot'
+    assert monitor.goal_statuses().get(stamp) == ABORTED, monitor.goal_statuses()
     # and a new goal is served from where it is
     x1, y1 = monitor.position()
     goal = (x1 + 0.3, y1 + 0.2)

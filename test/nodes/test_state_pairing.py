@@ -43,3 +43,13 @@ def test_a_source_stamping_odom_later_still_updates_once_per_joints():
     assert not p.joints(100) and p.odom(101)
     assert not p.joints(200) and p.odom(201)
     assert not p.odom(202)
+
+
+def test_an_odom_of_another_timeline_never_completes_a_state():
+    """A rebooted plant: its clock starts at 0 again, its first joints before its first odom."""
+    p = StatePairing(max_lead_ns=100_000_000)
+    p.odom(43_000_000_000)
+    assert p.joints(43_000_000_000), 'the old timeline pairs as usual'
+    assert not p.joints(5_000_000), 'the stale odom 43 s ahead is not the robot now'
+    assert p.odom(5_000_000), "the rebooted plant's own odom completes the state"
+    assert not p.joints(10_000_000) and p.odom(10_100_000), 'a small lead still pairs'
