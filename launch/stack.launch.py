@@ -99,6 +99,9 @@ def _text(context, name):
     return LaunchConfiguration(name).perform(context).strip()
 
 
+TRANSPORT_VARIABLE = 'FASTDDS_BUILTIN_TRANSPORTS'
+
+
 def _flag(context, name):
     text = _text(context, name).lower()
     if text not in _TRUE + _FALSE:
@@ -127,6 +130,19 @@ def _time_parameters(exe, lockstep, real_time_factor):
         # compute on every state, not on a timer of the clock it is holding back.
         params['trigger_on_state'] = True
     return params
+
+
+def _transport_env():
+    """
+    Return Fast DDS's transport choice for the nodes: UDP unless the environment sets one.
+
+    The same default as ``run_stack`` (``tools.run_stack.DDS_TRANSPORT_ENV``, where the reasons
+    are: Fast DDS 2.14's shared memory can leave a node restarted after a crash receiving
+    nothing, and can stall publishers for 333 ms when a participant joins).
+    """
+    if TRANSPORT_VARIABLE in os.environ:
+        return {}
+    return {TRANSPORT_VARIABLE: 'UDPv4'}
 
 
 def _stack(context, *args, **kwargs):
@@ -161,7 +177,7 @@ def _stack(context, *args, **kwargs):
             params.append(overrides)
         actions.append(Node(package=PACKAGE, executable=exe, name=exe, namespace=namespace,
                             parameters=params, remappings=remappings, output='screen',
-                            emulate_tty=True))
+                            emulate_tty=True, additional_env=_transport_env()))
     return actions
 
 

@@ -289,3 +289,14 @@ def test_a_malformed_argument_is_an_error_naming_it(launch_module, name, value):
         else {name: value}
     with pytest.raises(ValueError, match=name):
         _nodes(launch_module, **values)
+
+
+def test_the_nodes_get_the_stacks_dds_transport_unless_the_environment_chooses(
+        launch_module, monkeypatch):
+    from ros_sphere_robot.tools.run_stack import DDS_TRANSPORT_ENV
+    monkeypatch.delenv('FASTDDS_BUILTIN_TRANSPORTS', raising=False)
+    for exe, node in _nodes(launch_module).items():
+        assert node.kwargs['additional_env'] == DDS_TRANSPORT_ENV, exe
+    monkeypatch.setenv('FASTDDS_BUILTIN_TRANSPORTS', 'SHM')
+    for exe, node in _nodes(launch_module).items():
+        assert node.kwargs['additional_env'] == {}, f'{exe}: the user chose'

@@ -47,14 +47,32 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
-__all__ = ['DEFAULT_PATH', 'STACK_EXECUTABLES', 'Stack', 'Monitor', 'RunSummary', 'main']
+__all__ = ['DDS_TRANSPORT_ENV', 'DEFAULT_PATH', 'STACK_EXECUTABLES', 'Stack', 'Monitor',
+           'RunSummary', 'main', 'stack_environment']
 
 PACKAGE = 'ros_sphere_robot'
 #: Started in this order (the plant first: everything else waits for its state).
 STACK_EXECUTABLES = ('plant_sim', 'fat_controller', 'trajectory_generator', 'path_input')
 RECORDER = 'mcap_recorder'
+#: Fast DDS's builtin transports for the stack's processes unless the environment chooses:
+#: UDP over loopback. Fast DDS 2.14's shared-memory transport (Jazzy's) can leave a node
+#: restarted after a crash receiving nothing (eProsima/Fast-DDS#5053, seen here: a restarted
+#: controller never got /clock), and its port health check can stall unrelated publishers for
+#: 333 ms when a participant joins (eProsima/Fast-DDS#6535). Measured cost: arrival->command
+#: p99 0.71 ms instead of 0.57 ms, 2-3 % of a core more per loop node (docs/operation.md).
+DDS_TRANSPORT_ENV = {'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+
+
+def stack_environment(base: Mapping[str, str] | None = None) -> dict[str, str]:
+    """Return the environment of the stack's processes: ``base`` (os.environ) + the defaults."""
+    env = dict(os.environ if base is None else base)
+    for key, value in DDS_TRANSPORT_ENV.items():
+        env.setdefault(key, value)
+    return env
+
+
 #: The embedded default goal path [m] in the floor frame 'odom' (the plant starts at (0, 0)):
 #: 1 m along +x, 1 m at 37 deg, 0.8 m along +x - 2.8 m with two stops. Headings stay near the
 #: shell's initial x axis, away from the gimbal singularity (docs/operation.md).
@@ -164,6 +182,7 @@ class Stack:
                 self.procs[exe] = subprocess.Popen(self.command(exe), stdout=log,
                                                    stderr=subprocess.STDOUT,
                                                    stdin=subprocess.DEVNULL,
+                                                   env=stack_environment(),
                                                    start_new_session=True)
             finally:
                 log.close()
@@ -188,6 +207,7 @@ class Stack:
             self.procs[exe] = subprocess.Popen(self.command(exe), stdout=log,
                                                stderr=subprocess.STDOUT,
                                                stdin=subprocess.DEVNULL,
+                                               env=stack_environment(),
                                                start_new_session=True)
         return path
 

@@ -136,3 +136,11 @@ def test_run_stack_ends_at_a_blow_up_with_exit_1_and_names_it(tmp_path):
         'blow-up' in failed[0] or 'singularity' in failed[0]), (
         f'run_stack stops at the failure and names it, not at the timeout:\n{out}')
     assert 'did not come up' not in out and 'goal reached and at rest: yes' not in out
+
+
+def test_the_stack_runs_fast_dds_over_udp_unless_the_environment_chooses():
+    from ros_sphere_robot.tools.run_stack import stack_environment
+    env = stack_environment({'PATH': '/bin'})
+    assert env == {'PATH': '/bin', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+    assert stack_environment({'FASTDDS_BUILTIN_TRANSPORTS': 'SHM'}) == {
+        'FASTDDS_BUILTIN_TRANSPORTS': 'SHM'}, 'a choice of the environment is kept'
