@@ -599,14 +599,10 @@ class FatControllerNode(ReportedParameters, Node):
 
     def _at_rest_start(self, start: ReferenceSample, x: NDArray[np.float64]) -> bool:
         """Whether the plan starts at rest and the robot is at rest at that start."""
-        if float(np.abs(start.omega).max()) > _REST_RAD_S \
-                or float(np.abs(start.q_dot).max()) > _REST_RAD_S:
-            return False
         state = SphereState.from_array(x)
-        if float(np.abs(state.omega).max()) > _REST_RAD_S \
-                or float(np.abs(state.q_dot).max()) > _REST_RAD_S:
-            return False
-        return float(np.hypot(*(start.position - state.position))) <= _RETIME_M
+        rates = (start.omega, start.q_dot, state.omega, state.q_dot)
+        return (max(float(np.abs(r).max()) for r in rates) <= _REST_RAD_S
+                and float(np.hypot(*(start.position - state.position))) <= _RETIME_M)
 
     # -- control -------------------------------------------------------------------------
     def _on_tick(self) -> None:
