@@ -58,10 +58,12 @@ Run-time helpers
 from __future__ import annotations
 
 import argparse
+import atexit
 from collections import deque
 import ctypes
 from dataclasses import dataclass
 from functools import partial
+import gc
 import math
 import signal
 import sys
@@ -233,6 +235,9 @@ def stop_on_signals() -> StopRequest:
     shut down after it, in order. A repeated signal changes nothing. The handler only sets a
     flag: completing an rclpy ``Future`` from a signal handler, inside a callback of the
     events executor, deadlocked that executor (measured here).
+
+    It also makes the process's exit, whenever it comes, quick and immune to these signals
+    (:func:`_exit_quickly`, an ``atexit`` handler).
     """
     stop = StopRequest()
 
@@ -242,7 +247,29 @@ def stop_on_signals() -> StopRequest:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    atexit.unregister(_exit_quickly)        # once, however often a process asks
+    atexit.register(_exit_quickly)
     return stop
+
+
+def _exit_quickly() -> None:
+    """
+    At the interpreter's exit: ignore SIGINT / SIGTERM, and keep the collector off the heap.
+
+    Python's finalization, which starts right after the ``atexit`` handlers, resets every
+    signal it handles to the default action: a repeated Ctrl-C or a SIGTERM arriving then
+    killed a node that had stopped cleanly (exit code -2 instead of 0, seen here in
+    test/integration/test_shutdown.py). An ignored signal is left ignored. ``gc.freeze``
+    takes every live object out of the collector's generations, so the collections of
+    finalization do not walk the heap of numpy, scipy and numba: they took 0.2-1 s of CPU
+    after the node was gone (a whole stop 2.2-2.6 s on the loaded 2-core machine, over the
+    2 s it may take; with the freeze 0.2-0.9 s). Reference counting still frees the objects
+    as the modules are cleared. Only an exiting process runs this: a test process that
+    called :func:`run_node` keeps its handlers until its own exit.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    gc.freeze()
 
 
 def spin(node: Node, slice_s: float = 0.25, until: StopRequest | None = None) -> None:

@@ -270,6 +270,7 @@ class _Streamer:
                 self.sent.append((time.monotonic(), msg))
                 next_t += 0.005
             self.executor.spin_once(timeout_sec=0.001)
+        return bool(until and until())
 
     def subscribed(self):
         return self.pub.get_subscription_count() > 0
@@ -288,15 +289,30 @@ def _start_recorder(bag, ns, *extra):
                             text=True)
 
 
+def _flushed_both(bag, ns):
+    """Return whether the recorder's last flush reported odom and contact_path messages."""
+    try:
+        meta = rec.read_metadata_yaml(bag)
+    except rec.BagError:
+        return False                  # not created yet
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['topics_with_message_count']}
+    return bool(counts.get(f'{ns}/odom')) and bool(counts.get(f'{ns}/contact_path'))
+
+
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_sigint_and_sigterm_finish_a_complete_bag(ros_context, tmp_path, sig):
     ns = f'{NS}s{int(sig)}'
     bag = tmp_path / 'sig'
     streamer = _Streamer(ros_context, ns)
-    proc = _start_recorder(bag, ns)
+    proc = _start_recorder(bag, ns, '--flush-interval', '0.5')
     try:
         streamer.run(20.0, until=streamer.subscribed)
         assert streamer.subscribed(), 'the recorder never subscribed'
+        # Recording, not only subscribed: on a loaded machine a subscribed recorder received
+        # nothing for 1.7 s (test_shutdown.py). Its flushed metadata.yaml says when it has.
+        assert streamer.run(120.0, until=lambda: _flushed_both(bag, ns)), \
+            'the recorder never flushed odom and contact_path'
         streamer.run(1.0)
         proc.send_signal(sig)
         out, _ = proc.communicate(timeout=30)
