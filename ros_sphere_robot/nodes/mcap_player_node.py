@@ -117,6 +117,9 @@ class McapPlayerNode(Node):
         self._clock_pub = (self.create_publisher(Clock, '/clock', _CLOCK_QOS)
                            if self.clock_period_ns else None)
         self.published = 0
+        clock = ', publishing /clock' if self.clock_period_ns else ''
+        self.get_logger().info(f'mcap_player ready: {len(self.topics)} topic(s) of {bag} at '
+                               f'rate {rate:g}{clock}')
 
     def play(self, keep_going: Callable[[], bool], delay_s: float = 0.0) -> int:
         """

@@ -150,7 +150,7 @@ class McapRecorderNode(Node):
         self._recorded: dict[str, Any] = {}
         self._polled: list[tuple[int, Any]] = []
         self._failed: set[str] = set()
-        self.get_logger().info(f'recording to {self.writer.path}')
+        self.get_logger().info(f'mcap_recorder ready: recording to {self.writer.path}')
         self._discover_timer = self.create_timer(p.discovery_period_s, self._on_discover)
         self._flush_timer = self.create_timer(min(0.1, p.flush_interval_s / 5.0),
                                               self._on_flush)

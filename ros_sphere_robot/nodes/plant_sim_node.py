@@ -295,7 +295,7 @@ class PlantSimNode(ReportedParameters, Node):
         self._diagnostics = NodeDiagnostics(self, 'plant', self._status,
                                             rate_hz=cfg.diagnostics_rate_hz)
         self.get_logger().info(
-            f'plant_sim: {cfg.publish_rate_hz:g} Hz publication, '
+            f'plant_sim ready: {cfg.publish_rate_hz:g} Hz publication, '
             f'{1.0 / cfg.integration_step_s:g} Hz RK4 integration'
             + (', publishing /clock' if cfg.publish_clock else ''))
         self._realtime = NOT_REQUESTED         # the executable asks (run_node)
