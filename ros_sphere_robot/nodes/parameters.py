@@ -21,13 +21,25 @@ ROS parameter layer generated from the core's parameter dataclasses.
 and validates runtime changes by building a candidate dataclass: a change the dataclass rejects
 is refused with its reason, and the last good value is kept.
 
-Out-of-range or mistyped values at start are not fatal: the node logs one clear error naming
-the parameter and runs on the documented default.
+Invalid values at start are not fatal; the node runs on a *fallback* instead. An
+out-of-range or mistyped value is replaced by its documented default; a set of values the
+dataclass rejects as a whole (a cross-field check: ``robot.pendulum_com`` above
+``robot.shell_radius``) puts every field of that dataclass on its default. Either way one
+ERROR log line names the parameters and the reason.
 
-:class:`ReportedParameters` (a ``Node`` mixin) makes every refusal, at start or at run time,
-whatever refused it (rclpy's descriptor ranges, the dataclass's cross-field checks, an
-undeclared name), one ERROR log line and an ERROR on the node's next diagnostics
-(:meth:`ReportedParameters.parameter_status`).
+:class:`ReportedParameters` (a ``Node`` mixin) reports what the node runs on in its
+diagnostics (:meth:`ReportedParameters.parameter_status`):
+
+* a parameter on a fallback since start (its given value was refused, or differs from the
+  default put in its place by a cross-field rejection) keeps the node's diagnostic at ERROR,
+  every publication, with a message naming the parameter, its fallback, the given value and
+  the reason (``parameter robot.pendulum_com on fallback 0.04 (given 0.2 refused: ...)``) and
+  the value ``parameters_on_fallback`` (the names, comma-separated). A successful set of that
+  parameter at run time ends its fallback; a read-only one stays on it until a restart with a
+  valid value.
+* a change refused at run time (rclpy's descriptor ranges, the dataclass's cross-field
+  checks, an undeclared name) keeps the last good value, which is valid: one ERROR log line
+  and an ERROR on the node's next diagnostic only.
 """
 
 from __future__ import annotations
@@ -50,6 +62,7 @@ from ros_sphere_robot.nodes.common import ERROR, Status
 T = TypeVar('T')
 
 _FLOAT_MAX = 1.7976931348623157e308
+_FALLBACKS_SHOWN = 3   # in a diagnostic message; the values list them all
 
 
 def _ros_type(tp: Any) -> int:
@@ -110,6 +123,69 @@ def _from_ros_value(value: Any) -> Any:
     return value
 
 
+def _show(value: Any) -> str:
+    """Format a parameter value for a message (floats with 6 significant digits)."""
+    if isinstance(value, float):
+        text = f'{value:.6g}'
+        return text if any(c in text for c in '.en') else text + '.0'   # -3.0, not -3
+    if isinstance(value, (tuple, list, array.array)):
+        return '[' + ', '.join(_show(v) for v in value) + ']'
+    return repr(value)
+
+
+def _start_refusal_reason(exc: Exception, name: str) -> str:
+    """
+    Return the reason of rclpy's refusal of an override at declaration, without its wrapping.
+
+    rclpy words it ``Invalid parameter value (-3.0) for parameter. Reason: Parameter g out of
+    range Min: 0.0, Max: 100.0, value: -3.0: g`` (a type: ``Trying to set parameter 'g' to
+    's' of type 'STRING', expecting type 'DOUBLE': g``).
+    """
+    text = str(exc)
+    if text.endswith(f': {name}'):
+        text = text[:-len(name) - 2]
+    return text.split('Reason: ', 1)[-1]
+
+
+def _given_override(node: Node, name: str) -> Any:
+    """Return the start override of ``name`` (``None`` if rclpy does not say)."""
+    override = getattr(node, '_parameter_overrides', {}).get(name)
+    return None if override is None else _from_ros_value(override.value)
+
+
+class Fallback(typing.NamedTuple):
+    """
+    A parameter that runs on its default because the value it was given at start was refused.
+
+    Attributes
+    ----------
+    name : str
+        Full parameter name (``robot.pendulum_com``).
+    value : Any
+        The default in use.
+    given : Any
+        The refused value (``None`` when unknown).
+    reason : str
+        Why it was refused.
+    read_only : bool
+        Not settable at run time: only a restart with a valid value ends the fallback.
+
+    """
+
+    name: str
+    value: Any
+    given: Any
+    reason: str
+    read_only: bool
+
+    def text(self) -> str:
+        """Return the clause of a diagnostic message that states this fallback."""
+        given = '' if self.given is None else f'given {_show(self.given)} '
+        hint = '; read-only: restart with a valid value' if self.read_only else ''
+        return (f'parameter {self.name} on fallback {_show(self.value)} '
+                f'({given}refused: {self.reason}{hint})')
+
+
 class DataclassParameters(Generic[T]):
     """
     ROS parameters of one node, declared from a parameter dataclass.
@@ -140,6 +216,8 @@ class DataclassParameters(Generic[T]):
         self._on_change = on_change
         self._names: list[str] = []
         values: dict[str, Any] = {}
+        read_only: dict[str, bool] = {}
+        fallbacks: list[Fallback] = []
         for name, tp, default, spec in iter_specs(cls):
             full = prefix + name
             desc = descriptor_for(full, tp, spec)
@@ -150,16 +228,31 @@ class DataclassParameters(Generic[T]):
                     f'parameter {full}: {exc}; using the default {default!r}')
                 p = node.declare_parameter(full, _to_ros_value(default), desc,
                                            ignore_override=True)
+                fallbacks.append(Fallback(full, default, _given_override(node, full),
+                                          _start_refusal_reason(exc, full), spec.read_only))
             self._names.append(full)
             values[name] = _from_ros_value(p.value)
+            read_only[name] = spec.read_only
+        rejection = ''
         try:
             self.value: T = from_flat(cls, values)
         except ParameterError as exc:
-            node.get_logger().error(f'parameters of {cls.__name__} rejected at start: {exc}; '
-                                    'running on the documented defaults')
             self.value = cls()
-            for name, v in to_flat(self.value).items():
+            defaults = to_flat(self.value)
+            # The fields whose given value is not the default now in use: the one the check
+            # names and any other override that went down with it.
+            replaced = [Fallback(prefix + name, v, values[name], str(exc), read_only[name])
+                        for name, v in defaults.items() if values[name] != v]
+            rejection = (f'parameters of {cls.__name__} rejected at start: {exc}; running on '
+                         'the documented defaults (' + '; '.join(
+                             f'{f.name} = {_show(f.value)}, not {_show(f.given)}'
+                             for f in replaced) + ')')
+            node.get_logger().error(rejection)
+            for name, v in defaults.items():
                 node.set_parameters([Parameter(prefix + name, value=_to_ros_value(v))])
+            fallbacks += replaced
+        if isinstance(node, ReportedParameters):
+            node._note_fallbacks(fallbacks, rejection)
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._on_post_set)
 
@@ -192,24 +285,55 @@ class DataclassParameters(Generic[T]):
 
 class ReportedParameters:
     """
-    Mixin for a ``Node``: remember every parameter refused at start or at run time.
+    Mixin for a ``Node``: report parameters on a fallback and every refused parameter change.
 
     Out-of-range and mistyped values are refused by rclpy's descriptors (at declaration and on
-    ``set_parameters``) before any callback sees them; this mixin records each refusal so the
-    node's diagnostics can report it (the log line comes from
-    :class:`~ros_sphere_robot.nodes.parameters.DataclassParameters` at start, from here at run
-    time).
+    ``set_parameters``) before any callback sees them; this mixin records each refusal, and
+    :class:`~ros_sphere_robot.nodes.parameters.DataclassParameters` tells it which parameters
+    run on a fallback since start, so the node's diagnostics can report both
+    (:meth:`parameter_status`). The log line comes from ``DataclassParameters`` at start, from
+    here at run time.
+
+    Attributes
+    ----------
+    parameter_errors : list of str
+        Every refusal so far, at start and at run time (its length is the diagnostic value
+        ``parameter_errors``).
+
     """
 
     parameter_errors: list[str]
 
     def _init_reported_parameters(self) -> None:
         self.__dict__.setdefault('parameter_errors', [])
+        self.__dict__.setdefault('_fallbacks', {})
         self._declaring = True
 
     def _done_declaring(self) -> None:
         self._declaring = False
         self._n_errors_reported = len(self.parameter_errors)
+
+    @property
+    def parameters_on_fallback(self) -> dict[str, Fallback]:
+        """Return the parameters on a fallback since start, by name (a copy)."""
+        return dict(self.__dict__.get('_fallbacks', {}))
+
+    def _note_fallbacks(self, fallbacks: list[Fallback], rejection: str) -> None:
+        """Record parameters put on a fallback at start (``rejection``: a cross-field one)."""
+        recorded = self.__dict__.setdefault('_fallbacks', {})
+        for fallback in fallbacks:
+            recorded[fallback.name] = fallback
+        if rejection:
+            self.parameter_errors.append(rejection)
+
+    def _end_fallbacks(self, params: list[Parameter]) -> None:
+        """End the fallback of each parameter in ``params`` (just set successfully)."""
+        recorded = self.__dict__.get('_fallbacks', {})
+        for p in params:
+            if recorded.pop(p.name, None) is not None:
+                self.get_logger().info(  # type: ignore[attr-defined]
+                    f'parameter {p.name} set to {_show(_from_ros_value(p.value))}: '
+                    'no longer on a fallback')
 
     def _new_parameter_error(self) -> str:
         """Return the latest refusal not reported yet ('' if none), for the diagnostics."""
@@ -233,12 +357,12 @@ class ReportedParameters:
     def _record(self, params: list[Parameter], result: SetParametersResult) -> None:
         if getattr(self, '_declaring', False):
             # DataclassParameters sets fields only after a cross-field rejection at start
-            # (which it has logged): it is resetting them to the defaults.
-            text = 'parameters rejected at start; running on the documented defaults'
-            if text not in self.parameter_errors:
-                self.parameter_errors.append(text)
+            # (which it has logged and notes as fallbacks): it is resetting them to the
+            # defaults.
             return
-        if not result.successful:
+        if result.successful:
+            self._end_fallbacks(params)
+        else:
             names = ', '.join(p.name for p in params)
             text = f'parameter change refused ({names}): {result.reason}'
             self.parameter_errors.append(text)
@@ -279,14 +403,27 @@ class ReportedParameters:
 
     def parameter_status(self, status: Status) -> Status:
         """
-        Return ``status`` with the parameter refusal not reported yet, as an ERROR.
+        Return ``status`` with the parameters on a fallback and the newest refusal, as ERROR.
 
-        The refusal's text leads the message (after an ERROR the node had anyway, it
-        follows it); ``parameter_errors`` (the count) is added to the values either way.
+        A refusal at run time not reported yet makes this one call ERROR; while any parameter
+        is on a fallback (since start), every call returns ERROR naming it (at most three in
+        the message; ``parameters_on_fallback`` lists all). Their text leads the message (the
+        refusal first), the node's own message follows (or leads, when it is an ERROR
+        itself). The values
+        ``parameter_errors`` (the count of refusals) and ``parameters_on_fallback`` (the
+        names, comma-separated) are added either way.
         """
-        values = {**status.values, 'parameter_errors': len(self.parameter_errors)}
+        fallbacks = list(self.__dict__.get('_fallbacks', {}).values())
+        values = {**status.values, 'parameter_errors': len(self.parameter_errors),
+                  'parameters_on_fallback': ', '.join(f.name for f in fallbacks)}
         error = self._new_parameter_error()
-        if not error:
+        parts = [error] if error else []
+        parts += [f.text() for f in fallbacks[:_FALLBACKS_SHOWN]]
+        if len(fallbacks) > _FALLBACKS_SHOWN:
+            parts.append(f'{len(fallbacks) - _FALLBACKS_SHOWN} more parameter(s) on fallback '
+                         '(parameters_on_fallback)')
+        if not parts:
             return Status(status.level, status.message, values)
-        message = f'{status.message}; {error}' if status.level >= ERROR else error
-        return Status(ERROR, message, values)
+        if status.message:
+            parts.insert(0 if status.level >= ERROR else len(parts), status.message)
+        return Status(ERROR, '; '.join(parts), values)

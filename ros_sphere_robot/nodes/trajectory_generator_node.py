@@ -246,8 +246,6 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                                      cfg.diagnostics_rate_hz)
         warm_up(self._robot.value, self._limits.value, self._options.value)
         self.get_logger().info('trajectory_generator ready: plans contact_path')
-        if self.parameter_errors:
-            self._status = Status(ERROR, self.parameter_errors[-1], {})
 
     # --- callbacks -------------------------------------------------------------------------
 
@@ -544,9 +542,6 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
     # --- diagnostics -----------------------------------------------------------------------
 
     def _collect(self) -> Status:
-        error = self._new_parameter_error()
-        if error:
-            self._status = Status(ERROR, error, {})
         status = self._status
         now = self._now_ns()
         values: dict[str, Any] = dict(self._counts)
@@ -556,7 +551,6 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                                       if self._schedule else 0.0)
         values['last_planning_ms'] = self._last_plan_ms
         values['last_error'] = self._last_error
-        values['parameter_errors'] = len(self.parameter_errors)
         values['goal'] = format_goal_id(self._goal.goal_id) if self._goal else ''
         values['state_requests'] = self._state.requests
         waited = self._state.waited_s(now)
@@ -566,7 +560,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                                   'joint_states', {})
         if self._marker is not None:
             self._pub_markers.publish(self._marker)
-        return Status(status.level, status.message, values)
+        return self.parameter_status(Status(status.level, status.message, values))
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds

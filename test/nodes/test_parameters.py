@@ -14,6 +14,7 @@
 
 """ROS parameters generated from core dataclasses: descriptors, overrides, runtime validation."""
 
+from dataclasses import dataclass
 import time
 
 from rcl_interfaces.msg import ParameterType
@@ -23,8 +24,9 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.perturbations import Perturbations
-from ros_sphere_robot.nodes.common import ERROR, OK, Status
+from ros_sphere_robot.nodes.common import ERROR, OK, Status, WARN
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 
@@ -107,10 +109,10 @@ def test_array_parameters_set_at_run_time_are_accepted(ros_context):
 
 
 class _Reported(ReportedParameters, Node):
-    def __init__(self, ctx):
-        super().__init__('reported_test', context=ctx)
+    def __init__(self, ctx, overrides=(), cls=SphereParams):
+        super().__init__('reported_test', context=ctx, parameter_overrides=list(overrides))
         self._init_reported_parameters()
-        self.params = DataclassParameters(self, SphereParams)
+        self.params = DataclassParameters(self, cls)
         self._done_declaring()
 
 
@@ -166,5 +168,106 @@ def test_every_refusal_is_one_error_line_and_one_error_status(ros_context, capfd
         lines = [line for line in err.splitlines() if 'refused' in line]
         assert len(lines) == 2 and all('[ERROR]' in line for line in lines), err
         assert node.params.value == SphereParams(), 'the last good values stay'
+    finally:
+        node.destroy_node()
+
+
+def test_a_parameter_on_a_fallback_keeps_the_status_at_error_until_it_is_set(ros_context):
+    """
+    Issue 14: a refused start value is not OK while the node runs on the default instead.
+
+    gravity = -3 is out of range (rclpy refuses it: 9.81 instead); pendulum_com = 0.2 m lies
+    outside the 0.1 m shell (SphereParams refuses the set: every field on its default), which
+    also takes down the valid shell_mass = 2 kg. All three run on a value not asked for.
+    """
+    node = _Reported(ros_context, [Parameter('gravity', value=-3.0),
+                                   Parameter('shell_mass', value=2.0),
+                                   Parameter('pendulum_com', value=0.2)])
+    try:
+        assert node.params.value == SphereParams(), 'the node runs on the defaults'
+        assert list(node.parameters_on_fallback) == ['gravity', 'shell_mass', 'pendulum_com']
+        for _ in range(5):                       # not once: every diagnostic
+            status = node.parameter_status(Status(OK, 'fine', {'x': 1}))
+            assert status.level == ERROR, status.message
+            assert ('parameter pendulum_com on fallback 0.04 (given 0.2 refused: '
+                    'SphereParams.pendulum_com = 0.2 m must be below shell_radius') in (
+                status.message), status.message
+            assert 'parameter shell_mass on fallback 1.0 (given 2.0 refused: ' in status.message
+            assert 'parameter gravity on fallback 9.81 (given -3.0 refused: ' in status.message
+            assert 'out of range' in status.message, 'the reason rclpy gave'
+            assert status.message.endswith('; fine'), 'the node message follows'
+            assert status.values['parameters_on_fallback'] == (
+                'gravity, shell_mass, pendulum_com')
+            assert status.values['x'] == 1
+        # A refusal at run time is reported once, on top of the fallbacks.
+        assert not node.set_parameters([Parameter('pendulum_com', value=0.3)])[0].successful
+        status = node.parameter_status(Status(OK, 'fine', {}))
+        assert status.message.startswith('parameter change refused (pendulum_com)'), (
+            status.message)
+        status = node.parameter_status(Status(OK, 'fine', {}))
+        assert status.level == ERROR and 'change refused' not in status.message
+        assert 'pendulum_com on fallback' in status.message, 'a refused set ends nothing'
+        # A valid set ends that parameter's fallback, and only that one.
+        assert node.set_parameters([Parameter('pendulum_com', value=0.05)])[0].successful
+        status = node.parameter_status(Status(OK, 'fine', {}))
+        assert status.level == ERROR, status.message
+        assert 'parameter pendulum_com on fallback' not in status.message, status.message
+        assert status.values['parameters_on_fallback'] == 'gravity, shell_mass'
+        results = node.set_parameters([Parameter('gravity', value=9.81),
+                                       Parameter('shell_mass', value=2.0)])
+        assert all(r.successful for r in results)
+        status = node.parameter_status(Status(OK, 'fine', {}))
+        assert (status.level, status.message) == (OK, 'fine'), 'every value as asked: OK'
+        assert status.values['parameters_on_fallback'] == ''
+        assert node.parameter_status(Status(WARN, 'slow', {})).level == WARN
+    finally:
+        node.destroy_node()
+
+
+def test_only_the_refused_values_of_a_rejected_set_are_on_a_fallback(ros_context):
+    """A cross-field rejection names the fields whose given value is not the one in use."""
+    node = _Reported(ros_context, [Parameter('shell_radius', value=0.03),   # below l_c = 0.04
+                                   Parameter('gravity', value=9.81)])       # the default anyway
+    try:
+        assert list(node.parameters_on_fallback) == ['shell_radius']
+        status = node.parameter_status(Status(ERROR, 'broken', {}))
+        assert status.level == ERROR
+        assert status.message.startswith('broken; parameter shell_radius on fallback 0.1 '
+                                         '(given 0.03 refused: '), 'an ERROR of its own leads'
+        assert 'SphereParams rejected at start' in node.parameter_errors[-1]
+        assert 'defaults (shell_radius = 0.1, not 0.03)' in node.parameter_errors[-1]
+    finally:
+        node.destroy_node()
+
+
+@dataclass(frozen=True)
+class _Loop:
+    """A parameter dataclass with a read-only field (test only)."""
+
+    rate_hz: float = param(200.0, unit='Hz', low=1.0, high=2000.0, read_only=True,
+                           description='Loop rate.')
+    gain: float = param(1.0, unit='', low=0.0, high=10.0, description='A gain.')
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+def test_a_read_only_parameter_on_a_fallback_stays_an_error(ros_context):
+    node = _Reported(ros_context, [Parameter('rate_hz', value=-5.0),
+                                   Parameter('gain', value='high')], cls=_Loop)
+    try:
+        assert node.params.value == _Loop()
+        assert not node.set_parameters([Parameter('rate_hz', value=100.0)])[0].successful
+        for _ in range(3):
+            status = node.parameter_status(Status(OK, 'fine', {}))
+            assert status.level == ERROR
+            assert ('parameter rate_hz on fallback 200.0 (given -5.0 refused: '
+                    in status.message), status.message
+            assert 'read-only: restart with a valid value' in status.message
+            assert "parameter gain on fallback 1.0 (given 'high' refused: " in status.message
+            assert 'STRING' in status.message, 'a wrong type is named'
+        assert node.set_parameters([Parameter('gain', value=2.0)])[0].successful
+        status = node.parameter_status(Status(OK, 'fine', {}))
+        assert status.level == ERROR and status.values['parameters_on_fallback'] == 'rate_hz'
     finally:
         node.destroy_node()
