@@ -29,18 +29,24 @@ Terminal states are final: a late or repeated event never revives a goal, which 
 every node ignore the latched work of a goal that has ended. Status codes are those of
 ``action_msgs/GoalStatus``; a rejected goal, which an action server would never list, is listed
 as ABORTED, its event (``goal_events``) saying ``rejected``.
+
+One goal, several deliveries: a sender that cannot know when path_input has matched it (a
+short-lived ``ros2 topic pub``) repeats its goal; :class:`DuplicateDeliveries` tells the first
+delivery of a goal message from its repeats.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 import enum
+from typing import Hashable
 import uuid
 
 from ros_sphere_robot.core.errors import InvalidInputError
 
 __all__ = ['GoalEvent', 'GoalRecord', 'GoalBook', 'EVENT_STATUS', 'TERMINAL_STATUSES',
-           'STATUS_NAMES', 'new_goal_id', 'format_goal_id', 'format_event', 'parse_event']
+           'STATUS_NAMES', 'DuplicateDeliveries', 'new_goal_id', 'format_goal_id', 'format_event',
+           'parse_event']
 
 
 class GoalEvent(str, enum.Enum):
@@ -208,3 +214,51 @@ class GoalBook:
     def active(self) -> list[GoalRecord]:
         """Return the goals not yet ended, oldest first."""
         return [r for r in self._goals.values() if not r.terminal]
+
+
+class DuplicateDeliveries:
+    """
+    Tell a goal message's first delivery from its repeats within a time window.
+
+    A sender that cannot know when it has been matched repeats its goal (``ros2 topic pub
+    --times 5``); a sender may retry a goal it got no answer for; a reliable writer matched
+    again after discovery lost it may deliver its history again. Each is the same message
+    again within seconds: the first delivery is acted on, an equal message within
+    ``window_ns`` of it is a duplicate. Equal means equal keys (path_input's: the topic, the
+    header and every pose, stamp included: a sender that stamps its goals, ``stamp: now``,
+    sends the same target twice on purpose as two goals).
+
+    Parameters
+    ----------
+    window_ns : int
+        How long a delivered message makes an equal one a duplicate [ns].
+
+    """
+
+    def __init__(self, window_ns: int) -> None:
+        if not (isinstance(window_ns, int) and window_ns > 0):
+            raise InvalidInputError(f'window_ns must be a positive int, got {window_ns!r}')
+        self._window_ns = window_ns
+        self._seen: dict[Hashable, int] = {}    # key -> time of its first delivery [ns]
+
+    def __len__(self) -> int:
+        """Return the messages remembered (delivered within the window)."""
+        return len(self._seen)
+
+    def first(self, key: Hashable, now_ns: int) -> bool:
+        """
+        Return True for a first delivery (to act on), False for a duplicate.
+
+        Parameters
+        ----------
+        key : hashable
+            The message's identity (equal messages, equal keys).
+        now_ns : int
+            Time of the delivery [ns], on a clock that does not step back.
+
+        """
+        self._seen = {k: t for k, t in self._seen.items() if now_ns - t <= self._window_ns}
+        if key in self._seen:
+            return False
+        self._seen[key] = now_ns
+        return True

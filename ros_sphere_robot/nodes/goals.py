@@ -21,13 +21,19 @@ restarted node) reads the current state in one message. ``goal_events`` (std_msg
 ``GOAL_EVENTS_QOS``: latched, depth 20 per writer) carries each transition with its reason,
 ``'<uuid> <event>[: <reason>]'`` (``core.goals.format_event``), from the node that knows it;
 path_input folds the others' events into ``goal_status``.
+
+The goals themselves (``goal_path``, ``goal_pose``) are subscribed with ``GOAL_QOS`` (reliable,
+volatile, depth 10: every reliable publisher matches it, volatile or latched);
+``RECEIVED_GOALS_QOS`` (latched, depth 10) is that of path_input's record of the goals it acted
+on (``received_goal_path``, ``received_goal_pose``), so that a recorder that discovers it late
+still gets them.
 """
 
 from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['GOAL_STATUS_QOS', 'GOAL_EVENTS_QOS', 'GOAL_HISTORY']
+__all__ = ['GOAL_STATUS_QOS', 'GOAL_EVENTS_QOS', 'GOAL_HISTORY', 'GOAL_QOS', 'RECEIVED_GOALS_QOS']
 
 #: Goals listed on goal_status (ended ones stay a while, as an action server's do).
 GOAL_HISTORY = 20
@@ -38,3 +44,9 @@ GOAL_STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 GOAL_EVENTS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+GOAL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+RECEIVED_GOALS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                                reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)

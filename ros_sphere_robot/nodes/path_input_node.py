@@ -16,10 +16,18 @@
 path_input: goal paths and goal poses -> the contact path the robot rolls.
 
 Subscribed (relative names, one namespace per robot)
-    ``goal_path`` (nav_msgs/Path, reliable): waypoints in the floor frame; z and the
-    orientations are ignored.
-    ``goal_pose`` (geometry_msgs/PoseStamped, reliable): a position and a shell orientation to
-    reach; an all-zero quaternion asks for the position only.
+    ``goal_path`` (nav_msgs/Path): waypoints in the floor frame; z and the orientations are
+    ignored.
+    ``goal_pose`` (geometry_msgs/PoseStamped): a position and a shell orientation to reach;
+    an all-zero quaternion asks for the position only.
+    Both with ``nodes.goals.GOAL_QOS`` (reliable, volatile, depth 10), which every reliable
+    publisher matches, volatile or latched: RViz's goal tool, Nav2, ``ros2 topic pub``. A
+    transient_local subscription would take a latched publisher's goal written before
+    discovery matched it, but every volatile publisher (RViz's, ``ros2 topic pub``'s default)
+    would then warn about an incompatible subscription. A sender that cannot know when it is
+    matched repeats its goal (``ros2 topic pub --times 5``): the same goal message delivered
+    again within 10 s (``DUPLICATE_WINDOW_NS``) is acted on once
+    (``core.goals.DuplicateDeliveries``; stamped goals, ``stamp: now``, are never equal).
     ``odom`` (nav_msgs/Odometry, ``STATE_QOS``): the robot's position and orientation,
     subscribed only while a goal waits for it (``nodes.common.StateRequest``: no 200 Hz
     traffic through this node between goals).
@@ -33,6 +41,9 @@ Published
     ``goal_status`` (action_msgs/GoalStatusArray, latched, depth 1): every goal gets an id (a
     UUID) and its acceptance stamp; the status of the last ``nodes.goals.GOAL_HISTORY`` goals,
     newest last. This node is the only writer (docs/operation.md, "Goal lifecycle").
+    ``received_goal_path``, ``received_goal_pose`` (the goal types, ``RECEIVED_GOALS_QOS``:
+    latched, depth 10): every goal this node acted on (accepted or rejected), as received,
+    so that a recorder records it even when its publisher lived a fraction of a second.
     ``goal_events`` (std_msgs/String): the transitions this node knows, with their reasons:
     ``accepted``, ``rejected: <reason>``, ``superseded: by <uuid>``.
     ``diagnostics`` (diagnostic_msgs/DiagnosticArray): status at ``diagnostics_rate_hz`` and
@@ -67,7 +78,10 @@ solves a corrective polyline from the measured rest state (the same solver and b
 goal itself) and publishes it as a new contact path of the same goal, at most
 ``pose_goal.max_corrections`` times. The goal ends SUCCEEDED once within tolerance; ABORTED
 with ``orientation tolerance not reached: X rad after N corrections`` (a WARN) when the
-attempts are used up or one made the error worse, so an unreachable tolerance cannot loop.
+attempts are used up or the corrections diverge (an error over twice the first check's), so
+an unreachable tolerance cannot loop. A correction that ends a little worse is tried again:
+near the tolerance each attempt's outcome is tracking noise (about 0.02-0.05 rad over a few
+decimetres, 1/R rad per metre of deviation), and one unlucky draw is not divergence.
 It lives here, not in the generator, because this node owns the goals (their status and
 ids), the goal's pose and the pose solver; the generator plans any contact path of an
 ACCEPTED goal without knowing what the goal was. Every attempt and the final errors are in the
@@ -94,15 +108,15 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from ros_sphere_robot.adapters.goal_status import records_to_status_array
 from ros_sphere_robot.adapters.paths import (odometry_to_poses, path_to_poses,
                                              pose_stamped_to_poses, StampedPoses, xy_to_path)
 from ros_sphere_robot.core.budget import WorkBudget
 from ros_sphere_robot.core.errors import PathError, SphereRobotError
-from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalBook, GoalEvent,
-                                         GoalRecord, parse_event, STATUS_NAMES)
+from ros_sphere_robot.core.goals import (DuplicateDeliveries, format_event, format_goal_id,
+                                         GoalBook, GoalEvent, GoalRecord, parse_event,
+                                         STATUS_NAMES)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import orientation_error, PoseGoalOptions
 from ros_sphere_robot.core.parameters import check_fields, param
@@ -112,16 +126,33 @@ from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_to_pose, warm_up
 from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
                                            StateRequest, Status, WARN)
-from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_HISTORY, GOAL_STATUS_QOS
+from ros_sphere_robot.nodes.goals import (GOAL_EVENTS_QOS, GOAL_HISTORY, GOAL_QOS,
+                                          GOAL_STATUS_QOS, RECEIVED_GOALS_QOS)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 from std_msgs.msg import String
 
 __all__ = ['PathInputParams', 'PoseCorrectionParams', 'PathInputNode', 'INPUT_QOS', 'main']
 
-# Goals come from people and from other robots' planners: reliable, volatile (a transient_local
-# subscription would refuse volatile publishers), a few deep so a burst is not lost.
-INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+#: The volatile goal profile (``nodes.goals.GOAL_QOS``), the one every goal publisher matches.
+INPUT_QOS = GOAL_QOS
+
+# The same goal message delivered again within this is the same goal (core.goals
+# .DuplicateDeliveries): a sender's repeats until it is surely received (the README's
+# ros2 topic pub --times 5: 4 s), a reliable redelivery after discovery lost and found.
+DUPLICATE_WINDOW_NS = 10_000_000_000
+
+
+def _goal_key(source: str, poses: StampedPoses) -> tuple[Any, ...]:
+    """
+    Return what makes two goal messages the same goal: topic, header and every pose.
+
+    Not the serialized message: measured here, ``rclpy.serialization.serialize_message``
+    returned three different byte strings for the first three deliveries of one message.
+    """
+    return (source, poses.frame_id, poses.stamp_ns, poses.positions.tobytes(),
+            poses.quaternions.tobytes())
+
 
 # What a goal becomes: the contact path's vertices (M, 2) and a note on removed poses.
 _Made = tuple[np.ndarray, str]
@@ -129,6 +160,9 @@ _Made = tuple[np.ndarray, str]
 #: A goal pose read at a speed above this [m/s] (the generator's rest_speed_mps) is rolled to
 #: its position first; its attitude is corrected from rest.
 _MOVING_MPS = 0.01
+
+#: Corrections diverge when the attitude error grows past this times the first check's.
+_DIVERGING = 2.0
 
 # action_msgs/GoalStatus.STATUS_ACCEPTED: what a corrective contact path waits for
 _ACCEPTED = 1
@@ -184,8 +218,9 @@ class PoseCorrectionParams:
         A pose goal ends SUCCEEDED when the measured shell attitude is within this angle of
         the goal's at the end of a plan; above it a corrective polyline is planned [rad].
     max_corrections : int
-        Corrective polylines one goal may get; then (or when one makes the error worse) the
-        goal is ABORTED with a WARN (0: check only, never correct) [-].
+        Corrective polylines one goal may get; then (or when the error grows past twice the
+        first check's: diverging) the goal is ABORTED with a WARN (0: check only, never
+        correct) [-].
     settle_speed_mps : float
         The check waits until the shell centre is slower than this: at the generator's
         "at rest" (0.01 m/s) the shell still turns 0.1 rad/s, and the controller is still
@@ -201,8 +236,8 @@ class PoseCorrectionParams:
                     'plan); above it a corrective polyline is planned.')
     max_corrections: int = param(
         3, unit='-', low=0, high=20,
-        description='Corrective polylines per pose goal; then, or when one makes the '
-                    'error worse, the goal is aborted with a WARN.')
+        description='Corrective polylines per pose goal; then, or when the error grows past '
+                    "twice the first check's, the goal is aborted with a WARN.")
     settle_speed_mps: float = param(
         0.002, unit='m/s', low=0.0, high=1.0,
         description='The end of a pose plan is checked once the shell centre is slower '
@@ -253,7 +288,7 @@ class PathInputNode(ReportedParameters, Node):
         self._pending: tuple[str, Callable[[StampedPoses], _Made]] | None = None
         self._status = Status(OK, 'waiting for a goal', {})
         self._counts = {'goal_paths': 0, 'goal_poses': 0, 'rejected': 0, 'published': 0,
-                        'corrections_published': 0}
+                        'corrections_published': 0, 'duplicate_deliveries': 0}
         self._last_vertices: np.ndarray | None = None
         self._last_error = ''
         self._last_solve = 0                 # residual evaluations of the last goal pose
@@ -268,12 +303,15 @@ class PathInputNode(ReportedParameters, Node):
                                                  GOAL_STATUS_QOS)
         self._events_pub = self.create_publisher(String, 'goal_events', GOAL_EVENTS_QOS)
         self.create_subscription(String, 'goal_events', self._on_goal_event, GOAL_EVENTS_QOS)
-        self.create_subscription(Path, 'goal_path', self._on_goal_path, INPUT_QOS)
-        self.create_subscription(PoseStamped, 'goal_pose', self._on_goal_pose, INPUT_QOS)
+        self._repeats = DuplicateDeliveries(DUPLICATE_WINDOW_NS)
+        self._received_pubs = {
+            'goal_path': self.create_publisher(Path, 'received_goal_path', RECEIVED_GOALS_QOS),
+            'goal_pose': self.create_publisher(PoseStamped, 'received_goal_pose',
+                                               RECEIVED_GOALS_QOS)}
+        self.create_subscription(Path, 'goal_path', self._on_goal_path, GOAL_QOS)
+        self.create_subscription(PoseStamped, 'goal_pose', self._on_goal_pose, GOAL_QOS)
         self._diag = NodeDiagnostics(self, 'path input', self._collect,
                                      self._cfg.value.diagnostics_rate_hz)
-        if self.parameter_errors:
-            self._status = Status(ERROR, self.parameter_errors[-1], {})
         warm_up(self._robot.value, self._plan_limits.value)
         self.get_logger().info('path_input ready: goals on goal_path and goal_pose')
 
@@ -334,12 +372,24 @@ class PathInputNode(ReportedParameters, Node):
             self._state.request(self._now_ns())
 
     def _on_goal_path(self, msg: Path) -> None:
-        self._counts['goal_paths'] += 1
-        self._process('goal_path', self._path_vertices(path_to_poses(msg)))
+        poses = path_to_poses(msg)
+        if self._take_goal('goal_path', msg, poses):
+            self._counts['goal_paths'] += 1
+            self._process('goal_path', self._path_vertices(poses))
 
     def _on_goal_pose(self, msg: PoseStamped) -> None:
-        self._counts['goal_poses'] += 1
-        self._process('goal_pose', self._pose_vertices(pose_stamped_to_poses(msg)))
+        poses = pose_stamped_to_poses(msg)
+        if self._take_goal('goal_pose', msg, poses):
+            self._counts['goal_poses'] += 1
+            self._process('goal_pose', self._pose_vertices(poses))
+
+    def _take_goal(self, source: str, msg: Path | PoseStamped, poses: StampedPoses) -> bool:
+        """Return whether to act on a delivered goal (not a repeat); republish it if so."""
+        if not self._repeats.first(_goal_key(source, poses), time.monotonic_ns()):
+            self._counts['duplicate_deliveries'] += 1
+            return False
+        self._received_pubs[source].publish(msg)
+        return True
 
     # --- one goal -> one contact path ------------------------------------------------------
 
@@ -457,7 +507,7 @@ class PathInputNode(ReportedParameters, Node):
         xy, quat = odom.xy[0], odom.quaternions[0]
         error = orientation_error(quat, track.quaternion)
         miss = float(np.hypot(*(xy - track.xy)))
-        previous = track.attitude_errors[-1] if track.attitude_errors else None
+        first = track.attitude_errors[0] if track.attitude_errors else None
         track.attitude_errors.append(error)
         track.position_errors.append(miss)
         cfg = self._correction.value
@@ -468,12 +518,13 @@ class PathInputNode(ReportedParameters, Node):
             self.get_logger().info(f'goal {format_goal_id(track.goal_id)} reached: {said}')
             self._finish(track, GoalEvent.SUCCEEDED, said, Status(OK, f'pose goal: {said}', {}))
             return
-        worse = previous is not None and error > previous
-        if done >= cfg.max_corrections or worse:
+        diverging = first is not None and error > _DIVERGING * first
+        if done >= cfg.max_corrections or diverging:
             reason = (f'orientation tolerance not reached: {error:.4f} rad after {done} '
                       'corrections')
-            why = (f'correction {done} made it worse: {previous:.4f} -> {error:.4f} rad'
-                   if worse else f'max_corrections = {cfg.max_corrections}')
+            why = (f'corrections diverging: {first:.4f} -> {error:.4f} rad, over '
+                   f'{_DIVERGING:g} times the first' if diverging
+                   else f'max_corrections = {cfg.max_corrections}')
             text = (f'{reason} ({why}; orientation_tolerance_rad = '
                     f'{cfg.orientation_tolerance_rad:g}; position error {miss * 1e3:.1f} mm)')
             self.get_logger().warning(f'goal {format_goal_id(track.goal_id)} aborted: {text}')
@@ -584,9 +635,6 @@ class PathInputNode(ReportedParameters, Node):
     # --- diagnostics -----------------------------------------------------------------------
 
     def _collect(self) -> Status:
-        error = self._new_parameter_error()
-        if error:
-            self._status = Status(ERROR, error, {})
         status = self._status
         now = self._now_ns()
         values: dict[str, Any] = dict(self._counts)
@@ -603,12 +651,11 @@ class PathInputNode(ReportedParameters, Node):
         values['last_error'] = self._last_error
         values['pose_solve_evaluations'] = self._last_solve
         values.update(self._pose_values())
-        values['parameter_errors'] = len(self.parameter_errors)
         goal = self._last_goal and self._goals.get(self._last_goal.goal_id)
         values['last_goal_id'] = format_goal_id(goal.goal_id) if goal else ''
         values['last_goal_status'] = STATUS_NAMES[goal.status] if goal else ''
         values['last_goal_reason'] = goal.reason if goal else ''
-        return Status(status.level, status.message, values)
+        return self.parameter_status(Status(status.level, status.message, values))
 
     def _pose_values(self) -> dict[str, Any]:
         """Diagnostic values of the pose goal in progress (or the last one checked)."""

@@ -17,8 +17,8 @@
 import pytest
 
 from ros_sphere_robot.core.errors import InvalidInputError
-from ros_sphere_robot.core.goals import (format_event, GoalBook, GoalEvent, parse_event,
-                                         STATUS_NAMES)
+from ros_sphere_robot.core.goals import (DuplicateDeliveries, format_event, GoalBook,
+                                         GoalEvent, parse_event, STATUS_NAMES)
 
 
 def test_stamps_name_one_goal_even_when_the_clock_stands_still():
@@ -57,3 +57,18 @@ def test_event_lines_round_trip_and_bad_lines_are_refused():
     for bad in ('', 'nonsense', f'{line.split()[0]} exploded', 'not-a-uuid accepted'):
         with pytest.raises(InvalidInputError):
             parse_event(bad)
+
+
+def test_a_goal_delivered_again_within_the_window_is_acted_on_once():
+    repeats = DuplicateDeliveries(window_ns=1_000)
+    assert repeats.first(b'goal A', 0), 'the first delivery is acted on'
+    assert not repeats.first(b'goal A', 5), "a sender's repeat"
+    assert not repeats.first(b'goal A', 1_000), 'a redelivery, still within the window'
+    assert repeats.first(b'goal B', 10), 'another message is another goal'
+    assert repeats.first(b'goal A', 1_001), 'past the window the same message is a new goal'
+    assert len(repeats) == 2, 'what is older than the window is forgotten'
+
+
+def test_duplicate_window_must_be_positive():
+    with pytest.raises(InvalidInputError, match='window_ns'):
+        DuplicateDeliveries(0)

@@ -55,7 +55,11 @@ WALL_CAP_S = 900.0       # only a stack that stopped altogether gets there
 @pytest.fixture(scope='module')
 def rig(tmp_path_factory):
     base = tmp_path_factory.mktemp('pose')
-    patient = {'plant_sim': ['-p', 'lockstep_timeout_s:=10.0']}
+    # The pose solver's wall-time budget (2 s) is a backstop for a starved machine, the
+    # deterministic one is pose_goal.max_evaluations: loaded, a correction's solve can take
+    # longer in wall time, and a rejected correction would end a goal this test is not about.
+    patient = {'plant_sim': ['-p', 'lockstep_timeout_s:=10.0'],
+               'path_input': ['-p', 'pose_solve_budget_s:=600.0']}
     stack = Stack(NS, base / 'logs', record=False, real_time_factor=RTF, lockstep=True,
                   executables=('plant_sim', 'fat_controller', 'trajectory_generator',
                                'path_input'), node_args=patient)

@@ -459,7 +459,7 @@ def test_stack_stops_cleanly_and_the_bag_holds_the_run(rig):
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in meta['rosbag2_bagfile_information']['topics_with_message_count']}
     for topic in ('odom', 'effort_cmd', 'goal_path', 'contact_path', 'planned_trajectory',
-                  'diagnostics'):
+                  'diagnostics', 'received_goal_path', 'received_goal_pose'):
         assert counts.get(f'/{NS}/{topic}', 0) > 0, f'{topic} not recorded: {counts}'
 
     # The live bag, read back by two independent readers: every message decodes with the

@@ -41,7 +41,7 @@ from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
 from ros_sphere_robot.core.paths import path_length
 from ros_sphere_robot.nodes import path_input_node as pin
 from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
-from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
+from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS, RECEIVED_GOALS_QOS
 from ros_sphere_robot.nodes.path_input_node import INPUT_QOS, PathInputNode
 
 from std_msgs.msg import String
@@ -124,7 +124,8 @@ class Rig:
 
     def _send(self, pub, msg):
         n_diag, n_paths = len(self.diags), len(self.paths)
-        self.spin_until(lambda: pub.get_subscription_count() > 0, 3.0)
+        assert self.spin_until(lambda: pub.get_subscription_count() > 0, 60.0), \
+            'the node subscribes to its input'
         pub.publish(msg)
         assert self.spin_until(lambda: any(d.message and 'waiting' not in d.message
                                            for d in self.diags[n_diag:]), 10.0), \
@@ -278,7 +279,8 @@ def test_unreachable_goal_pose_is_refused(ros_context):
 def test_goal_before_odometry_waits_for_it(ros_context):
     r = Rig(ros_context)
     try:
-        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        assert r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 60.0), \
+            'the node subscribes to its input'
         r.path_pub.publish(xy_to_path([[1.0, 0.0], [1.0, 1.0]], 'odom', 0))
         r.spin_until(lambda: r.node._pending is not None, 3.0)
         assert not r.paths, 'without odometry there is no start for the contact path'
@@ -421,7 +423,8 @@ def test_an_absurd_goal_pose_ends_within_its_budget_and_the_goal_sent_meanwhile_
     r = Rig(ros_context)
     try:
         r.odom(0.0, 0.0)
-        r.spin_until(lambda: r.pose_pub.get_subscription_count() > 0, 3.0)
+        assert r.spin_until(lambda: r.pose_pub.get_subscription_count() > 0, 60.0), \
+            'the node subscribes to its input'
         sent = []
 
         def clock():
@@ -614,13 +617,25 @@ def test_an_unreachable_tolerance_stops_after_max_corrections_with_a_warn(ros_co
         r.close()
 
 
-def test_a_correction_that_makes_the_attitude_worse_ends_the_goal(rig):
+def test_a_correction_a_little_worse_is_tried_again(rig):
+    """Near the tolerance an outcome is tracking noise: one worse draw is not divergence."""
     rig.odom(0.0, 0.0)
     goal, _ = _start_pose_goal(rig, (0.3, 0.2), QUARTER_TURN)
     path = _wait_outcome(rig, goal, _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 + 0.1)))
     assert path is not None
     _take(rig, goal, path)
-    n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - 0.2))      # worse: 0.2 > 0.1
+    n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - 0.15))     # worse, not 2x
+    assert _wait_outcome(rig, goal, n) is not None, 'a second correction is planned'
+    assert rig.node._track is not None and len(rig.node._track.stamps_ns) == 2
+
+
+def test_diverging_corrections_end_the_goal(rig):
+    rig.odom(0.0, 0.0)
+    goal, _ = _start_pose_goal(rig, (0.3, 0.2), QUARTER_TURN)
+    path = _wait_outcome(rig, goal, _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 + 0.1)))
+    assert path is not None
+    _take(rig, goal, path)
+    n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - 0.25))     # over 2 x 0.1
     assert _wait_outcome(rig, goal, n) is None, 'a diverging correction is not repeated'
     assert _entries(rig, goal.goal_id)[0].status == GoalStatus.STATUS_ABORTED
     # the status of the ended goal: a diagnostic published after it (not one already in flight)
@@ -628,7 +643,7 @@ def test_a_correction_that_makes_the_attitude_worse_ends_the_goal(rig):
     rig.node._diag.publish()
     assert rig.spin_until(lambda: any(d.values for d in rig.diags[n:]), 10.0)
     status = [d for d in rig.diags[n:] if d.values][-1]
-    assert _level(status) == WARN and 'made it worse: 0.1000 -> 0.2000 rad' in status.message
+    assert _level(status) == WARN and 'diverging: 0.1000 -> 0.2500 rad' in status.message
 
 
 def test_an_orientation_only_goal_gets_a_loop_back_to_the_same_position(rig):
@@ -643,3 +658,33 @@ def test_an_orientation_only_goal_gets_a_loop_back_to_the_same_position(rig):
     end_q = roll_polyline((0.0, 0.0, 0.0, 1.0), xy, 0.1)[-1]
     assert orientation_error(end_q, QUARTER_TURN) < 1e-6, (
         'the loop turns the shell by a quarter turn about the vertical (holonomy)')
+
+
+def test_a_repeated_goal_is_one_goal_and_every_goal_is_republished_for_the_recorder(rig):
+    """
+    A sender repeating its goal (ros2 topic pub --times 5) gives one goal; all are recorded.
+
+    A short-lived publisher cannot know when path_input has matched it, so the README's
+    command-line goals are sent five times, one second apart: the first delivery is acted on,
+    its repeats are not (no replanning, no superseded goals). Every goal acted on is
+    republished latched, so a recorder that subscribes late still records it.
+    """
+    rig.odom(0.0, 0.0)
+    goal = xy_to_path([[0.0, 0.0], [0.6, 0.0]], 'odom', 0)
+    assert rig.spin_until(lambda: rig.path_pub.get_subscription_count() > 0, 60.0)
+    for _ in range(3):
+        rig.path_pub.publish(goal)
+    assert rig.spin_until(lambda: rig.node._counts['duplicate_deliveries'] == 2, 30.0)
+    assert rig.spin_until(lambda: rig.paths, 30.0)
+    other = xy_to_path([[0.0, 0.0], [0.0, 0.4]], 'odom', 0)
+    rig.path_pub.publish(other)
+    assert rig.spin_until(lambda: len(rig.paths) == 2, 30.0), 'another goal is a new goal'
+    rig.spin_until(lambda: False, 0.3)
+    assert rig.node._counts['goal_paths'] == 2 and len(rig.paths) == 2, (
+        'two goals, two contact paths: a repeat is not a new goal')
+    assert len(_goals(rig)) == 2 and _goals(rig)[0].status == GoalStatus.STATUS_CANCELED
+    received = []
+    rig.peer.create_subscription(Path, 'received_goal_path', received.append,
+                                 RECEIVED_GOALS_QOS)
+    assert rig.spin_until(lambda: len(received) == 2, 30.0)
+    assert received == [goal, other], 'the goals acted on, as received'

@@ -104,15 +104,16 @@ class Rig:
 
     def send(self, points, frame='odom', expect_plan=True):
         n_plans, n_diag = len(self.joints), len(self.diags)
-        self.spin_until(lambda: self.path_pub.get_subscription_count() > 0, 3.0)
+        assert self.spin_until(lambda: self.path_pub.get_subscription_count() > 0, 60.0), \
+            'the node subscribes to its input'
         self.publish_goal(points, frame)
         if expect_plan:
             n_paths = len(self.paths)
             assert self.spin_until(lambda: len(self.joints) > n_plans
                                    and len(self.shells) > n_plans
-                                   and len(self.paths) > n_paths, 20.0), 'no plan published'
+                                   and len(self.paths) > n_paths, 60.0), 'no plan published'
             return messages_to_trajectory(self.joints[-1], self.shells[-1])
-        assert self.spin_until(lambda: any(d.values for d in self.diags[n_diag:]), 20.0)
+        assert self.spin_until(lambda: any(d.values for d in self.diags[n_diag:]), 60.0)
         self.spin_until(lambda: False, 0.2)
         assert len(self.joints) == n_plans, 'a refused path must not publish a plan'
         return [d for d in self.diags[n_diag:] if d.values][-1]
@@ -256,7 +257,8 @@ def test_waits_for_the_robot_state(ros_context):
     r = Rig(ros_context)
     try:
         r.peer.destroy_timer(r.state_timer)  # no state at all
-        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        assert r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 60.0), \
+            'the node subscribes to its input'
         r.publish_goal([[0.0, 0.0], [0.3, 0.0]])
         r.spin_until(lambda: r.node._pending is not None, 3.0)
         assert not r.joints, 'no plan without a current state'
@@ -372,7 +374,8 @@ def test_a_goal_waiting_for_the_state_when_a_stop_comes_is_planned_on_resume(ros
     mode = r.peer.create_publisher(String, 'control_mode', MODE_QOS)
     try:
         r.state_timer.cancel()                    # the robot's state stops for a moment
-        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        assert r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 60.0), \
+            'the node subscribes to its input'
         r.publish_goal(np.array([[0.0, 0.0], [0.4, 0.0]]))
         assert r.spin_until(lambda: r.node._pending is not None, 5.0), 'waiting for the state'
         mode.publish(String(data='stopping: test stall'))
@@ -467,7 +470,8 @@ def test_a_restarted_generator_never_plans_a_latched_contact_path_again(ros_cont
 def test_a_contact_path_waits_for_its_goal_status_and_a_refusal_aborts_it(ros_context):
     r = Rig(ros_context)
     try:
-        r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 3.0)
+        assert r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 60.0), \
+            'the node subscribes to its input'
         goal = r.book.add(r.node.get_clock().now().nanoseconds)
         r.path_pub.publish(xy_to_path(np.array([[0.0, 0.0], [0.4, 0.0]]), 'odom',
                                       goal.stamp_ns))
