@@ -72,7 +72,8 @@ import yaml
 __all__ = ['BAG_VERSION', 'INFINITE_NS', 'BagError', 'QosProfile', 'TypeLibrary',
            'BagWriterOptions', 'BagWriter', 'TopicInfo', 'BagInfo', 'RawMessage',
            'new_bag_dir', 'resolve_bag_file', 'read_bag_info', 'iter_messages',
-           'iter_decoded', 'recover_bag', 'bag_in_use', 'OpenedBag', 'open_bag',
+           'iter_decoded', 'recover_bag', 'recover_abandoned_bags', 'bag_in_use', 'OpenedBag',
+           'open_bag',
            'read_metadata_yaml', 'qos_yaml',
            'parse_qos_yaml', 'PlaybackEvent', 'playback_events', 'expand_pattern',
            'topic_selected', 'full_type_name', 'remap_topic']
@@ -1320,6 +1321,49 @@ def open_bag(path: str | Path, recover: bool = True,
                      note=f'{where} was unfinished (its recorder was killed): recovered into a '
                           f'finished bag, {recovered.message_count} messages kept (every '
                           'flushed chunk; the unflushed tail is lost)')
+
+
+def recover_abandoned_bags(parent: str | Path, prefix: str = 'rosbag2',
+                           options: BagWriterOptions | None = None) -> list[str]:
+    """
+    Recover the unfinished bags a killed recorder left in ``parent``: what a recorder does first.
+
+    Every bag directory ``parent/<prefix>_*`` (the names :func:`new_bag_dir` gives) that is
+    unfinished and that no live writer holds is rewritten as :func:`open_bag` does; finished
+    bags and bags still being written (another robot's recorder) are left alone.
+
+    Parameters
+    ----------
+    parent : str or Path
+        Where the recorder creates its bags (a missing directory holds none).
+    prefix : str
+        This recorder's bag name prefix.
+    options : BagWriterOptions, optional
+        For the rewritten files.
+
+    Returns
+    -------
+    list of str
+        One line per unfinished bag found (:attr:`OpenedBag.note`), oldest first.
+
+    """
+    parent = Path(parent)
+    if not parent.is_dir():
+        return []
+    notes = []
+    for bag in sorted(parent.glob(f'{prefix}_*' if prefix else '*')):
+        if not bag.is_dir() or not any(bag.glob('*.mcap')):
+            continue
+        try:
+            if bag_in_use(bag):
+                continue
+            opened = open_bag(bag, recover=True, options=options)
+        except BagError as exc:      # not an MCAP bag after all: someone else's directory
+            notes.append(f'{bag} left as it is: {exc}')
+            continue
+        if opened.note:
+            notes.append(opened.note)
+    return notes
 
 
 # --------------------------------------------------------------------------- playback

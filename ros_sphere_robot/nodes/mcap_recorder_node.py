@@ -35,6 +35,9 @@ appear later are picked up the same way. Messages are written by
 A new bag directory ``output_dir/<bag_prefix>_YYYY_MM_DD-HH_MM_SS`` per run (never an existing
 one), or exactly ``bag_name`` if given (refused if it exists). SIGINT / SIGTERM finish the bag
 (summary, statistics, metadata.yaml); a SIGKILL loses at most the last ``flush_interval_s``.
+At start, the unfinished bags an earlier, killed recorder left under ``output_dir`` with the
+same ``bag_prefix`` (and that no live recorder holds) are recovered, one WARN line each
+(``core.recording.recover_abandoned_bags``).
 
 Topics
 ------
@@ -69,7 +72,7 @@ from ros_sphere_robot.adapters.recording import message_class, qos_from_rclpy, r
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.recording import (BagWriter, BagWriterOptions, new_bag_dir,
-                                             topic_selected)
+                                             recover_abandoned_bags, topic_selected)
 from ros_sphere_robot.nodes.common import spin, stop_on_signals
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 from ros_sphere_robot.nodes.polling import PolledReader
@@ -142,6 +145,11 @@ class McapRecorderNode(Node):
         p = self.params
         options = BagWriterOptions(chunk_size=p.chunk_size, flush_interval_s=p.flush_interval_s,
                                    compression=p.compression, fsync=p.fsync)
+        if not p.bag_name:
+            # A bag its recorder could not finish (SIGKILL, power loss) is made readable the
+            # next time a recorder starts in the same place (one line each).
+            for note in recover_abandoned_bags(p.output_dir, p.bag_prefix, options):
+                self.get_logger().warning(note)
         bag_dir = p.bag_name if p.bag_name else new_bag_dir(p.output_dir, p.bag_prefix)
         self.writer = BagWriter(bag_dir, options, custom_data={
             'recorder': self.get_fully_qualified_name()})

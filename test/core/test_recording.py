@@ -469,3 +469,35 @@ def test_an_unwritable_unfinished_bag_is_read_without_writing(tmp_path, monkeypa
         'nothing written, no temporary file left')
     assert len(list(rec.iter_messages(killed))) == opened.info.message_count == 101
     assert not rec.open_bag(killed, recover=False).recovered
+
+
+def test_a_recorder_start_recovers_only_its_own_abandoned_bags(tmp_path):
+    """recover_abandoned_bags: its prefix's killed bags; never a live, finished or other bag."""
+    w, killed, _ = _unfinished(tmp_path, n_flushed=50, n_tail=5)
+    w.close()
+    bags = tmp_path / 'bags'
+    shutil.copytree(killed, bags / 'robot1_2026_12_17-10_00_00')
+    shutil.copytree(killed, bags / 'robot2_2026_12_17-10_00_00')       # another robot's
+    finished = rec.BagWriter(bags / 'robot1_2026_12_17-11_00_00')
+    finished.write(finished.add_topic('/robot1/odom', 'nav_msgs/msg/Odometry', [STREAM]),
+                   _encoder('nav_msgs/msg/Odometry')(_odom(0)), 1)
+    finished.close()
+    live = rec.BagWriter(bags / 'robot1_2026_12_17-12_00_00')
+    try:
+        live.write(live.add_topic('/robot1/odom', 'nav_msgs/msg/Odometry', [STREAM]),
+                   _encoder('nav_msgs/msg/Odometry')(_odom(0)), 1)
+        live.flush()
+        before = {p: p.read_bytes() for p in (live.file, finished.file)}
+        notes = rec.recover_abandoned_bags(bags, 'robot1')
+        assert len(notes) == 1 and 'robot1_2026_12_17-10_00_00' in notes[0], notes
+        assert 'recovered' in notes[0] and '51 messages kept' in notes[0], notes[0]
+        assert rec.read_bag_info(bags / 'robot1_2026_12_17-10_00_00').complete
+        with Reader(bags / 'robot1_2026_12_17-10_00_00') as reader:
+            assert reader.message_count == 51, 'rosbags opens it'
+        assert not rec.read_bag_info(bags / 'robot2_2026_12_17-10_00_00').complete, (
+            "another prefix's bag is that recorder's to recover")
+        assert {p: p.read_bytes() for p in before} == before, 'live and finished: untouched'
+        assert rec.recover_abandoned_bags(bags, 'robot1') == [], 'nothing left to recover'
+        assert rec.recover_abandoned_bags(tmp_path / 'none', 'robot1') == []
+    finally:
+        live.close()

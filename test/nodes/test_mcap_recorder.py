@@ -24,6 +24,7 @@ SIGTERM and SIGKILL tests start the installed executable as a separate process.
 
 import os
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import sys
@@ -39,7 +40,7 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from ros_sphere_robot.adapters.recording import message_class
 from ros_sphere_robot.core import recording as rec
@@ -423,3 +424,31 @@ def test_topics_that_appear_later_and_only_the_robots_are_recorded(ros_context, 
     assert [t.name for t in info.topics] == [f'{ns}/effort_cmd'], (
         'a topic that appeared after the start is recorded; another namespace is not')
     assert info.message_count == 5
+
+
+def test_the_next_recorder_recovers_a_killed_recorders_bag(ros_context, tmp_path, capfd):
+    """After a SIGKILL the bag is made readable when a recorder next starts in that place."""
+    writer = rec.BagWriter(tmp_path / 'src', rec.BagWriterOptions(compression='none'))
+    channel = writer.add_topic(f'{NS}/odom', 'nav_msgs/msg/Odometry',
+                               [rec.QosProfile(depth=10)])
+    for i in range(20):
+        writer.write(channel, serialize_message(_stream_message('odom', i)), 1_000 + i)
+    writer.flush()
+    out = tmp_path / 'bags'
+    killed = out / 'rosbag2_2026_12_17-09_00_00'
+    shutil.copytree(writer.path, killed)      # what the OS holds after a SIGKILL
+    writer.close()
+    with pytest.raises(Exception):
+        Reader(killed).open()
+    node = McapRecorderNode(context=ros_context, parameter_overrides=[
+        Parameter('output_dir', value=str(out))])
+    try:
+        assert rec.read_bag_info(killed).complete, 'recovered at the recorder start'
+        with Reader(killed) as reader:
+            assert reader.message_count == 20
+        assert node.writer.path != killed and node.writer.path.parent == out
+        said = [line for line in capfd.readouterr().err.splitlines() if str(killed) in line]
+        assert len(said) == 1 and 'recovered' in said[0], said
+    finally:
+        node.finish()
+        node.destroy_node()
