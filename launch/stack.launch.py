@@ -43,14 +43,14 @@ simulated time: ``use_sim_time:=true`` or ``lockstep:=true``
 
 Recording
 ---------
-The recorder gets ``output_dir: <bag_dir>`` and ``bag_prefix: <namespace>`` (slashes as
-``_``) and creates a new bag per run, e.g. ``namespace:=robot1`` (``bag_dir`` default
-``bags``, relative to the working directory of ``ros2 launch``)::
+The recorder gets ``output_dir: <bag_dir>``, ``bag_prefix: <namespace>`` (slashes as ``_``)
+and ``bag_subdir: bag``, and creates a new run directory per run with the bag in it, the
+layout of ``run_stack`` (``bags/run_stack_<date>_<id>/bag/``, beside its process logs), e.g.
+``namespace:=robot1`` (``bag_dir`` default ``bags``, relative to the working directory of
+``ros2 launch``)::
 
-    bags/robot1_2026_12_17-11_14_19/        (metadata.yaml and the .mcap file)
-    ros2 bag play bags/robot1_2026_12_17-11_14_19
-
-(``run_stack`` writes ``bags/run_stack_<date>_<id>/bag/``, beside its process logs.)
+    bags/robot1_2026_12_17-11_14_19/bag/    (metadata.yaml and the .mcap file)
+    ros2 bag play bags/robot1_2026_12_17-11_14_19/bag
 
 Launch arguments
 ----------------
@@ -170,6 +170,7 @@ def _stack(context, *args, **kwargs):
         if exe == RECORDER:
             overrides['output_dir'] = _text(context, 'bag_dir')
             overrides['bag_prefix'] = ns.replace('/', '_') or 'rosbag2'
+            overrides['bag_subdir'] = 'bag'
         prefix = ROBOT_PREFIX.get(exe)
         if prefix is not None:
             overrides.update({prefix + k: v for k, v in robot.items()})

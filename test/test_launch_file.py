@@ -197,7 +197,8 @@ def test_wall_clock_default_sets_no_time_parameter(launch_module):
     effects = _effects(launch_module)
     forced = {k: v for k, v in effects.items() if k[1] in ('param', 'remap')}
     assert forced == {('mcap_recorder', 'param', 'output_dir'): 'bags',
-                      ('mcap_recorder', 'param', 'bag_prefix'): 'robot1'}, \
+                      ('mcap_recorder', 'param', 'bag_prefix'): 'robot1',
+                      ('mcap_recorder', 'param', 'bag_subdir'): 'bag'}, \
         'the wall-clock launch passes no time, lockstep or trigger parameter and no remap'
 
 
@@ -235,7 +236,8 @@ CASES = [
     ({}, {'bag_dir': '/data/bags'}, _params({'mcap_recorder': {'output_dir': '/data/bags'}})),
     ({}, {'record': 'false'},
      {('mcap_recorder', what, key): None for what, key in
-      (('namespace', ''), ('param', 'output_dir'), ('param', 'bag_prefix'))}),
+      (('namespace', ''), ('param', 'output_dir'), ('param', 'bag_prefix'),
+       ('param', 'bag_subdir'))}),
 ]
 
 

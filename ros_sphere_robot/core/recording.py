@@ -1324,7 +1324,8 @@ def open_bag(path: str | Path, recover: bool = True,
 
 
 def recover_abandoned_bags(parent: str | Path, prefix: str = 'rosbag2',
-                           options: BagWriterOptions | None = None) -> list[str]:
+                           options: BagWriterOptions | None = None,
+                           subdir: str = '') -> list[str]:
     """
     Recover the unfinished bags a killed recorder left in ``parent``: what a recorder does first.
 
@@ -1340,6 +1341,8 @@ def recover_abandoned_bags(parent: str | Path, prefix: str = 'rosbag2',
         This recorder's bag name prefix.
     options : BagWriterOptions, optional
         For the rewritten files.
+    subdir : str
+        The bag's directory inside each ``<prefix>_*`` directory ('' : that directory).
 
     Returns
     -------
@@ -1351,7 +1354,8 @@ def recover_abandoned_bags(parent: str | Path, prefix: str = 'rosbag2',
     if not parent.is_dir():
         return []
     notes = []
-    for bag in sorted(parent.glob(f'{prefix}_*' if prefix else '*')):
+    for run in sorted(parent.glob(f'{prefix}_*' if prefix else '*')):
+        bag = run / subdir if subdir else run
         if not bag.is_dir() or not any(bag.glob('*.mcap')):
             continue
         try:

@@ -33,7 +33,9 @@ appear later are picked up the same way. Messages are written by
   wall-clock time.
 
 A new bag directory ``output_dir/<bag_prefix>_YYYY_MM_DD-HH_MM_SS`` per run (never an existing
-one), or exactly ``bag_name`` if given (refused if it exists). SIGINT / SIGTERM finish the bag
+one; with ``bag_subdir``, the bag is that directory inside it, as ``run_stack`` lays out a run:
+``bags/robot1_2026_12_17-11_14_19/bag``), or exactly ``bag_name`` if given (refused if it
+exists). SIGINT / SIGTERM finish the bag
 (summary, statistics, metadata.yaml); a SIGKILL loses at most the last ``flush_interval_s``.
 At start, the unfinished bags an earlier, killed recorder left under ``output_dir`` with the
 same ``bag_prefix`` (and that no live recorder holds) are recovered, one WARN line each
@@ -46,9 +48,9 @@ and ``/clock``); publishes nothing.
 
 Parameters (:class:`RecorderParams`, all read-only)
 ---------------------------------------------------
-``topics``, ``exclude``, ``output_dir``, ``bag_name``, ``bag_prefix``, ``chunk_size``,
-``flush_interval_s``, ``compression``, ``fsync``, ``discovery_period_s``, ``queue_depth``,
-``take_period_s``.
+``topics``, ``exclude``, ``output_dir``, ``bag_name``, ``bag_prefix``, ``bag_subdir``,
+``chunk_size``, ``flush_interval_s``, ``compression``, ``fsync``, ``discovery_period_s``,
+``queue_depth``, ``take_period_s``.
 Command-line options (``mcap_recorder --help``) set the same parameters.
 """
 
@@ -56,6 +58,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
+from pathlib import Path
 import sys
 import time
 from typing import Any, Callable, Sequence
@@ -98,6 +101,10 @@ class RecorderParams:
                                       'time-stamped name under output_dir')
     bag_prefix: str = param('rosbag2', unit='-', read_only=True,
                             description='Prefix of time-stamped bag names')
+    bag_subdir: str = param('', unit='-', read_only=True,
+                            description="The bag's directory inside the new time-stamped "
+                                        "directory (e.g. 'bag', as run_stack lays out a run); "
+                                        'empty: the time-stamped directory is the bag')
     chunk_size: int = param(256 * 1024, unit='B', low=1024, high=1 << 30, read_only=True,
                             description='A chunk is closed and flushed once this large')
     flush_interval_s: float = param(0.5, unit='s', low=0.05, high=60.0, read_only=True,
@@ -148,9 +155,14 @@ class McapRecorderNode(Node):
         if not p.bag_name:
             # A bag its recorder could not finish (SIGKILL, power loss) is made readable the
             # next time a recorder starts in the same place (one line each).
-            for note in recover_abandoned_bags(p.output_dir, p.bag_prefix, options):
+            for note in recover_abandoned_bags(p.output_dir, p.bag_prefix, options,
+                                               p.bag_subdir):
                 self.get_logger().warning(note)
-        bag_dir = p.bag_name if p.bag_name else new_bag_dir(p.output_dir, p.bag_prefix)
+        if p.bag_name:
+            bag_dir = Path(p.bag_name)
+        else:
+            bag_dir = new_bag_dir(p.output_dir, p.bag_prefix)
+            bag_dir = bag_dir / p.bag_subdir if p.bag_subdir else bag_dir
         self.writer = BagWriter(bag_dir, options, custom_data={
             'recorder': self.get_fully_qualified_name()})
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
@@ -289,6 +301,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('-d', '--output-dir', dest='output_dir',
                         help='directory for a new time-stamped bag (default .)')
     parser.add_argument('--prefix', dest='bag_prefix', help='bag name prefix (rosbag2)')
+    parser.add_argument('--subdir', dest='bag_subdir',
+                        help="the bag's directory inside the new time-stamped one (e.g. bag)")
     parser.add_argument('--exclude', nargs='+', help='topic patterns not to record')
     parser.add_argument('--chunk-size', dest='chunk_size', type=int, help='bytes per chunk')
     parser.add_argument('--flush-interval', dest='flush_interval_s', type=float,
@@ -299,8 +313,8 @@ def _parser() -> argparse.ArgumentParser:
 
 def _overrides(args: argparse.Namespace) -> list[Parameter]:
     out = []
-    for name in ('bag_name', 'output_dir', 'bag_prefix', 'chunk_size', 'flush_interval_s',
-                 'compression'):
+    for name in ('bag_name', 'output_dir', 'bag_prefix', 'bag_subdir', 'chunk_size',
+                 'flush_interval_s', 'compression'):
         value = getattr(args, name)
         if value is not None:
             out.append(Parameter(name, value=value))

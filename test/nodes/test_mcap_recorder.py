@@ -435,18 +435,19 @@ def test_the_next_recorder_recovers_a_killed_recorders_bag(ros_context, tmp_path
         writer.write(channel, serialize_message(_stream_message('odom', i)), 1_000 + i)
     writer.flush()
     out = tmp_path / 'bags'
-    killed = out / 'rosbag2_2026_12_17-09_00_00'
+    killed = out / 'rosbag2_2026_12_17-09_00_00' / 'bag'     # the launch file's layout
     shutil.copytree(writer.path, killed)      # what the OS holds after a SIGKILL
     writer.close()
     with pytest.raises(Exception):
         Reader(killed).open()
     node = McapRecorderNode(context=ros_context, parameter_overrides=[
-        Parameter('output_dir', value=str(out))])
+        Parameter('output_dir', value=str(out)), Parameter('bag_subdir', value='bag')])
     try:
         assert rec.read_bag_info(killed).complete, 'recovered at the recorder start'
         with Reader(killed) as reader:
             assert reader.message_count == 20
-        assert node.writer.path != killed and node.writer.path.parent == out
+        assert node.writer.path != killed and node.writer.path.name == 'bag'
+        assert node.writer.path.parent.parent == out, 'a new run directory, the bag in it'
         said = [line for line in capfd.readouterr().err.splitlines() if str(killed) in line]
         assert len(said) == 1 and 'recovered' in said[0], said
     finally:
