@@ -62,7 +62,8 @@ lockstep         ``true``: simulated time in lockstep (default: the value of
 real_time_factor simulated seconds per wall second of the plant's clock (default ``1.0``;
                  an upper bound in lockstep); used with simulated time only.
 record           start the MCAP recorder (default ``true``).
-bag_dir          directory in which the recorder creates its bag (default ``bags``).
+bag_dir          directory in which the recorder creates ``<namespace>_<date>-<time>/bag/``
+                 (default ``bags``).
 shell_radius, shell_mass, pendulum_mass, pendulum_com
                  robot parameters [m, kg, kg, m] given to the plant, the trajectory generator
                  and path input (``robot.*``) and the controller's model
@@ -204,7 +205,7 @@ def generate_launch_description():
                               description='Start the MCAP recorder.'),
         DeclareLaunchArgument('bag_dir', default_value='bags',
                               description='Directory in which the recorder creates '
-                                          '<namespace>_<date>-<time>/.'),
+                                          '<namespace>_<date>-<time>/bag/.'),
     ] + [DeclareLaunchArgument(name, default_value='',
                                description=f'Robot parameter: {text}; empty keeps the YAML.')
          for name, text in ROBOT_ARGUMENTS.items()]
