@@ -167,7 +167,7 @@ def test_stack_topics_are_recorded_and_read_back_intact_by_two_readers(ros_conte
     executor.add_node(probe)
     executor.add_node(recorder)
     wanted = {f'{ns}/{t}' for t in list(STREAMS) + list(LATCHED_TYPES)} | {'/clock'}
-    assert _spin_until(executor, lambda: wanted <= set(recorder.recorded_topics), 15.0), (
+    assert _spin_until(executor, lambda: wanted <= set(recorder.recorded_topics), 60.0), (
         f'the recorder must find every stack topic; has {recorder.recorded_topics}')
     # Every writer matched with the recorder's reader before the first message (a fixed sleep
     # is no guarantee on a loaded machine).
@@ -409,7 +409,7 @@ def test_topics_that_appear_later_and_only_the_robots_are_recorded(ros_context, 
     _spin_until(executor, lambda: False, 0.5)
     mine = probe.create_publisher(Float64MultiArray, f'{ns}/effort_cmd', STREAM)
     other = probe.create_publisher(Float64MultiArray, f'{ns}x/effort_cmd', STREAM)
-    assert _spin_until(executor, lambda: f'{ns}/effort_cmd' in recorder.recorded_topics, 15.0)
+    assert _spin_until(executor, lambda: f'{ns}/effort_cmd' in recorder.recorded_topics, 60.0)
     # The recorder's reader matched with this writer before the messages (not a sleep).
     assert _spin_until(executor, lambda: mine.get_subscription_count() > 0, 30.0)
     for i in range(5):

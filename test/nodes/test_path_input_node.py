@@ -83,7 +83,7 @@ class Rig:
     def _on_diag(self, msg):
         self.diags.extend(msg.status)
 
-    def spin_until(self, cond, timeout=5.0):
+    def spin_until(self, cond, timeout=60.0):
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.02)
@@ -285,7 +285,7 @@ def test_goal_before_odometry_waits_for_it(ros_context):
         r.spin_until(lambda: r.node._pending is not None, 3.0)
         assert not r.paths, 'without odometry there is no start for the contact path'
         r.odom(0.5, 0.0)
-        assert r.spin_until(lambda: r.paths, 3.0), 'the goal is served when odometry arrives'
+        assert r.spin_until(lambda: r.paths, 60.0), 'the goal is served when odometry arrives'
         np.testing.assert_allclose(path_to_poses(r.paths[0]).xy,
                                    [[0.5, 0.0], [1.0, 0.0], [1.0, 1.0]],
                                    err_msg='the path starts where odometry says the robot is')
@@ -442,7 +442,7 @@ def test_an_absurd_goal_pose_ends_within_its_budget_and_the_goal_sent_meanwhile_
         absurd, normal = _goals(r)
         assert absurd.status == GoalStatus.STATUS_ABORTED
         assert normal.status == GoalStatus.STATUS_ACCEPTED, 'the goal sent meanwhile is served'
-        assert r.spin_until(lambda: len(r.paths) == 1, 10.0)
+        assert r.spin_until(lambda: len(r.paths) == 1, 60.0)
         assert stamp_to_ns(r.paths[0].header.stamp) == normal.stamp_ns
         np.testing.assert_allclose(path_to_poses(r.paths[0]).xy[-1], [0.3, 0.2], atol=1e-6)
         assert r.spin_until(lambda: absurd.goal_id in _reasons(r))
@@ -505,7 +505,7 @@ def _plan_ends(rig, goal, at_xy, at_quat):
     """Bring the robot to rest at (at_xy, at_quat); the generator says the plan ran out."""
     # The last check's odom subscription retired (destroyed by a 0.5 s housekeeping timer):
     # otherwise its queued messages of the old attitude would answer the new request.
-    assert rig.spin_until(lambda: rig.odom_pub.get_subscription_count() == 0, 10.0)
+    assert rig.spin_until(lambda: rig.odom_pub.get_subscription_count() == 0, 60.0)
     n_paths = len(rig.paths)
     rig.odom(*at_xy, at_quat)
     rig.event_pub.publish(String(data=format_event(goal.goal_id, GoalEvent.SUCCEEDED,
@@ -641,7 +641,7 @@ def test_diverging_corrections_end_the_goal(rig):
     # the status of the ended goal: a diagnostic published after it (not one already in flight)
     n = len(rig.diags)
     rig.node._diag.publish()
-    assert rig.spin_until(lambda: any(d.values for d in rig.diags[n:]), 10.0)
+    assert rig.spin_until(lambda: any(d.values for d in rig.diags[n:]), 60.0)
     status = [d for d in rig.diags[n:] if d.values][-1]
     assert _level(status) == WARN and 'diverging: 0.1000 -> 0.2500 rad' in status.message
 

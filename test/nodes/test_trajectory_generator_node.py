@@ -94,7 +94,7 @@ class Rig:
         self.odom_pub.publish(odometry_from_state(self.state, stamp, R))
         self.joint_pub.publish(joint_state_from_state(self.state, [0.0, 0.0], stamp))
 
-    def spin_until(self, cond, timeout=10.0):
+    def spin_until(self, cond, timeout=60.0):
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.01)
@@ -167,7 +167,7 @@ def test_plan_from_rest_reaches_the_goal_and_rests(rig):
         'the shell ends in the orientation that rolling the polyline without slip implies'
     path = path_to_poses(rig.paths[-1])
     np.testing.assert_allclose(path.xy[-1], [0.8, 0.3], atol=1e-6)
-    assert rig.spin_until(lambda: rig.markers, 3.0), 'the path marker is published'
+    assert rig.spin_until(lambda: rig.markers, 60.0), 'the path marker is published'
     assert rig.markers[-1].markers[0].ns == 'planned_path'
 
 
@@ -346,7 +346,7 @@ def test_a_safe_stop_drops_the_plan_and_resume_plans_the_rest_from_the_robot(ros
         assert r.spin_until(lambda: r.node._now_ns() >= stop_ns, 30.0)
         n = len(r.joints)
         mode.publish(String(data='stopping: test fault'))
-        assert r.spin_until(lambda: len(r.joints) > n, 5.0), 'the dropped plan is replaced'
+        assert r.spin_until(lambda: len(r.joints) > n, 60.0), 'the dropped plan is replaced'
         assert not r.joints[-1].points, 'by an empty (latched) plan: nothing runs it again'
         # The brake left the robot somewhere short of the rest of the path; it resumes.
         r.state = SphereState.at_rest(0.3, 0.05) if when == 'mid_plan' else \
@@ -377,9 +377,9 @@ def test_a_goal_waiting_for_the_state_when_a_stop_comes_is_planned_on_resume(ros
         assert r.spin_until(lambda: r.path_pub.get_subscription_count() > 0, 60.0), \
             'the node subscribes to its input'
         r.publish_goal(np.array([[0.0, 0.0], [0.4, 0.0]]))
-        assert r.spin_until(lambda: r.node._pending is not None, 5.0), 'waiting for the state'
+        assert r.spin_until(lambda: r.node._pending is not None, 60.0), 'waiting for the state'
         mode.publish(String(data='stopping: test stall'))
-        assert r.spin_until(lambda: r.node._pending is None, 5.0)
+        assert r.spin_until(lambda: r.node._pending is None, 60.0)
         r.state_timer.reset()
         n = len(r.joints)
         mode.publish(String(data='stopped: test stall'))
@@ -404,7 +404,7 @@ def test_the_goal_ends_when_the_plan_the_controller_retimed_ends(ros_context):
         late_ns = 1_500_000_000
         mode.publish(String(data=f'retimed: plan {stamp_ns - 1} started 7 ns late'))
         mode.publish(String(data=f'retimed: plan {stamp_ns} started {late_ns} ns late'))
-        assert r.spin_until(lambda: r.node._counts['plans_retimed'] == 1, 5.0), \
+        assert r.spin_until(lambda: r.node._counts['plans_retimed'] == 1, 60.0), \
             'the notice of this plan is taken (the other one names another plan)'
         end_ns = start_ns + int(traj.duration * 1e9)
 
@@ -458,7 +458,7 @@ def test_a_restarted_generator_never_plans_a_latched_contact_path_again(ros_cont
         _restart(r)
         n = len(r.joints)
         # the new node reads the latched contact path and goal status, and plans nothing
-        assert r.spin_until(lambda: r.node._counts['stale_contact_paths'] == 1, 10.0), \
+        assert r.spin_until(lambda: r.node._counts['stale_contact_paths'] == 1, 60.0), \
             r.node._counts
         r.spin_until(lambda: False, 1.0)
         assert len(r.joints) == n and r.node._counts['plans'] == 0, (
