@@ -45,12 +45,14 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.recording import clock_bytes, message_class, offer_qos
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.recording import (iter_messages, open_bag, playback_events,
                                              remap_topic, topic_selected)
+from ros_sphere_robot.nodes.common import stop_on_signals
 
 from rosgraph_msgs.msg import Clock
 
@@ -211,14 +213,16 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
     args = _parser().parse_args(remove_ros_args(argv)[1:])
     remaps = _remaps(args.remap)
-    rclpy.init(args=argv)
+    # SIGINT / SIGTERM end the playback between two messages, as in the other executables.
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop = stop_on_signals()
     node = None
     try:
         node = McapPlayerNode(args.bag, rate=args.rate, start_offset_s=args.start_offset,
                               topics=args.topics, exclude=args.exclude, remaps=remaps,
                               clock_hz=args.clock, loop=args.loop, recover=args.recover)
         context = node.context
-        node.play(context.ok, delay_s=args.delay)
+        node.play(lambda: context.ok() and not stop.done(), delay_s=args.delay)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (SphereRobotError, ValueError) as exc:

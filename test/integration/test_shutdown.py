@@ -48,6 +48,7 @@ from mcap.reader import make_reader
 from nav_msgs.msg import Odometry, Path as PathMsg
 import pytest
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 
 from ros_sphere_robot.core import recording as rec
 from ros_sphere_robot.tools.run_stack import config_path, executable_path, stack_environment
@@ -200,6 +201,35 @@ def test_a_clean_signal_stops_a_node_at_once_and_quietly(stack_nodes, exe, kind)
     proc.kill()
     print(f'shutdown {exe:22s} {kind:13s} {proc.stop_s:.3f} s', file=sys.stderr)
     _assert_clean(proc, f'{exe} after {kind}')
+
+
+@pytest.mark.parametrize('kind', KINDS)
+def test_a_clean_signal_stops_the_player_quietly(tmp_path, kind):
+    """mcap_player, looping over a bag, stops between two messages and exits 0."""
+    writer = rec.BagWriter(tmp_path / 'bag')
+    channel = writer.add_topic(f'{NS}_play/odom', 'nav_msgs/msg/Odometry', [rec.QosProfile()])
+    for i in range(200):
+        writer.write(channel, serialize_message(_odom(i)), 1_000_000_000 + i * 5_000_000)
+    writer.close()
+    proc = _Proc([str(executable_path('mcap_player')), str(tmp_path / 'bag'), '--loop',
+                  '--remap', f'{NS}_play', f'{NS}_play_{KINDS.index(kind)}'])
+    try:
+        end = time.monotonic() + 120.0
+        while not proc.logged(r'mcap_player ready') and time.monotonic() < end \
+                and not proc.poll():
+            time.sleep(0.05)
+        assert proc.logged(r'mcap_player ready'), proc.output()
+        rng = random.Random(f'{SEED}-player-{kind}')
+        for at, sig in _plan(kind, time.monotonic() + rng.uniform(0.1, 0.6),
+                             rng.uniform(0.01, 0.5)):
+            if proc.wait_exit(at - time.monotonic()):
+                break
+            proc.signal(sig)
+        proc.wait_exit(30.0)
+    finally:
+        proc.kill()
+    print(f'shutdown {"mcap_player":22s} {kind:13s} {proc.stop_s:.3f} s', file=sys.stderr)
+    _assert_clean(proc, f'mcap_player after {kind}')
 
 
 # --------------------------------------------------------------------------- recorder
