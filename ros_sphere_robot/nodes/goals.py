@@ -38,15 +38,13 @@ __all__ = ['GOAL_STATUS_QOS', 'GOAL_EVENTS_QOS', 'GOAL_HISTORY', 'GOAL_QOS', 'RE
 #: Goals listed on goal_status (ended ones stay a while, as an action server's do).
 GOAL_HISTORY = 20
 
-GOAL_STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-GOAL_EVENTS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-GOAL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-RECEIVED_GOALS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                                reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+def _reliable(depth: int, durability: DurabilityPolicy) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+
+
+GOAL_STATUS_QOS = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
+GOAL_EVENTS_QOS = _reliable(20, DurabilityPolicy.TRANSIENT_LOCAL)
+GOAL_QOS = _reliable(10, DurabilityPolicy.VOLATILE)
+RECEIVED_GOALS_QOS = _reliable(10, DurabilityPolicy.TRANSIENT_LOCAL)

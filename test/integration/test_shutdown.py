@@ -153,6 +153,16 @@ def _plan(kind, at, gap_s):
                   'SIGKILL': signal.SIGKILL}[kind])]
 
 
+def _signal_as_planned(proc, kind, rng, earliest_s):
+    """Send ``kind`` at a random moment (a repeat at a random gap); wait for the exit."""
+    for at, sig in _plan(kind, time.monotonic() + earliest_s + rng.uniform(0.0, 0.5),
+                         rng.uniform(0.01, 0.5)):
+        if proc.wait_exit(at - time.monotonic()):
+            break
+        proc.signal(sig)
+    proc.wait_exit(30.0)
+
+
 def _assert_clean(proc, what):
     out = proc.output()
     assert proc.popen.returncode == 0, f'{what}: exit code {proc.popen.returncode}\n{out}'
@@ -190,14 +200,8 @@ def stack_nodes():
 def test_a_clean_signal_stops_a_node_at_once_and_quietly(stack_nodes, exe, kind):
     proc = stack_nodes[(exe, kind)]
     assert not proc.poll(), f'{exe} died before the signal:\n{proc.output()}'
-    rng = random.Random(f'{SEED}-{exe}-{kind}')
     # Anywhere in its loop, not just after a start.
-    for at, sig in _plan(kind, time.monotonic() + rng.uniform(0.0, 0.5),
-                         rng.uniform(0.01, 0.5)):
-        if proc.wait_exit(at - time.monotonic()):
-            break
-        proc.signal(sig)
-    proc.wait_exit(30.0)
+    _signal_as_planned(proc, kind, random.Random(f'{SEED}-{exe}-{kind}'), 0.0)
     proc.kill()
     print(f'shutdown {exe:22s} {kind:13s} {proc.stop_s:.3f} s', file=sys.stderr)
     _assert_clean(proc, f'{exe} after {kind}')
@@ -219,13 +223,7 @@ def test_a_clean_signal_stops_the_player_quietly(tmp_path, kind):
                 and not proc.poll():
             time.sleep(0.05)
         assert proc.logged(r'mcap_player ready'), proc.output()
-        rng = random.Random(f'{SEED}-player-{kind}')
-        for at, sig in _plan(kind, time.monotonic() + rng.uniform(0.1, 0.6),
-                             rng.uniform(0.01, 0.5)):
-            if proc.wait_exit(at - time.monotonic()):
-                break
-            proc.signal(sig)
-        proc.wait_exit(30.0)
+        _signal_as_planned(proc, kind, random.Random(f'{SEED}-player-{kind}'), 0.1)
     finally:
         proc.kill()
     print(f'shutdown {"mcap_player":22s} {kind:13s} {proc.stop_s:.3f} s', file=sys.stderr)

@@ -617,26 +617,27 @@ def test_an_unreachable_tolerance_stops_after_max_corrections_with_a_warn(ros_co
         r.close()
 
 
-def test_a_correction_a_little_worse_is_tried_again(rig):
-    """Near the tolerance an outcome is tracking noise: one worse draw is not divergence."""
+def _first_correction_ends(rig, yaw_error):
+    """Run a pose goal whose plan ends 0.1 rad off and its correction ``yaw_error`` off."""
     rig.odom(0.0, 0.0)
     goal, _ = _start_pose_goal(rig, (0.3, 0.2), QUARTER_TURN)
     path = _wait_outcome(rig, goal, _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 + 0.1)))
     assert path is not None
     _take(rig, goal, path)
-    n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - 0.15))     # worse, not 2x
-    assert _wait_outcome(rig, goal, n) is not None, 'a second correction is planned'
+    n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - yaw_error))
+    return goal, _wait_outcome(rig, goal, n)
+
+
+def test_a_correction_a_little_worse_is_tried_again(rig):
+    """Near the tolerance an outcome is tracking noise: one worse draw is not divergence."""
+    _, path = _first_correction_ends(rig, 0.15)                      # worse, not 2x
+    assert path is not None, 'a second correction is planned'
     assert rig.node._track is not None and len(rig.node._track.stamps_ns) == 2
 
 
 def test_diverging_corrections_end_the_goal(rig):
-    rig.odom(0.0, 0.0)
-    goal, _ = _start_pose_goal(rig, (0.3, 0.2), QUARTER_TURN)
-    path = _wait_outcome(rig, goal, _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 + 0.1)))
-    assert path is not None
-    _take(rig, goal, path)
-    n = _plan_ends(rig, goal, (0.3, 0.2), _yaw(math.pi / 2 - 0.25))     # over 2 x 0.1
-    assert _wait_outcome(rig, goal, n) is None, 'a diverging correction is not repeated'
+    goal, path = _first_correction_ends(rig, 0.25)                  # over 2 x 0.1
+    assert path is None, 'a diverging correction is not repeated'
     assert _entries(rig, goal.goal_id)[0].status == GoalStatus.STATUS_ABORTED
     # the status of the ended goal: a diagnostic published after it (not one already in flight)
     n = len(rig.diags)
