@@ -114,9 +114,10 @@ class Rig:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         return self._send(self.path_pub, xy_to_path(pts, frame, 0))
 
-    def send_pose(self, xy, quat, frame='odom'):
+    def send_pose(self, xy, quat, frame='odom', stamp_ns=0):
         msg = PoseStamped()
         msg.header.frame_id = frame
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         msg.pose.position.x, msg.pose.position.y = xy
         o = msg.pose.orientation
         o.x, o.y, o.z, o.w = quat
@@ -473,7 +474,9 @@ def test_a_goal_pose_over_its_time_budget_is_refused(ros_context, monkeypatch):
                                 'its time used up')
         assert values_from_status(status)['pose_solve_evaluations'] == '5'
         monkeypatch.setattr(pin, '_wall_s', time.monotonic)
-        status, paths = r.send_pose((0.3, 0.2), QUARTER_TURN)
+        # Sent again on purpose: stamped, so not a repeat of the refused one (those within
+        # path_input.DUPLICATE_WINDOW_NS are the same goal, acted on once).
+        status, paths = r.send_pose((0.3, 0.2), QUARTER_TURN, stamp_ns=1)
         assert _level(status) == OK and len(paths) == 1, 'a real clock: solved'
     finally:
         r.close()
