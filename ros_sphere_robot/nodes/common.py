@@ -89,7 +89,8 @@ from ros_sphere_robot.nodes.realtime import request_fifo, SchedulingOutcome
 
 __all__ = ['LATCHED_QOS', 'STATE_QOS', 'COMMAND_QOS', 'DIAGNOSTICS_QOS', 'MARKERS_QOS',
            'MODE_QOS', 'CLOCK_QOS', 'OK', 'WARN', 'ERROR', 'STALE', 'run_node', 'spin',
-           'limit_blas_threads', 'StopRequest', 'stop_on_signals', 'request_realtime',
+           'limit_blas_threads', 'StopRequest', 'stop_on_signals', 'report_fault',
+           'request_realtime',
            'StalenessWatchdog', 'StatePairing', 'StateRequest', 'RateStats', 'RateMonitor',
            'DurationWindow', 'NodeDiagnostics', 'Status']
 
@@ -223,6 +224,25 @@ class StopRequest:
         return self.signal is not None
 
 
+#: The process's stop request, once :func:`stop_on_signals` installed it.
+_PROCESS_STOP: StopRequest | None = None
+
+
+def report_fault(node: Node, text: str) -> None:
+    """
+    Log a peer's fault as ERROR, or as INFO once this process was asked to stop.
+
+    A whole stack stopped at once (Ctrl-C in ``ros2 launch``) stops its nodes in any order:
+    the plant then sees its controller go silent before it has stopped itself. That is the
+    shutdown, not a fault, and the user asked for it: no ERROR line. What the node does about
+    it (a drive safe stop, zero torque) is unchanged.
+    """
+    if _PROCESS_STOP is not None and _PROCESS_STOP.done():
+        node.get_logger().info(f'{text} (stopping: the stack is shutting down)')
+    else:
+        node.get_logger().error(text)
+
+
 def stop_on_signals() -> StopRequest:
     """
     Return a stop request that SIGINT and SIGTERM set (install the handlers).
@@ -239,7 +259,8 @@ def stop_on_signals() -> StopRequest:
     It also makes the process's exit, whenever it comes, quick and immune to these signals
     (:func:`_exit_quickly`, an ``atexit`` handler).
     """
-    stop = StopRequest()
+    global _PROCESS_STOP
+    stop = _PROCESS_STOP = StopRequest()
 
     def on_signal(signum: int, _frame: object) -> None:
         if stop.signal is None:

@@ -115,8 +115,9 @@ from ros_sphere_robot.core.supervisor import (LoopSupervisor, stop_controller_pa
                                               tracking_sample)
 from ros_sphere_robot.nodes.common import (COMMAND_QOS, DurationWindow, ERROR, LATCHED_QOS,
                                            MODE_QOS, NodeDiagnostics, OK, RateMonitor,
-                                           request_realtime, run_node, StalenessWatchdog,
-                                           STATE_QOS, StatePairing, Status, WARN)
+                                           report_fault, request_realtime, run_node,
+                                           StalenessWatchdog, STATE_QOS, StatePairing, Status,
+                                           WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
 from ros_sphere_robot.nodes.realtime import NOT_REQUESTED, realtime_priority_param
@@ -622,8 +623,8 @@ class FatControllerNode(ReportedParameters, Node):
             self._stale = stale
             if stale:
                 self._hold = None
-                self.get_logger().error(f'state stale (no odom/joint_states within '
-                                        f'{self._odom_dog.timeout_s:g} s): zero torque')
+                report_fault(self, f'state stale (no odom/joint_states within '
+                                   f'{self._odom_dog.timeout_s:g} s): zero torque')
             else:
                 self.get_logger().info('state received: controlling')
         tau = np.zeros(2)

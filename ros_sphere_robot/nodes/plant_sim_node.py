@@ -103,8 +103,8 @@ from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.simulation import ADAPTIVE_METHODS, SpherePlant
 from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DurationWindow, ERROR,
                                            MARKERS_QOS, NodeDiagnostics, OK, RateMonitor,
-                                           request_realtime, run_node, StalenessWatchdog,
-                                           STATE_QOS, Status, WARN)
+                                           report_fault, request_realtime, run_node,
+                                           StalenessWatchdog, STATE_QOS, Status, WARN)
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 from ros_sphere_robot.nodes.polling import PolledReader
 from ros_sphere_robot.nodes.realtime import NOT_REQUESTED, realtime_priority_param
@@ -494,15 +494,14 @@ class PlantSimNode(ReportedParameters, Node):
                 brake = drive.start(self._plant.time, self._measured)
             except SphereRobotError as exc:
                 if changed:
-                    self.get_logger().error(f'controller lost: no effort_cmd for {timeout:g} '
-                                            f's; drive safe stop impossible ({exc}): zero '
-                                            'torque')
+                    report_fault(self, f'controller lost: no effort_cmd for {timeout:g} s; '
+                                       f'drive safe stop impossible ({exc}): zero torque')
                 return np.zeros(2)
             self._drive_phase = drive.phase
-            self.get_logger().error(
-                f'controller lost: no effort_cmd for {timeout:g} s: drive safe stop, braking '
-                f'to rest from {drive.last_speed_mps:.3g} m/s ({brake.stop_distance:.3f} m, '
-                f'{brake.duration:.2f} s planned)')
+            report_fault(
+                self, f'controller lost: no effort_cmd for {timeout:g} s: drive safe stop, '
+                      f'braking to rest from {drive.last_speed_mps:.3g} m/s '
+                      f'({brake.stop_distance:.3f} m, {brake.duration:.2f} s planned)')
         if not drive.active:
             return np.zeros(2) if stale else self._command
         try:

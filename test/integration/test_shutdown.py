@@ -207,6 +207,38 @@ def test_a_clean_signal_stops_a_node_at_once_and_quietly(stack_nodes, exe, kind)
     _assert_clean(proc, f'{exe} after {kind}')
 
 
+@pytest.mark.parametrize('kind', ['SIGINT', 'SIGTERM'])
+def test_the_whole_stack_stopped_at_once_exits_quietly(tmp_path, kind):
+    """
+    Ctrl-C in ``ros2 launch``: every process of one stack gets the signal at once.
+
+    They stop in any order, so the plant can see its controller go silent (and the controller
+    its state) before it has stopped itself: that is the shutdown, not a fault, and must not
+    print an ERROR (``nodes.common.report_fault``; seen with the real ``ros2 launch``).
+    """
+    ns = f'{NS}_all_{kind}'
+    procs = [_start_node(exe, ns) for exe in STACK]
+    procs.append(_Proc([str(executable_path('mcap_recorder')), '-d', str(tmp_path / 'bags'),
+                        '--ros-args', '-r', f'__ns:={ns}']))
+    try:
+        end = time.monotonic() + 180.0
+        while not (all(p.logged(r' ready[:\s]') for p in procs)
+                   and procs[1].logged('state received: controlling')):
+            assert time.monotonic() < end and not any(p.poll() for p in procs), \
+                'stack not up:' + ''.join(f'\n{p.output()[-1500:]}' for p in procs)
+            time.sleep(0.05)
+        time.sleep(random.Random(f'{SEED}-all-{kind}').uniform(0.5, 1.5))
+        for p in procs:
+            p.signal(signal.SIGINT if kind == 'SIGINT' else signal.SIGTERM)
+        for p in procs:
+            p.wait_exit(30.0)
+    finally:
+        for p in procs:
+            p.kill()
+    for p in procs:
+        _assert_clean(p, f'{p.popen.args[0].rsplit("/", 1)[-1]} in the stack after {kind}')
+
+
 @pytest.mark.parametrize('kind', KINDS)
 def test_a_clean_signal_stops_the_player_quietly(tmp_path, kind):
     """mcap_player, looping over a bag, stops between two messages and exits 0."""
