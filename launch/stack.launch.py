@@ -77,6 +77,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from ros_sphere_robot.tools.run_stack import DDS_TRANSPORT_ENV
 
 PACKAGE = 'ros_sphere_robot'
 STACK_NODES = ('path_input', 'trajectory_generator', 'fat_controller', 'plant_sim')
@@ -98,9 +99,6 @@ _FALSE = ('false', '0', 'no', 'off')
 
 def _text(context, name):
     return LaunchConfiguration(name).perform(context).strip()
-
-
-TRANSPORT_VARIABLE = 'FASTDDS_BUILTIN_TRANSPORTS'
 
 
 def _flag(context, name):
@@ -135,15 +133,13 @@ def _time_parameters(exe, lockstep, real_time_factor):
 
 def _transport_env():
     """
-    Return Fast DDS's transport choice for the nodes: UDP unless the environment sets one.
+    Return Fast DDS's transport choice for the nodes: run_stack's, unless the environment sets one.
 
-    The same default as ``run_stack`` (``tools.run_stack.DDS_TRANSPORT_ENV``, where the reasons
-    are: Fast DDS 2.14's shared memory can leave a node restarted after a crash receiving
-    nothing, and can stall publishers for 333 ms when a participant joins).
+    One default for both (``tools.run_stack.DDS_TRANSPORT_ENV``, where the reasons are: Fast
+    DDS 2.14's shared memory can leave a node restarted after a crash receiving nothing, and
+    can stall publishers for 333 ms when a participant joins).
     """
-    if TRANSPORT_VARIABLE in os.environ:
-        return {}
-    return {TRANSPORT_VARIABLE: 'UDPv4'}
+    return {k: v for k, v in DDS_TRANSPORT_ENV.items() if k not in os.environ}
 
 
 def _stack(context, *args, **kwargs):
