@@ -19,8 +19,10 @@
       # holonomy of the rolled path, so it integrates every millimetre of tracking deviation:
       # in the in-process loop (= the lockstep stack) 8 random goal poses ended 1.9-17.7 deg
       # off at 0.6 rad / 8 rad/s, 0.4-4.1 deg at 0.3 / 3, 0.1-2.0 deg at 0.2 / 2 (mean plan
-      # 4.3, 5.9, 7.2 s). A short move is otherwise a fast swing (16.5 rad/s for 1 cm at
-      # 0.6 rad) that the controller's supervisor stops at 12 rad/s.
+      # 4.3, 5.9, 7.2 s), with the controller's law computed for the start of its hold. With
+      # the hold-midpoint law (default since) 10 goal poses end 0.006-0.03 deg off at 0.2 / 2
+      # (docs/control.md, The zero-order hold). A short move is otherwise a fast swing
+      # (16.5 rad/s for 1 cm at 0.6 rad) that the controller's supervisor stops at 12 rad/s.
       max_swing_rad: 0.2
       max_swing_rate_rad_s: 2.0
       max_torque_nm: 0.0

@@ -78,7 +78,8 @@ CFG_LEAN_LIMIT = 26    # [rad]
 CFG_OBSERVER_GAIN = 27  # L [1/s]
 CFG_FILTER_W = 28      # derivative filter bandwidth 2 pi f [rad/s]
 CFG_ADAPTIVE = 29      # 1: estimate and adapt
-CFG_FAT = 30           # (EST_SIZE,) time-varying estimator
+CFG_HOLD_MIDPOINT = 30  # 1: act on the state predicted to t + dt / 2
+CFG_FAT = 31           # (EST_SIZE,) time-varying estimator
 CFG_BIAS = CFG_FAT + EST_SIZE  # (EST_SIZE,) bias estimator
 CFG_SIZE = CFG_BIAS + EST_SIZE
 
@@ -454,6 +455,45 @@ def _all_finite(v: FloatArray, n: int) -> bool:  # pragma: no cover
 
 
 @njit(cache=True)
+def advance_to_midpoint(x: FloatArray, ref: FloatArray, half: float, radius: float,
+                        x_out: FloatArray) -> None:  # pragma: no cover
+    """
+    Predict the measured state ``half`` seconds ahead, to first order; fill ``x_out`` (13,).
+
+    The centre by the rolling constraint ``R (omega_y, -omega_x)``, the quaternion by
+    ``q_dot = (omega, 0) * q / 2`` (floor-frame omega; renormalised), the gimbal angles by their
+    rates, and the rates (not measured to higher order) by the reference's accelerations
+    ``omega_dot`` and ``q_ddot`` (``ref``: the packed reference at the same instant).
+    """
+    for k in range(13):
+        x_out[k] = x[k]
+    wx = x[6]
+    wy = x[7]
+    wz = x[8]
+    x_out[0] += half * radius * wy
+    x_out[1] -= half * radius * wx
+    qx = x[2]
+    qy = x[3]
+    qz = x[4]
+    qw = x[5]
+    c = 0.5 * half
+    nx = qx + c * (qw * wx + wy * qz - wz * qy)
+    ny = qy + c * (qw * wy + wz * qx - wx * qz)
+    nz = qz + c * (qw * wz + wx * qy - wy * qx)
+    nw = qw - c * (wx * qx + wy * qy + wz * qz)
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz + nw * nw)
+    x_out[2] = nx / norm
+    x_out[3] = ny / norm
+    x_out[4] = nz / norm
+    x_out[5] = nw / norm
+    for k in range(3):
+        x_out[6 + k] += half * ref[9 + k]
+    for k in range(2):
+        x_out[9 + k] += half * x[11 + k]
+        x_out[11 + k] += half * ref[16 + k]
+
+
+@njit(cache=True)
 def controller_step(t: float, dt: float, x: FloatArray, ref: FloatArray, cfg: FloatArray,
                     w_fat: FloatArray, w_bias: FloatArray, mem: FloatArray,
                     out: FloatArray) -> int:  # pragma: no cover
@@ -504,9 +544,16 @@ def controller_step(t: float, dt: float, x: FloatArray, ref: FloatArray, cfg: Fl
     rn = math.sqrt(rqn)
     for k in range(2, 6):
         ref[k] /= rn
+    # The torque is held over [t, t + dt]: the law acts on the state at the middle of that
+    # interval (first-order prediction; the caller samples the reference there), not at its
+    # start. The outputs' position, gimbal and orientation errors compare x with ref as given.
+    xc = x
+    if cfg[CFG_HOLD_MIDPOINT] != 0.0 and dt > 0.0:
+        xc = np.empty(13)
+        advance_to_midpoint(x, ref, 0.5 * dt, cfg[CFG_RADIUS], xc)
     H = np.empty((5, 5))
     h = np.empty(5)
-    _blocks_kernel(cfg[CFG_MODEL:CFG_MODEL + 6], cfg[CFG_GRAVITY:CFG_GRAVITY + 3], x, H, h)
+    _blocks_kernel(cfg[CFG_MODEL:CFG_MODEL + 6], cfg[CFG_GRAVITY:CFG_GRAVITY + 3], xc, H, h)
     adaptive = cfg[CFG_ADAPTIVE] != 0.0
     # FAT estimate d_hat = W^T z(t) + w_0 (zero without adaptation)
     d_hat = np.zeros(4)
@@ -552,15 +599,23 @@ def controller_step(t: float, dt: float, x: FloatArray, ref: FloatArray, cfg: Fl
         dd[2, k] = w * w * (d[k] - filt[k]) - 2.0 * w * filt[4 + k]
     tau = np.empty(2)
     diag = np.empty(N_DIAG)
-    control_kernel(x, ref, H, h, cfg[CFG_K_U:CFG_K_U + 7], cfg[CFG_K_A:CFG_K_A + 7], cfg[CFG_B],
-                   cfg[CFG_RADIUS], dd, cfg[CFG_TORQUE_LIMIT], cfg[CFG_LEAN_LIMIT], tau, diag)
+    control_kernel(xc, ref, H, h, cfg[CFG_K_U:CFG_K_U + 7], cfg[CFG_K_A:CFG_K_A + 7],
+                   cfg[CFG_B], cfg[CFG_RADIUS], dd, cfg[CFG_TORQUE_LIMIT], cfg[CFG_LEAN_LIMIT],
+                   tau, diag)
     # observer of r = (omega_x, omega_y, sigma_dot_x, sigma_dot_y):
     # r_hat_dot = r_dot_model(x, tau) + d_hat + L (r - r_hat); its error e drives the weights
+    # The observer runs on the measured rates at t; with the hold midpoint, the model's
+    # acceleration in diag[16:20] is the one at t + dt / 2 (the midpoint rule for its step).
     rates = np.empty(4)
     rates[0] = x[6]
     rates[1] = x[7]
-    rates[2] = diag[20]
-    rates[3] = diag[21]
+    if xc is x:
+        rates[2] = diag[20]
+        rates[3] = diag[21]
+    else:
+        _, _, e_dot_x, _, _ = _pendulum_kinematics(x[2:6], x[6:9], x[9:11], x[11:13])
+        rates[2] = e_dot_x[1]
+        rates[3] = -e_dot_x[0]
     r_hat = mem[MEM_RATES:MEM_RATES + 4]
     if mem[MEM_OBSERVER_READY] == 0.0:
         for k in range(4):

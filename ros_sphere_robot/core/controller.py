@@ -74,6 +74,21 @@ the time-varying weights have sigma-modification (forgetting) and projection (bo
 derivatives of d_hat come from a second-order filter. Driving the weights by the tracking
 error z2 instead is too slow at 200 Hz for this fourth-order chain (docs/control.md).
 
+The zero-order hold
+-------------------
+The torque computed at t_k is held over [t_k, t_k + dt] (200 Hz), so a law evaluated at t_k
+lags the continuous one by dt / 2 on average. With ``hold_midpoint`` (the default) the law
+acts on the measured state predicted to t_k + dt / 2 (to first order by its own rates,
+:func:`~ros_sphere_robot.core._fat_kernels.advance_to_midpoint`) and the reference sampled
+there (:meth:`FatTrackingController.reference_time`). A Taylor step of the reference was
+not enough: its accelerations, the law's feedforward, must be taken at the midpoint too. The
+lag mattered most for the shell's attitude, which integrates every lateral millimetre of
+tracking deviation (1/R = 10 rad per metre): on 10 random goal poses in the in-process loop
+(the shipped plan limits) the final attitude error fell from 0.0013-0.034 rad (median 0.006)
+to 0.0001-0.0005 rad, and the largest tracking error from 0.7-2.4 mm to 0.03-0.06 mm
+(``docs/control.md``, "The zero-order hold"). The FAT observer runs on the measured rates at
+t, with the model's acceleration at the midpoint (the midpoint rule for its step).
+
 Spin about the vertical and the orientation are not controlled beyond the rolling kinematics:
 at rest the pendulum cannot exert a vertical moment on the shell, and while rolling straight the
 spin is decoupled. The orientation error is reported as a diagnostic.
@@ -165,6 +180,11 @@ class ControllerParams:
                                       description='Pendulum angle from the vertical beyond '
                                                   'which the controller brakes the lean '
                                                   '(keeps the pendulum from swinging over).')
+    hold_midpoint: bool = param(True, unit='-',
+                                description='Compute the torque for the middle of its hold '
+                                            'interval (the state predicted by dt / 2, the '
+                                            'reference sampled there): removes the '
+                                            "zero-order hold's lag.")
     model: SphereParams = field(default_factory=SphereParams)
 
     def __post_init__(self) -> None:
@@ -376,7 +396,8 @@ class FatTrackingController:
     Examples
     --------
     >>> ctrl = FatTrackingController(ControllerParams())  # doctest: +SKIP
-    >>> tau, diag = ctrl.update(t, 0.005, state, trajectory.sample(t))  # doctest: +SKIP
+    >>> ref = trajectory.sample(ctrl.reference_time(t, 0.005))  # doctest: +SKIP
+    >>> tau, diag = ctrl.update(t, 0.005, state, ref)  # doctest: +SKIP
 
     """
 
@@ -409,6 +430,7 @@ class FatTrackingController:
         cfg[K.CFG_OBSERVER_GAIN] = p.observer_gain
         cfg[K.CFG_FILTER_W] = 2.0 * math.pi * p.derivative_filter_hz
         cfg[K.CFG_ADAPTIVE] = 1.0 if p.adaptive else 0.0
+        cfg[K.CFG_HOLD_MIDPOINT] = 1.0 if p.hold_midpoint else 0.0
         cfg[K.CFG_FAT:K.CFG_FAT + K.EST_SIZE] = fat_spec
         cfg[K.CFG_BIAS:K.CFG_BIAS + K.EST_SIZE] = bias_spec
         self._cfg = cfg
@@ -439,6 +461,15 @@ class FatTrackingController:
     def weight_norm(self) -> float:
         """Return the Frobenius norm of all FAT weights (time-varying and bias parts)."""
         return math.hypot(self._fat.weight_norm, self._bias.weight_norm)
+
+    def reference_time(self, t: float, dt: float) -> float:
+        """
+        Return the instant at which :meth:`update` wants the reference for the hold [t, t + dt].
+
+        ``t + dt / 2`` with ``hold_midpoint`` (the law acts on the state predicted to the
+        middle of the hold interval), else ``t``.
+        """
+        return t + 0.5 * dt if self._params.hold_midpoint else t
 
     def reset(self) -> None:
         """Forget the adaptive state (FAT weights to zero, observer re-initialised)."""
@@ -498,7 +529,9 @@ class FatTrackingController:
         Compute the gimbal torques for the measured state and the reference at time t.
 
         The torque is meant to be held (zero-order hold) over [t, t + dt]; the FAT weights are
-        advanced to t + dt with the error measured at t.
+        advanced to t + dt with the error measured at t. With ``hold_midpoint`` the law acts on
+        the state predicted to t + dt / 2, so the reference is to be sampled there
+        (:meth:`reference_time`).
 
         Parameters
         ----------
@@ -509,7 +542,8 @@ class FatTrackingController:
         state : array_like, shape (13,)
             Measured state (layout in ``core/model.py``).
         reference : ReferenceLike
-            Reference sample at t (``Trajectory.sample(t)``).
+            Reference sample at ``reference_time(t, dt)``
+            (``Trajectory.sample(ctrl.reference_time(t, dt))``).
 
         Returns
         -------

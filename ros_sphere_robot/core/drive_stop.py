@@ -219,7 +219,9 @@ class DriveSafeStop:
                               else DriveStopPhase.TORQUE_OFF)
         if self.phase is DriveStopPhase.TORQUE_OFF:
             return np.zeros(2)
-        tau, _ = self._controller.update(float(t), float(dt), x, self.brake.sample(max(0.0, s)))
+        s_ref = self._controller.reference_time(s, float(dt))
+        reference = self.brake.sample(max(0.0, s_ref))
+        tau, _ = self._controller.update(float(t), float(dt), x, reference)
         return tau
 
     def release(self) -> None:

@@ -295,7 +295,7 @@ class ClosedLoop:
         torque : ndarray, shape (2,)
             Torque held over [t, t + control_dt) [N m].
         reference : ReferenceLike
-            Reference sample at t.
+            Reference sample the controller used (at ``controller.reference_time(t, dt)``).
         diagnostics : ControllerDiagnostics
 
         Raises
@@ -307,7 +307,7 @@ class ClosedLoop:
         t = self._k * self.control_dt
         state = self.plant.state
         measured = self.plant.measure()
-        ref = self.trajectory.sample(t)
+        ref = self.trajectory.sample(self.controller.reference_time(t, self.control_dt))
         tau, diag = self.controller.update(t, self.control_dt, measured, ref)
         self.plant.step(t, self.control_dt, tau)   # substeps RK4 steps of plant_dt, one call
         self._k += 1
@@ -347,7 +347,10 @@ class ClosedLoop:
             xs[i] = x
             ys[i] = y
             taus[i] = tau
-            refs[i] = _reference_state(ref)
+            # the controller's sample is at the hold's midpoint; errors are reported at t
+            at_t = ref if self.controller.reference_time(t, self.control_dt) == t \
+                else self.trajectory.sample(t)
+            refs[i] = _reference_state(at_t)
             lean_err[i] = diag.lean_error
             dist[i] = diag.disturbance_estimate
             wn[i] = diag.weight_norm

@@ -692,8 +692,9 @@ class FatControllerNode(ReportedParameters, Node):
         try:
             odom = decode_odometry(self._odom)
             x = state_array(odom, decode_joint_state(self._joints), JOINT_NAMES)
+            ahead_ns = round(self._controller.reference_time(0.0, dt) * _NS)
             tau, diag = self._controller.update((now_ns - self._t0_ns) / _NS, dt, x,
-                                                self._reference(now_ns, x))
+                                                self._reference(now_ns + ahead_ns, x))
             self._last_diag = diag
             # supervised right after the command is out (its decisions act from the next
             # update on): the supervision is not in the state->command latency

@@ -17,7 +17,8 @@ Tests of core/_fat_kernels.py: the fused controller update equals the NumPy path
 
 ``_NumpyController`` below is the update of ``FatTrackingController`` as it was before the
 fusion (public ``FatEstimator.estimate/update``, ``reference_array``, ``orientation_error``,
-``wrap_angle``, the NumPy derivative filter and observer), kept as the reference. Both run
+``wrap_angle``, the NumPy derivative filter and observer; the hold-midpoint prediction in
+NumPy), kept as the reference. Both run
 side by side over random steps; torques, every diagnostic and the weights must agree to
 rounding (the only differences are the order of the sums in W^T z and the norms, where BLAS
 and the kernel's loops differ by a few ulps).
@@ -36,7 +37,7 @@ from ros_sphere_robot.core.controller import (backstepping_gains, ControllerPara
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.fat import FatEstimator, FatParams, FourierBasis, LegendreBasis
-from ros_sphere_robot.core.kinematics import orientation_error, wrap_angle
+from ros_sphere_robot.core.kinematics import orientation_error, quat_multiply, wrap_angle
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.tools.fat_scenarios import scenario_trajectory
 
@@ -115,17 +116,25 @@ class _NumpyController:
             raise InvalidInputError(f'q2 = {x[10]:.4g} rad is at the gimbal singularity')
         ref = reference_array(reference)
         p = self.p
-        self.model.blocks_into(x, self.H, self.h)
+        x_law = _midpoint_state(x, ref, 0.5 * dt, p.model.shell_radius) \
+            if p.hold_midpoint and dt > 0.0 else x
+        self.model.blocks_into(x_law, self.H, self.h)
         if p.adaptive:
             d_hat = self.fat.estimate(t) + self.bias.estimate(t)
         else:
             d_hat = np.zeros(4)
         self._disturbance_with_derivatives(d_hat + self._reference_disturbance(reference), dt)
-        K.control_kernel(x, ref, self.H, self.h, self.k_u, self.k_a, self.b,
+        K.control_kernel(x_law, ref, self.H, self.h, self.k_u, self.k_a, self.b,
                          p.model.shell_radius, self.d_hat, p.torque_limit,
                          p.lean_command_limit, self.tau, self.diag)
         dg = self.diag
-        rates = np.concatenate([x[6:8], dg[20:22]])
+        # the observer: measured rates at t (the lean rate of x, not of the predicted state)
+        if x_law is x:
+            lean_rate = dg[20:22]
+        else:
+            e_dot = K._pendulum_kinematics(x[2:6], x[6:9], x[9:11], x[11:13])[2]
+            lean_rate = np.array([e_dot[1], -e_dot[0]])
+        rates = np.concatenate([x[6:8], lean_rate])
         if not self.observer_ready:
             self.rates_hat[:] = rates
             self.observer_ready = True
@@ -151,6 +160,19 @@ class _NumpyController:
         return self.tau.copy(), diag
 
 
+def _midpoint_state(x, ref, half, radius):
+    """Return the state predicted ``half`` ahead to first order (the law's input)."""
+    out = x.copy()
+    w = x[6:9]
+    out[0:2] += half * radius * np.array([w[1], -w[0]])
+    q = x[2:6] + 0.5 * half * quat_multiply(np.append(w, 0.0), x[2:6])
+    out[2:6] = q / np.linalg.norm(q)
+    out[6:9] += half * ref[9:12]
+    out[9:11] += half * x[11:13]
+    out[11:13] += half * ref[16:18]
+    return out
+
+
 def _assert_close(actual, expected, what, scale=1.0):
     np.testing.assert_allclose(actual, expected, rtol=RTOL, atol=RTOL * scale,
                                err_msg=f'{what}: the fused kernel departs from the NumPy path')
@@ -165,6 +187,7 @@ CASES = {
     'legendre_projected': {'fat_basis': 'legendre', 'fat_order': 4, 'fat_window_s': 0.7,
                            'fat_weight_bound': 0.02, 'fat_gain': 5000.0},
     'non_adaptive': {'adaptive': False},
+    'start_of_hold': {'hold_midpoint': False},
     'residual_feedforward_saturating': {'residual_feedforward': True, 'torque_limit': 0.2},
 }
 
@@ -347,3 +370,23 @@ def test_weight_update_kernel_equals_fat_estimator_update(leakage, bound):
         if dt > 0.0:
             K.zoh_weight_update(w, est.basis(t), e, dt, spec[3], spec[4], spec[5])
         _assert_close(w, est.weights, 'ZOH weight update', max(1.0, est.weight_norm))
+
+
+def test_midpoint_prediction_is_exact_to_first_order(trajectory):
+    """advance_to_midpoint on a reference state lands on the reference at t + half, O(half^2)."""
+    radius = ControllerParams().model.shell_radius
+    for t in (0.4, 1.3, 2.2):
+        x = trajectory.sample(t).state_array()
+        ref = reference_array(trajectory.sample(t))
+        misses = []
+        for half in (0.004, 0.002):
+            out = np.empty(13)
+            K.advance_to_midpoint(x, ref, half, radius, out)
+            ahead = trajectory.sample(t + half).state_array()
+            if ahead[2:6] @ out[2:6] < 0.0:
+                ahead[2:6] *= -1.0
+            misses.append(np.max(np.abs(out - ahead)))
+            np.testing.assert_allclose(out, _midpoint_state(x, ref, half, radius), atol=1e-15)
+        # second-order remainder: halving the step quarters the miss (up to rounding)
+        assert misses[1] < 0.3 * misses[0] + 1e-12, (t, misses)
+        assert misses[0] < 1e-3, (t, misses)

@@ -22,10 +22,11 @@ import pytest
 from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.errors import ParameterError
 from ros_sphere_robot.core.harness import ClosedLoop, run_closed_loop
-from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.kinematics import orientation_error
+from ros_sphere_robot.core.model import QUAT, SphereParams, SphereState
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import plan_polyline
+from ros_sphere_robot.core.reference import plan_polyline, plan_to_pose
 from ros_sphere_robot.tools.fat_scenarios import (PATH_VERTICES, run_scenario,
                                                   scenario_trajectory, SCENARIOS)
 
@@ -68,14 +69,24 @@ def test_nominal_polyline_ends_at_rest_within_a_millimetre(runs, adaptive):
 
 @pytest.mark.parametrize('scenario', PERTURBED, ids=[s.name for s in PERTURBED])
 def test_adaptive_controller_compensates_the_perturbation(runs, scenario):
+    """
+    Under every perturbation FAT ends within 1 cm with at most half the non-adaptive RMS.
+
+    Except measurement noise, which no disturbance estimate can cancel (zero-mean and
+    broadband, docs/control.md): there FAT must not track worse than the same law without
+    it. (Before the controller computed its law for the middle of the torque's hold, FAT
+    halved the RMS under noise too, by removing the nominal sampling error the non-adaptive
+    law still had.)
+    """
     _, m_fat = runs[scenario.name, True]
     _, m_pd = runs[scenario.name, False]
     assert m_fat.final_position_error < 1e-2, (
         f'{scenario.title}: adaptive final error {m_fat.final_position_error * 1e3:.2f} mm '
         f'(limit 10 mm)')
-    assert m_fat.rms_tracking_error <= 0.5 * m_pd.rms_tracking_error, (
+    share = 1.0 if scenario.name == 'noise' else 0.5
+    assert m_fat.rms_tracking_error <= share * m_pd.rms_tracking_error, (
         f'{scenario.title}: adaptive RMS {m_fat.rms_tracking_error * 1e3:.2f} mm is not at '
-        f'most half the non-adaptive {m_pd.rms_tracking_error * 1e3:.2f} mm')
+        f'most {share:g} times the non-adaptive {m_pd.rms_tracking_error * 1e3:.2f} mm')
 
 
 @pytest.mark.parametrize('scenario', SCENARIOS, ids=[s.name for s in SCENARIOS])
@@ -174,3 +185,36 @@ def test_lean_barrier_holds_the_pendulum_below_the_lean_command_limit():
         f'lean {np.max(capped.lean):.3f} rad past the 0.5 rad limit')
     end = capped.state[-1, :2]
     assert np.linalg.norm(end - [1.0, 0.0]) < 0.02, 'and the robot still gets there, slower'
+
+
+def test_the_hold_midpoint_law_keeps_the_rolled_attitude_closer_to_the_plan():
+    """
+    The zero-order hold's lag, removed by ``hold_midpoint``, shows in the shell's attitude.
+
+    A pose plan's final attitude integrates every lateral millimetre of tracking deviation
+    (1/R = 10 rad/m). On the same 5 seeded random pose plans (0.2-0.6 m, any attitude; the
+    shipped swing limits; plant = model), the worst final attitude error of the law computed
+    for the middle of the hold interval is under a third of that of the law computed for its
+    start, and the worst tracking error is smaller.
+    """
+    params = SphereParams()
+    limits = PlanLimits(max_swing_rad=0.2, max_swing_rate_rad_s=2.0, max_duration_s=4.0)
+    rng = np.random.default_rng(2026)
+    worst = {True: [0.0, 0.0], False: [0.0, 0.0]}
+    for _ in range(5):
+        r, heading = rng.uniform(0.2, 0.6), rng.uniform(-math.pi, math.pi)
+        goal_q = rng.normal(size=4)
+        goal_q /= np.linalg.norm(goal_q)
+        traj = plan_to_pose(SphereState(), [r * math.cos(heading), r * math.sin(heading)],
+                            goal_q, params, limits)
+        for midpoint in (True, False):
+            res = run_closed_loop(traj, params, controller_params=ControllerParams(
+                hold_midpoint=midpoint), settle_s=4.0)
+            w = worst[midpoint]
+            w[0] = max(w[0], orientation_error(res.state[-1, QUAT], goal_q))
+            w[1] = max(w[1], res.metrics(params.shell_radius).max_tracking_error)
+    print(f'worst attitude error: midpoint {worst[True][0]:.4f} rad, start of hold '
+          f'{worst[False][0]:.4f} rad; worst tracking error {worst[True][1] * 1e3:.2f} mm, '
+          f'{worst[False][1] * 1e3:.2f} mm')
+    assert worst[True][0] < worst[False][0] / 3.0, worst
+    assert worst[True][1] < worst[False][1], worst
