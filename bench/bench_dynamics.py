@@ -26,6 +26,7 @@ import timeit
 
 from numba import njit
 import numpy as np
+from ros_sphere_robot.core import _dynamics_kernels as K
 from ros_sphere_robot.core import dynamics as dyn
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.perturbations import Perturbations
@@ -37,7 +38,7 @@ def _rhs_loop(p, g, pert, x, tau, n, H, h, acc, xdot):  # pragma: no cover
     s = 0.0
     for i in range(n):
         x[6] += 1e-12  # defeat loop-invariant hoisting
-        dyn._rhs_kernel(p, g, pert, x, tau, 0.0, H, h, acc, xdot)
+        K._rhs_kernel(p, g, pert, x, tau, 0.0, H, h, acc, xdot)
         s += xdot[6]
     return s
 
@@ -101,7 +102,7 @@ def main(argv=None):
     work = np.empty(dyn.WORK_SIZE)
 
     def kernel_step():
-        dyn._rk4_kernel(model.p, model.g, model.pert, x, tau, 0.0, 1e-3, 1, limits, work, out)
+        K._rk4_kernel(model.p, model.g, model.pert, x, tau, 0.0, 1e-3, 1, limits, work, out)
 
     print(f'RK4 step, kernel call (4 RHS)            : {_per_call(kernel_step, 20000)} us')
     wall = cpu = np.inf

@@ -69,7 +69,7 @@ def _messages():
 def bench_writer(n):
     """Time BagWriter.write per message for each compression; print us/message."""
     from rclpy.serialization import serialize_message
-    from ros_sphere_robot.core import recording as rec
+    from ros_sphere_robot import bag as rec
 
     msgs = _messages()
     types = {'odom': 'nav_msgs/msg/Odometry', 'joint_states': 'sensor_msgs/msg/JointState',
@@ -151,7 +151,7 @@ def _cpu_s(pid):
 def bench_live(duration, keep, depth):
     """Record the publisher process with the installed recorder; print drops, cost, size."""
     from ament_index_python.packages import get_package_prefix
-    from ros_sphere_robot.core import recording as rec
+    from ros_sphere_robot import bag as rec
 
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

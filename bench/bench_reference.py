@@ -38,11 +38,11 @@ import time
 import numpy as np
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.model import SphereParams, SphereState
-from ros_sphere_robot.core.orientation import solve_pose_goal
+from ros_sphere_robot.core.orientation import plan_to_pose, solve_pose_goal
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits, SWING_SHAPES
 from ros_sphere_robot.core.reduced import HoopPendulum
-from ros_sphere_robot.core.reference import (plan_polyline, plan_smooth, plan_to_pose,
-                                             ReferenceOptions, SampledTrajectory)
+from ros_sphere_robot.core.reference import (plan_polyline, plan_smooth, ReferenceOptions,
+                                             SampledTrajectory)
 from scipy.spatial.transform import Rotation
 
 POLYLINE = np.array([[0.3, 0.1], [0.6, -0.1], [0.9, 0.15], [1.2, 0.0]])

@@ -34,22 +34,19 @@ Usage::
 
 import argparse
 import os
-import re
 import signal
 import statistics
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 from ros_sphere_robot.tools.run_stack import (config_path, executable_path, RECORDER,
-                                              stack_environment, STACK_EXECUTABLES)
+                                              STACK_EXECUTABLES, WatchedProcess)
 
 KINDS = ('SIGINT', 'SIGINT twice', 'SIGTERM')
 
 
-class _Proc:
+class _Proc(WatchedProcess):
     def __init__(self, exe, ns, bag_dir):
         cmd = [str(executable_path(exe))]
         if exe == RECORDER:
@@ -57,21 +54,7 @@ class _Proc:
         cmd += ['--ros-args', '-r', f'__ns:={ns}']
         if config_path(exe).is_file():
             cmd += ['--params-file', str(config_path(exe))]
-        self.exe = exe
-        self.popen = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, text=True,
-                                      env=dict(stack_environment(), PYTHONUNBUFFERED='1'),
-                                      start_new_session=True)
-        self.lines = []
-        self.reader = threading.Thread(target=self._read, daemon=True)
-        self.reader.start()
-
-    def _read(self):
-        for line in self.popen.stdout:
-            self.lines.append(line)
-
-    def logged(self, pattern):
-        return any(re.search(pattern, line) for line in list(self.lines))
+        super().__init__(cmd)
 
 
 def _round(kind, index, bag_dir):
@@ -83,7 +66,7 @@ def _round(kind, index, bag_dir):
                    and procs[1].logged('state received: controlling')):
             if any(p.popen.poll() is not None for p in procs) or time.monotonic() > end:
                 raise RuntimeError('the stack did not come up: ' + ''.join(
-                    f'\n--- {p.exe} ---\n' + ''.join(p.lines[-5:]) for p in procs))
+                    f'\n--- {p.exe} ---\n' + '\n'.join(p.lines[-5:]) for p in procs))
             time.sleep(0.05)
         time.sleep(2.0)
         sig = signal.SIGTERM if kind == 'SIGTERM' else signal.SIGINT

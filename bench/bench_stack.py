@@ -59,7 +59,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ros_sphere_robot.adapters.diagnostics import values_from_status
-from ros_sphere_robot.nodes.common import COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
+from ros_sphere_robot.adapters.qos import COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
 
 from std_msgs.msg import Float64MultiArray
 

@@ -147,7 +147,7 @@ def one_run(load: int, timeout_s: float, tolerance_m: float, base: Path) -> RunR
     """Run the main job once beside ``load`` busy processes; always clean up."""
     from std_msgs.msg import String
 
-    from ros_sphere_robot.nodes.common import MODE_QOS
+    from ros_sphere_robot.adapters.qos import MODE_QOS
 
     result = RunResult(load)
     goal = DEFAULT_PATH[-1]

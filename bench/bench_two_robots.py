@@ -87,7 +87,7 @@ def one_run(paths: dict[str, list], timeout_s: float, tolerance_m: float, record
     """Roll both robots once; return per-robot lines, CPU % per process, clean stop."""
     from std_msgs.msg import String
 
-    from ros_sphere_robot.nodes.common import MODE_QOS
+    from ros_sphere_robot.adapters.qos import MODE_QOS
 
     stacks = [Stack(ns, base / ns / 'logs', record=record, bag_path=base / ns / 'bag')
               for ns in ROBOTS]

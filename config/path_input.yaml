@@ -37,5 +37,7 @@
       fixed_duration_s: 0.0
       max_swings: 32
       duration_resolution_s: 0.001
+    reference:                     # keep equal to trajectory_generator's reference.*
+      max_gimbal_rate_rad_s: 24.0
     robot:
       shell_radius: 0.1

@@ -33,6 +33,12 @@
       fixed_duration_s: 0.0
       max_swings: 32
       duration_resolution_s: 0.001
+    reference:
+      # ours (default 0: no check): a plan must not need more gimbal rate than the motors
+      # give; near the singularity the rate grows as 1 / |cos q2| (31-34 rad/s at
+      # |cos q2| = 0.10-0.11 on the gentle swings here) and the plant's governor brakes at
+      # actuator.rate_limit = 30 rad/s: such a segment is tacked (docs/operation.md)
+      max_gimbal_rate_rad_s: 24.0
     robot:
       shell_mass: 1.0
       shell_radius: 0.1

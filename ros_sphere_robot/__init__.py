@@ -18,7 +18,9 @@ ros_sphere_robot: planning, control and simulation for a pendulum-driven spheric
 Subpackages
 -----------
 core
-    The ROS-free science: dynamics, planning, control, simulation, recording helpers.
+    The ROS-free science: dynamics, planning, control, simulation.
+bag
+    ROS-free rosbag2-compatible MCAP bags: writing, reading, recovery, playback schedule.
 adapters
     Pure conversions between ROS messages and core value objects.
 nodes

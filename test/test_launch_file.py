@@ -42,11 +42,11 @@ import pytest
 from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.parameters import iter_specs
-from ros_sphere_robot.nodes.fat_controller_node import FatControllerParams
-from ros_sphere_robot.nodes.mcap_recorder_node import RecorderParams
-from ros_sphere_robot.nodes.path_input_node import PathInputParams
-from ros_sphere_robot.nodes.plant_sim_node import PlantSimParams
-from ros_sphere_robot.nodes.trajectory_generator_node import GeneratorParams
+from ros_sphere_robot.params.fat_controller import FatControllerParams
+from ros_sphere_robot.params.mcap_recorder import RecorderParams
+from ros_sphere_robot.params.path_input import PathInputParams
+from ros_sphere_robot.params.plant_sim import PlantSimParams
+from ros_sphere_robot.params.trajectory_generator import GeneratorParams
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]

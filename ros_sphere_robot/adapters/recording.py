@@ -13,9 +13,9 @@
 # limitations under the License.
 
 """
-Recording and playback conversions between rclpy and :mod:`ros_sphere_robot.core.recording`.
+Recording and playback conversions between rclpy and :mod:`ros_sphere_robot.bag`.
 
-* QoS: rclpy ``QoSProfile`` <-> core :class:`~ros_sphere_robot.core.recording.QosProfile`;
+* QoS: rclpy ``QoSProfile`` <-> bag :class:`~ros_sphere_robot.bag.QosProfile`;
   the subscription QoS a recorder requests for a set of offered profiles, and the QoS a player
   offers for recorded ones (the rules of rosbag2's ``Rosbag2QoS``: reliable / transient_local
   only when every publisher offers it).
@@ -32,7 +32,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
                        ReliabilityPolicy)
 from rclpy.serialization import serialize_message
 
-from ros_sphere_robot.core.recording import INFINITE_NS, QosProfile
+from ros_sphere_robot.bag import INFINITE_NS, QosProfile
 
 from rosgraph_msgs.msg import Clock
 

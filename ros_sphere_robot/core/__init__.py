@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""ROS-free core of ros_sphere_robot (numpy, scipy, numba, mcap only; never rclpy or *_msgs)."""
+"""ROS-free core of ros_sphere_robot (numpy, scipy, numba only; never rclpy or *_msgs)."""
 
 # numba's cache goes to the user cache, not the (symlinked) source tree: before any kernel.
 from ros_sphere_robot.core import kernel_cache  # noqa: E402,F401

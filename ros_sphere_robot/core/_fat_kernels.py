@@ -51,7 +51,8 @@ from numba import njit
 import numpy as np
 from numpy.typing import NDArray
 
-from ros_sphere_robot.core.dynamics import _blocks_kernel
+from ros_sphere_robot.core._dynamics_kernels import _blocks_kernel
+from ros_sphere_robot.core._numerics_kernels import cross, rotation_into, solve
 
 FloatArray = NDArray[np.float64]
 
@@ -118,74 +119,11 @@ BAD_ADAPTATION_ERROR = 7
 
 
 @njit(cache=True)
-def _rotation(qx: float, qy: float, qz: float, qw: float,
-              rot: FloatArray) -> None:  # pragma: no cover
-    s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw)
-    rot[0, 0] = 1.0 - s * (qy * qy + qz * qz)
-    rot[0, 1] = s * (qx * qy - qz * qw)
-    rot[0, 2] = s * (qx * qz + qy * qw)
-    rot[1, 0] = s * (qx * qy + qz * qw)
-    rot[1, 1] = 1.0 - s * (qx * qx + qz * qz)
-    rot[1, 2] = s * (qy * qz - qx * qw)
-    rot[2, 0] = s * (qx * qz - qy * qw)
-    rot[2, 1] = s * (qy * qz + qx * qw)
-    rot[2, 2] = 1.0 - s * (qx * qx + qy * qy)
-
-
-@njit(cache=True)
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:  # pragma: no cover
-    out = np.empty(3)
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
-
-
-@njit(cache=True)
-def _solve(A: FloatArray, B: FloatArray) -> FloatArray:  # pragma: no cover
-    """Return X with A X = B (n x n, n x m) by Gaussian elimination with partial pivoting."""
-    n = A.shape[0]
-    m = B.shape[1]
-    a = A.copy()
-    x = B.copy()
-    for c in range(n):
-        piv = c
-        best = abs(a[c, c])
-        for r in range(c + 1, n):
-            if abs(a[r, c]) > best:
-                best = abs(a[r, c])
-                piv = r
-        if piv != c:
-            for j in range(n):
-                tmp = a[c, j]
-                a[c, j] = a[piv, j]
-                a[piv, j] = tmp
-            for j in range(m):
-                tmp = x[c, j]
-                x[c, j] = x[piv, j]
-                x[piv, j] = tmp
-        inv = 1.0 / a[c, c] if a[c, c] != 0.0 else np.nan
-        for r in range(c + 1, n):
-            f = a[r, c] * inv
-            for j in range(c, n):
-                a[r, j] -= f * a[c, j]
-            for j in range(m):
-                x[r, j] -= f * x[c, j]
-    for c in range(n - 1, -1, -1):
-        for j in range(m):
-            acc = x[c, j]
-            for k in range(c + 1, n):
-                acc -= a[c, k] * x[k, j]
-            x[c, j] = acc / a[c, c]
-    return x
-
-
-@njit(cache=True)
 def _pendulum_kinematics(quat: FloatArray, omega: FloatArray, q: FloatArray,
                          q_dot: FloatArray) -> tuple:  # pragma: no cover
     """Return (e, omega_p, e_dot, E (3, 2), beta) in floor axes."""
     rot = np.empty((3, 3))
-    _rotation(quat[0], quat[1], quat[2], quat[3], rot)
+    rotation_into(quat[0], quat[1], quat[2], quat[3], rot)
     c1 = math.cos(q[0])
     s1 = math.sin(q[0])
     c2 = math.cos(q[1])
@@ -197,8 +135,8 @@ def _pendulum_kinematics(quat: FloatArray, omega: FloatArray, q: FloatArray,
     E[:, 1] = c1 * rot[:, 0] - s1 * rot[:, 2]
     w_rel = E[:, 0] * q_dot[0] + E[:, 1] * q_dot[1]
     omega_p = omega + w_rel
-    e_dot = _cross(omega_p, e)
-    beta = _cross(omega, w_rel) + _cross(E[:, 0], E[:, 1]) * (q_dot[0] * q_dot[1])
+    e_dot = cross(omega_p, e)
+    beta = cross(omega, w_rel) + cross(E[:, 0], E[:, 1]) * (q_dot[0] * q_dot[1])
     return e, omega_p, e_dot, E, beta
 
 
@@ -222,27 +160,27 @@ def control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray,
                                                              ref[14:16])
     # reference lean and its derivatives (pure kinematics of the consistent reference)
     omega_p_dot_r = ref[9:12] + Er[:, 0] * ref[16] + Er[:, 1] * ref[17] + beta_r
-    e_ddot_r = _cross(omega_p_dot_r, er) + _cross(omega_pr, e_dot_r)
+    e_ddot_r = cross(omega_p_dot_r, er) + cross(omega_pr, e_dot_r)
     # partial feedback linearisation through the shell rows: omega_dot = -G q_ddot - g0
     Hoo = H[:3, :3].copy()
     rhs = np.empty((3, 3))
     rhs[:, 0] = H[:3, 3]
     rhs[:, 1] = H[:3, 4]
     rhs[:, 2] = h[:3]
-    sol = _solve(Hoo, rhs)
+    sol = solve(Hoo, rhs)
     G = sol[:, :2]
     g0 = sol[:, 2]
     # sigma_ddot = M q_ddot + n with sigma = P e, P = [[0, 1, 0], [-1, 0, 0]]
     Bq = E - G
     c0 = beta - g0
-    centripetal = _cross(omega_p, e_dot)
+    centripetal = cross(omega_p, e_dot)
     M = np.empty((2, 2))
     n = np.empty(2)
     for k in range(2):
-        col = _cross(Bq[:, k], e)
+        col = cross(Bq[:, k], e)
         M[0, k] = col[1]
         M[1, k] = -col[0]
-    base = _cross(c0, e) + centripetal
+    base = cross(c0, e) + centripetal
     n[0] = base[1]
     n[1] = -base[0]
     # errors per floor axis (x, y)
@@ -300,7 +238,7 @@ def control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray,
     rhs2 = np.empty((2, 1))
     rhs2[0, 0] = cmd[0] - n[0]
     rhs2[1, 0] = cmd[1] - n[1]
-    q_ddot = _solve(M, rhs2)[:, 0]
+    q_ddot = solve(M, rhs2)[:, 0]
     omega_dot = np.empty(3)
     for r in range(3):
         omega_dot[r] = -(G[r, 0] * q_ddot[0] + G[r, 1] * q_ddot[1]) - g0[r]
@@ -340,9 +278,9 @@ def control_kernel(x: FloatArray, ref: FloatArray, H: FloatArray, h: FloatArray,
         rhs5[k, 0] = -h[k]
     rhs5[3, 0] = tau[0] - h[3]
     rhs5[4, 0] = tau[1] - h[4]
-    acc = _solve(H, rhs5)[:, 0]
+    acc = solve(H, rhs5)[:, 0]
     omega_p_dot = acc[:3] + E[:, 0] * acc[3] + E[:, 1] * acc[4] + beta
-    e_ddot = _cross(omega_p_dot, e) + centripetal
+    e_ddot = cross(omega_p_dot, e) + centripetal
     diag[16] = acc[0]
     diag[17] = acc[1]
     diag[18] = e_ddot[1]
@@ -461,9 +399,12 @@ def advance_to_midpoint(x: FloatArray, ref: FloatArray, half: float, radius: flo
     Predict the measured state ``half`` seconds ahead, to first order; fill ``x_out`` (13,).
 
     The centre by the rolling constraint ``R (omega_y, -omega_x)``, the quaternion by
-    ``q_dot = (omega, 0) * q / 2`` (floor-frame omega; renormalised), the gimbal angles by their
-    rates, and the rates (not measured to higher order) by the reference's accelerations
-    ``omega_dot`` and ``q_ddot`` (``ref``: the packed reference at the same instant).
+    ``q_dot = (omega, 0) * q / 2`` (floor-frame omega; renormalised); the gimbal angles by the
+    reference's gimbal rates, and the rates (not measured to higher order) by the reference's
+    accelerations ``omega_dot`` and ``q_ddot`` (``ref``: the packed reference at the same
+    instant). Not by the measured gimbal rates: near the gimbal singularity (|cos q2| ~ 0.1,
+    gimbal rates of tens of rad/s) that closed a loop through the law's gimbal-dependent
+    input matrix at the sampling rate, and the gimbal chattered at +-100 rad/s in the stack.
     """
     for k in range(13):
         x_out[k] = x[k]
@@ -489,7 +430,7 @@ def advance_to_midpoint(x: FloatArray, ref: FloatArray, half: float, radius: flo
     for k in range(3):
         x_out[6 + k] += half * ref[9 + k]
     for k in range(2):
-        x_out[9 + k] += half * x[11 + k]
+        x_out[9 + k] += half * ref[14 + k]
         x_out[11 + k] += half * ref[16 + k]
 
 
@@ -574,7 +515,7 @@ def controller_step(t: float, dt: float, x: FloatArray, ref: FloatArray, cfg: Fl
             rhs = np.empty((3, 1))
             for k in range(3):
                 rhs[k, 0] = r[k]
-            sol = _solve(H[:3, :3].copy(), rhs)
+            sol = solve(H[:3, :3].copy(), rhs)
             d[0] = d_hat[0] + -sol[0, 0]
             d[1] = d_hat[1] + -sol[1, 0]
     # d and its derivatives from the critically damped second-order filter (exact ZOH step)

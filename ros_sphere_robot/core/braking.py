@@ -76,9 +76,10 @@ from ros_sphere_robot.core.kinematics import (gimbal_axes, pendulum_axis, quats_
 from ros_sphere_robot.core.model import SphereParams, SphereState, STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.reduced import HoopPendulum
+from ros_sphere_robot.core.reference import ReferenceSample
 # One implementation of the gimbal angles and their derivatives from the shell-frame pendulum
-# direction (the references use it too); reference.py has no public name for it.
-from ros_sphere_robot.core.reference import _gimbal, ReferenceSample
+# direction (the references use it too).
+from ros_sphere_robot.core.reference.gimbal import gimbal_motion as _gimbal
 
 __all__ = ['BrakeLimits', 'BrakeReference', 'plan_brake', 'steady_deceleration',
            'steady_lean']

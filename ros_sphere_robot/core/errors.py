@@ -41,9 +41,27 @@ class UnreachableError(SphereRobotError, ValueError):
     """A goal cannot be reached under the given limits (the message states what can be)."""
 
 
+class GimbalSingularityError(UnreachableError):
+    """
+    A straight leg of a reference would bring the pendulum gimbal near its singularity.
+
+    Raised by the swing check of the reference generator
+    (:func:`~ros_sphere_robot.core.reference.swing.build_swing`) when ``|cos q2|`` would fall
+    below ``ReferenceOptions.min_gimbal_cos`` (q2 near +-90 deg, the pendulum axis along the
+    shell's first gimbal axis); the message names the segment, its heading and length.
+    :func:`~ros_sphere_robot.core.reference.plan_polyline` catches it to replace the segment
+    by a zigzag (``auto_tack``); without tacking it reaches the caller, as an
+    :class:`UnreachableError` (which is how callers catch it).
+    """
+
+
 class ConvergenceError(SphereRobotError, RuntimeError):
     """A numerical solver (root-find, least squares, BVP) did not converge."""
 
 
 class SimulationError(SphereRobotError, FloatingPointError):
     """The simulated state became non-finite or left the model's domain (e.g. blow-up)."""
+
+
+class BagError(SphereRobotError, OSError):
+    """A bag cannot be created, found, or read (missing file, bad metadata, not MCAP)."""

@@ -39,10 +39,15 @@ Bounded work: every residual evaluation is one unit of a
 an optional deadline of the caller), so an unreachable goal is given up after a bounded
 amount of work, the same on any machine; a goal farther than ``max_length_m`` is refused
 before any work (no polyline is shorter than the straight distance).
+
+:func:`plan_to_pose` turns a goal into a 3-D reference: it plans the candidate polylines with
+:func:`~ros_sphere_robot.core.reference.plan_polyline` (shortest first, no tacking: a zigzag
+would change the final orientation) until one keeps clear of the gimbal singularity.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 import math
 from typing import Callable
@@ -53,12 +58,20 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.budget import BudgetExceededError, WorkBudget
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
 from ros_sphere_robot.core.kinematics import (matrix_to_quat_unchecked, orientation_error,
-                                              quats_to_matrices)
+                                              quat_to_matrix)
+from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import polyline_segments
+from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
+from ros_sphere_robot.core.reduced import HoopPendulum
+from ros_sphere_robot.core.reference import plan_polyline, ReferenceOptions, Trajectory
+from ros_sphere_robot.core.reference.gimbal import hanging_direction
 
 __all__ = ['PoseGoalOptions', 'PoseSolution', 'solve_pose_goal', 'pose_goal_candidates',
-           'roll_polyline', 'roll_segments', 'orientation_error', 'unit_quaternion']
+           'plan_to_pose', 'roll_polyline', 'roll_segments', 'orientation_error',
+           'unit_quaternion']
+
+_POSE_ATTEMPTS = 4  # multistart rounds (new seeds) of plan_to_pose before giving up
 
 
 @dataclass(frozen=True)
@@ -84,7 +97,7 @@ class PoseGoalOptions:
         Seed of the multistart (the solver is deterministic) [-].
     max_evaluations : int
         Work budget: residual evaluations allowed for one goal, over all starts (and all
-        rounds of :func:`~ros_sphere_robot.core.reference.plan_to_pose`). Ordinary goals
+        rounds of :func:`plan_to_pose`). Ordinary goals
         take 300-1300; 50-170 us each here (with the candidates' plans), so the default
         bounds a goal to about 1-2 s. When it is used up the solver returns the solutions
         found so far, or raises :class:`BudgetExceededError` [-].
@@ -157,10 +170,8 @@ class PoseSolution:
 
 
 # --- small rotation helpers (unchecked: the solver evaluates them thousands of times) ---
-
-def _quat_to_matrix(quat: NDArray[np.float64]) -> NDArray[np.float64]:
-    return quats_to_matrices(quat / np.linalg.norm(quat))
-
+# kinematics has no equivalent as fast for the residual's loop (quats_to_rotvecs of
+# matrix_to_quat_unchecked: 2.5x the time of _log; a rotation-vector matrix: 17x _roll_matrix).
 
 def _log(m: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rotation vector of a rotation matrix (angle in [0, pi])."""
@@ -212,7 +223,7 @@ def roll_segments(start_xy: ArrayLike, start_quaternion: ArrayLike, headings: Ar
     a = np.asarray(headings, dtype=float).reshape(-1)
     L = np.asarray(lengths, dtype=float).reshape(-1)
     p = np.asarray(start_xy, dtype=float).reshape(2).copy()
-    rot = _quat_to_matrix(np.asarray(start_quaternion, dtype=float).reshape(4))
+    rot = quat_to_matrix(np.asarray(start_quaternion, dtype=float).reshape(4))
     verts = [p.copy()]
     quats = [matrix_to_quat_unchecked(rot)]
     for ak, lk in zip(a, L):
@@ -410,8 +421,8 @@ def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_
         raise UnreachableError(
             f'pose goal: the goal is {dist:.6g} m away, farther than max_length_m = '
             f'{options.max_length_m:g} m (the longest polyline accepted)')
-    r0 = _quat_to_matrix(q0)
-    rg_t = _quat_to_matrix(qg).T
+    r0 = quat_to_matrix(q0)
+    rg_t = quat_to_matrix(qg).T
     n = options.n_segments
 
     def residual(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -486,3 +497,100 @@ def pose_goal_candidates(start_xy: ArrayLike, start_quaternion: ArrayLike, goal_
                                 orientation_error_rad=orientation_error(quats[-1], qg),
                                 n_starts=starts, n_converged=len(found)))
     return out
+
+
+def plan_to_pose(start_state: SphereState, goal_xy: ArrayLike, goal_quaternion: ArrayLike,
+                 params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
+                 pose_options: PoseGoalOptions = PoseGoalOptions(),
+                 options: ReferenceOptions = ReferenceOptions(),
+                 planner: GeometricPhasePlanner | None = None,
+                 budget: WorkBudget | None = None) -> Trajectory:
+    """
+    Plan the 3-D reference to a goal position and shell orientation.
+
+    The polyline comes from :func:`pose_goal_candidates` (shortest first); a candidate
+    whose reference would pass near the gimbal singularity is skipped (no zigzag: it would
+    change the final orientation), and up to 4 multistart rounds with derived seeds are
+    tried (deterministic).
+
+    Parameters
+    ----------
+    start_state : SphereState
+        Start (at rest, pendulum hanging; see
+        :func:`~ros_sphere_robot.core.reference.plan_polyline`).
+    goal_xy : array_like, shape (2,)
+        Goal position [m].
+    goal_quaternion : array_like, shape (4,)
+        Goal shell orientation (x, y, z, w).
+    params : SphereParams
+        Robot model.
+    limits : PlanLimits
+        Swing duration limits.
+    pose_options : PoseGoalOptions
+        Options of the polyline solver.
+    options : ReferenceOptions
+        Reference options.
+    planner : GeometricPhasePlanner, optional
+        Planner to reuse.
+    budget : WorkBudget, optional
+        One budget for the whole goal: every round of the solver spends its residual
+        evaluations from it, every candidate planned checks its deadline; default
+        ``WorkBudget(pose_options.max_evaluations)``.
+
+    Returns
+    -------
+    Trajectory
+        Ends at rest at the goal position and orientation.
+
+    Raises
+    ------
+    InvalidInputError
+        Malformed goal.
+    ConvergenceError
+        The polyline solver found no solution.
+    UnreachableError
+        Every solution found is too long or passes near the gimbal singularity.
+    BudgetExceededError
+        The budget ran out before a feasible candidate was found.
+
+    """
+    if not isinstance(start_state, SphereState):
+        raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
+    if planner is None:
+        planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params),
+                                        shape=options.swing_shape)
+    goal_q = unit_quaternion('goal_quaternion', goal_quaternion)
+    d_goal = hanging_direction(goal_q)
+    c2_goal = math.hypot(float(d_goal[0]), float(d_goal[2]))
+    if c2_goal < options.min_gimbal_cos:
+        raise UnreachableError(
+            f'pose goal: at the goal orientation the hanging pendulum would sit at |cos q2| = '
+            f'{c2_goal:.3g} < min_gimbal_cos = {options.min_gimbal_cos:g} (the first shell '
+            f'gimbal axis nearly vertical: the gimbal singularity); choose another orientation')
+    # a zigzag would change the final orientation: candidates are taken as they are
+    no_tack = dataclasses.replace(options, auto_tack=False)
+    if budget is None:
+        budget = WorkBudget(pose_options.max_evaluations, what='pose goal')
+    reasons: list[str] = []
+    n_tried = 0
+    for attempt in range(_POSE_ATTEMPTS):
+        opts = dataclasses.replace(pose_options, seed=(pose_options.seed + 7919 * attempt)
+                                   % (2 ** 31 - 1))
+        try:
+            candidates = pose_goal_candidates(start_state.position, start_state.quaternion,
+                                              goal_xy, goal_quaternion, params.shell_radius,
+                                              opts, budget)
+            for cand in candidates:
+                n_tried += 1
+                try:
+                    return plan_polyline(start_state, cand.vertices[1:], params, limits,
+                                         no_tack, planner, budget)
+                except UnreachableError as exc:
+                    reasons.append(str(exc))
+        except BudgetExceededError as exc:
+            if not reasons:
+                raise
+            raise BudgetExceededError(f'{exc}; the {n_tried} polyline(s) found before are '
+                                      f'infeasible, first reason: {reasons[0]}') from exc
+    raise UnreachableError(f'pose goal: all {n_tried} polyline(s) found are infeasible; '
+                           f'first reason: {reasons[0]}')

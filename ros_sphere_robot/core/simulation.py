@@ -39,11 +39,12 @@ from typing import Callable, Optional, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ros_sphere_robot.core._dynamics_kernels import (_check_state, _plant_step, _rhs_kernel,
+                                                     _rk4_kernel, _rk4_samples, PLANT_APPLIED,
+                                                     plant_buffer, PLANT_LIMITED, PLANT_X,
+                                                     WORK_SIZE)
 from ros_sphere_robot.core.actuator import ActuatorParams, applied_torque
-from ros_sphere_robot.core.dynamics import (_check_state, _plant_step, _rhs_kernel,
-                                            _rk4_kernel, _rk4_samples, CompiledDynamics,
-                                            PLANT_APPLIED, plant_buffer, PLANT_LIMITED,
-                                            PLANT_X, WORK_SIZE)
+from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError, SimulationError
 from ros_sphere_robot.core.kinematics import quats_multiply
 from ros_sphere_robot.core.model import QUAT, SphereParams, SphereState, STATE_SIZE

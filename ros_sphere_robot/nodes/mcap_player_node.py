@@ -24,9 +24,9 @@ bag time is published on ``/clock`` (the bag's own ``/clock`` is then not replay
 run with ``use_sim_time:=true`` follow the bag: a recorded goal path can drive a live stack,
 and a recorded state stream can drive a controller.
 
-The schedule is :func:`ros_sphere_robot.core.recording.playback_events`; this node only sleeps
+The schedule is :func:`ros_sphere_robot.bag.playback_events`; this node only sleeps
 and publishes. A bag whose recorder was killed is recovered into a finished bag first
-(:func:`ros_sphere_robot.core.recording.open_bag`, logged in one line); one still being
+(:func:`ros_sphere_robot.bag.open_bag`, logged in one line); one still being
 recorded, a read-only one, or any with ``--no-recover`` is played as it is, up to its last
 flushed chunk.
 
@@ -44,23 +44,19 @@ from typing import Any, Callable, Sequence
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
+from ros_sphere_robot.adapters.qos import CLOCK_QOS
 from ros_sphere_robot.adapters.recording import clock_bytes, message_class, offer_qos
+from ros_sphere_robot.bag import (iter_messages, open_bag, playback_events, remap_topic,
+                                  topic_selected)
 from ros_sphere_robot.core.errors import SphereRobotError
-from ros_sphere_robot.core.recording import (iter_messages, open_bag, playback_events,
-                                             remap_topic, topic_selected)
-from ros_sphere_robot.nodes.common import stop_on_signals
+from ros_sphere_robot.nodes.runtime import stop_on_signals
 
 from rosgraph_msgs.msg import Clock
 
 __all__ = ['McapPlayerNode', 'main']
-
-_CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
 
 
 class McapPlayerNode(Node):
@@ -116,7 +112,7 @@ class McapPlayerNode(Node):
             self._outputs[t.name] = self.create_publisher(
                 message_class(t.type), target, offer_qos(t.offered_qos_profiles))
             self.get_logger().info(f'playing {t.name} -> {target} [{t.type}]')
-        self._clock_pub = (self.create_publisher(Clock, '/clock', _CLOCK_QOS)
+        self._clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS)
                            if self.clock_period_ns else None)
         self.published = 0
         clock = ', publishing /clock' if self.clock_period_ns else ''

@@ -20,7 +20,7 @@ Every ``discovery_period_s`` the node looks at the ROS graph; each topic that ma
 adapted to the publishers' offers (reliable / transient_local when all of them offer it, so
 latched plans are received even when published before the recorder started). Topics that
 appear later are picked up the same way. Messages are written by
-:class:`ros_sphere_robot.core.recording.BagWriter`, as rosbag2 writes them:
+:class:`ros_sphere_robot.bag.BagWriter`, as rosbag2 writes them:
 
 * on wall-clock time the subscriptions are polled (:class:`ros_sphere_robot.nodes.polling.
   PolledReader`): every ``take_period_s`` the queued messages of all topics are taken, in the
@@ -39,15 +39,15 @@ exists). SIGINT / SIGTERM finish the bag
 (summary, statistics, metadata.yaml); a SIGKILL loses at most the last ``flush_interval_s``.
 At start, the unfinished bags an earlier, killed recorder left under ``output_dir`` with the
 same ``bag_prefix`` (and that no live recorder holds) are recovered, one WARN line each
-(``core.recording.recover_abandoned_bags``).
+(``bag.recover_abandoned_bags``).
 
 Topics
 ------
 Subscribes to the selected topics of the graph (default: every topic under the node's namespace
 and ``/clock``); publishes nothing.
 
-Parameters (:class:`RecorderParams`, all read-only)
----------------------------------------------------
+Parameters (:class:`~ros_sphere_robot.params.mcap_recorder.RecorderParams`, all read-only)
+------------------------------------------------------------------------------------------
 ``topics``, ``exclude``, ``output_dir``, ``bag_name``, ``bag_prefix``, ``bag_subdir``,
 ``chunk_size``, ``flush_interval_s``, ``compression``, ``fsync``, ``discovery_period_s``,
 ``queue_depth``, ``take_period_s``.
@@ -57,7 +57,6 @@ Command-line options (``mcap_recorder --help``) set the same parameters.
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
 from pathlib import Path
 import sys
 import time
@@ -72,74 +71,15 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from ros_sphere_robot.adapters.recording import message_class, qos_from_rclpy, request_qos
+from ros_sphere_robot.bag import (BagWriter, BagWriterOptions, new_bag_dir,
+                                  recover_abandoned_bags, topic_selected)
 from ros_sphere_robot.core.errors import SphereRobotError
-from ros_sphere_robot.core.parameters import check_fields, param
-from ros_sphere_robot.core.recording import (BagWriter, BagWriterOptions, new_bag_dir,
-                                             recover_abandoned_bags, topic_selected)
-from ros_sphere_robot.nodes.common import spin, stop_on_signals
 from ros_sphere_robot.nodes.parameters import DataclassParameters
 from ros_sphere_robot.nodes.polling import PolledReader
+from ros_sphere_robot.nodes.runtime import spin, stop_on_signals
+from ros_sphere_robot.params.mcap_recorder import RecorderParams
 
-__all__ = ['RecorderParams', 'McapRecorderNode', 'main']
-
-
-@dataclass(frozen=True)
-class RecorderParams:
-    """Parameters of the recorder (read-only: fixed for one bag)."""
-
-    topics: str = param(
-        '*, /clock', unit='-', read_only=True,
-        description='Comma-separated topic patterns to record (fnmatch; relative ones are '
-                    'under the node namespace, so * is every topic of this robot)')
-    exclude: str = param(
-        '/rosout, /parameter_events, */_action/*', unit='-', read_only=True,
-        description='Comma-separated topic patterns never recorded (win over topics)')
-    output_dir: str = param('.', unit='-', read_only=True,
-                            description='Directory in which a new bag directory is created')
-    bag_name: str = param('', unit='-', read_only=True,
-                          description='Exact bag directory (must not exist); empty: a new '
-                                      'time-stamped name under output_dir')
-    bag_prefix: str = param('rosbag2', unit='-', read_only=True,
-                            description='Prefix of time-stamped bag names')
-    bag_subdir: str = param('', unit='-', read_only=True,
-                            description="The bag's directory inside the new time-stamped "
-                                        "directory (e.g. 'bag', as run_stack lays out a run); "
-                                        'empty: the time-stamped directory is the bag')
-    chunk_size: int = param(256 * 1024, unit='B', low=1024, high=1 << 30, read_only=True,
-                            description='A chunk is closed and flushed once this large')
-    flush_interval_s: float = param(0.5, unit='s', low=0.05, high=60.0, read_only=True,
-                                    description='The open chunk is closed and flushed this '
-                                                'often (bounds what a crash loses)')
-    compression: str = param('zstd', unit='-', read_only=True, choices=('none', 'zstd', 'lz4'),
-                             description='Chunk compression')
-    fsync: bool = param(False, unit='-', read_only=True,
-                        description='fsync on every flush (survives power loss)')
-    discovery_period_s: float = param(0.5, unit='s', low=0.05, high=60.0, read_only=True,
-                                      description='How often the graph is searched for new '
-                                                  'topics')
-    queue_depth: int = param(1000, unit='-', low=1, high=100000, read_only=True,
-                             description='Subscription history depth (keep_last)')
-    take_period_s: float = param(0.02, unit='s', low=0.001, high=1.0, read_only=True,
-                                 description='On wall-clock time, how often the queued '
-                                             'messages are taken and written (queue_depth '
-                                             'must hold one period of every topic)')
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-    @property
-    def topic_patterns(self) -> list[str]:
-        """Return the ``topics`` patterns as a list."""
-        return _split(self.topics)
-
-    @property
-    def exclude_patterns(self) -> list[str]:
-        """Return the ``exclude`` patterns as a list."""
-        return _split(self.exclude)
-
-
-def _split(text: str) -> list[str]:
-    return [t.strip() for t in text.split(',') if t.strip()]
+__all__ = ['McapRecorderNode', 'main']
 
 
 class McapRecorderNode(Node):

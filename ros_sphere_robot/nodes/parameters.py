@@ -57,7 +57,7 @@ from rclpy.parameter import Parameter
 
 from ros_sphere_robot.core.errors import ParameterError
 from ros_sphere_robot.core.parameters import from_flat, iter_specs, ParamSpec, to_flat
-from ros_sphere_robot.nodes.common import ERROR, Status
+from ros_sphere_robot.nodes.diagnostics import ERROR, Status
 
 T = TypeVar('T')
 

@@ -20,7 +20,7 @@ Subscribed (relative names, one namespace per robot)
     ignored.
     ``goal_pose`` (geometry_msgs/PoseStamped): a position and a shell orientation to reach;
     an all-zero quaternion asks for the position only.
-    Both with ``nodes.goals.GOAL_QOS`` (reliable, volatile, depth 10), which every reliable
+    Both with ``adapters.qos.GOAL_QOS`` (reliable, volatile, depth 10), which every reliable
     publisher matches, volatile or latched: RViz's goal tool, Nav2, ``ros2 topic pub``. A
     transient_local subscription would take a latched publisher's goal written before
     discovery matched it, but every volatile publisher (RViz's, ``ros2 topic pub``'s default)
@@ -29,9 +29,9 @@ Subscribed (relative names, one namespace per robot)
     again within 10 s (``DUPLICATE_WINDOW_NS``) is acted on once
     (``core.goals.DuplicateDeliveries``; stamped goals, ``stamp: now``, are never equal).
     ``odom`` (nav_msgs/Odometry, ``STATE_QOS``): the robot's position and orientation,
-    subscribed only while a goal waits for it (``nodes.common.StateRequest``: no 200 Hz
+    subscribed only while a goal waits for it (``nodes.state_request.StateRequest``: no 200 Hz
     traffic through this node between goals).
-    ``goal_events`` (std_msgs/String, ``nodes.goals.GOAL_EVENTS_QOS``): the transitions other
+    ``goal_events`` (std_msgs/String, ``adapters.qos.GOAL_EVENTS_QOS``): the transitions other
     nodes know (the trajectory generator: executing, succeeded, aborted, canceled), folded
     into ``goal_status``.
 Published
@@ -49,12 +49,15 @@ Published
     ``diagnostics`` (diagnostic_msgs/DiagnosticArray): status at ``diagnostics_rate_hz`` and
     immediately after every input.
 ROS parameters
-    :class:`PathInputParams` (no prefix), :class:`~ros_sphere_robot.core.paths.PathLimits`
-    (``limits.``), :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions` and
-    :class:`PoseCorrectionParams` (``pose_goal.``),
-    :class:`~ros_sphere_robot.core.planner.PlanLimits` (``plan.``; keep
-    them equal to the trajectory generator's ``limits.``: a goal pose's polyline is chosen
-    so that its reference stays clear of the gimbal singularity),
+    :class:`~ros_sphere_robot.params.path_input.PathInputParams` (no prefix),
+    :class:`~ros_sphere_robot.core.paths.PathLimits` (``limits.``),
+    :class:`~ros_sphere_robot.core.orientation.PoseGoalOptions` and
+    :class:`~ros_sphere_robot.params.path_input.PoseCorrectionParams` (``pose_goal.``),
+    :class:`~ros_sphere_robot.core.planner.PlanLimits` (``plan.``) and
+    :class:`~ros_sphere_robot.core.reference.ReferenceOptions` (``reference.``; keep both
+    equal to the trajectory generator's ``limits.`` and ``reference.``: a goal pose's
+    polyline is chosen so that its reference stays clear of the gimbal singularity and
+    within the gimbal rate limit, and the generator rolls it untacked only then),
     :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
 
 Bad input (empty path, one pose, NaN/Inf, absurd coordinates, too many poses, wrong frame_id,
@@ -86,7 +89,8 @@ It lives here, not in the generator, because this node owns the goals (their sta
 ids), the goal's pose and the pose solver; the generator plans any contact path of an
 ACCEPTED goal without knowing what the goal was. Every attempt and the final errors are in the
 diagnostics (``pose_corrections``, ``pose_attitude_errors_rad``, ``pose_position_errors_m``,
-``pose_check``).
+``pose_check``). The check and the corrections are ``nodes.pose_correction.PoseCorrection``,
+a mixin of this node.
 
 How ``goal_status`` shows it: a correction is a contact path stamped with its own stamp, and
 the goal is listed once more under that stamp (same id), ``ACCEPTED`` until the generator
@@ -98,7 +102,7 @@ the final check.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 import math
 import time
 from typing import Any, Callable
@@ -112,30 +116,30 @@ from rclpy.node import Node
 from ros_sphere_robot.adapters.goal_status import records_to_status_array
 from ros_sphere_robot.adapters.paths import (odometry_to_poses, path_to_poses,
                                              pose_stamped_to_poses, StampedPoses, xy_to_path)
+from ros_sphere_robot.adapters.qos import (GOAL_EVENTS_QOS, GOAL_QOS, GOAL_STATUS_QOS,
+                                           LATCHED_QOS, RECEIVED_GOALS_QOS)
 from ros_sphere_robot.core.budget import WorkBudget
 from ros_sphere_robot.core.errors import PathError, SphereRobotError
 from ros_sphere_robot.core.goals import (DuplicateDeliveries, format_event, format_goal_id,
                                          GoalBook, GoalEvent, GoalRecord, parse_event,
                                          STATUS_NAMES)
 from ros_sphere_robot.core.model import SphereParams, SphereState
-from ros_sphere_robot.core.orientation import orientation_error, PoseGoalOptions
-from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.orientation import plan_to_pose, PoseGoalOptions
 from ros_sphere_robot.core.paths import (contact_path, path_length, PathLimits, prepare_path,
                                          validate_goal_position)
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import plan_to_pose, warm_up
-from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, NodeDiagnostics, OK, run_node,
-                                           StateRequest, Status, WARN)
-from ros_sphere_robot.nodes.goals import (GOAL_EVENTS_QOS, GOAL_HISTORY, GOAL_QOS,
-                                          GOAL_STATUS_QOS, RECEIVED_GOALS_QOS)
+from ros_sphere_robot.core.reference import ReferenceOptions, warm_up
+from ros_sphere_robot.nodes.diagnostics import ERROR, NodeDiagnostics, OK, Status, WARN
+from ros_sphere_robot.nodes.goals import GOAL_HISTORY
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
+from ros_sphere_robot.nodes.pose_correction import PoseCorrection, PoseTrack
+from ros_sphere_robot.nodes.runtime import run_node
+from ros_sphere_robot.nodes.state_request import StateRequest
+from ros_sphere_robot.params.path_input import PathInputParams, PoseCorrectionParams
 
 from std_msgs.msg import String
 
-__all__ = ['PathInputParams', 'PoseCorrectionParams', 'PathInputNode', 'INPUT_QOS', 'main']
-
-#: The volatile goal profile (``nodes.goals.GOAL_QOS``), the one every goal publisher matches.
-INPUT_QOS = GOAL_QOS
+__all__ = ['PathInputNode', 'main']
 
 # The same goal message delivered again within this is the same goal (core.goals
 # .DuplicateDeliveries): a sender's repeats until it is surely received (the README's
@@ -161,9 +165,6 @@ _Made = tuple[np.ndarray, str]
 #: its position first; its attitude is corrected from rest.
 _MOVING_MPS = 0.01
 
-#: Corrections diverge when the attitude error grows past this times the first check's.
-_DIVERGING = 2.0
-
 # action_msgs/GoalStatus.STATUS_ACCEPTED: what a corrective contact path waits for
 _ACCEPTED = 1
 
@@ -172,101 +173,7 @@ _ACCEPTED = 1
 _wall_s = time.monotonic
 
 
-@dataclass(frozen=True)
-class PathInputParams:
-    """
-    Parameters of the path_input node itself.
-
-    Attributes
-    ----------
-    frame_id : str
-        Floor frame every goal must be expressed in (no transforms are applied) [-].
-    odom_timeout_s : float
-        A goal waiting this long for odometry is reported (WARN); it keeps waiting [s].
-    diagnostics_rate_hz : float
-        Rate of the periodic status [Hz].
-    pose_solve_budget_s : float
-        Compute time one goal pose may take (solver and candidate plans); then it is
-        rejected. ``pose_goal.max_evaluations`` usually ends the work first, the same on
-        every machine; this bounds it on a starved one [s].
-
-    """
-
-    frame_id: str = param('odom', unit='-', description='Floor frame goals must be given in '
-                                                        '(no transforms are applied).')
-    odom_timeout_s: float = param(1.0, unit='s', low=0.01, high=3600.0,
-                                  description='A goal waiting this long for odom is reported '
-                                              '(WARN); it keeps waiting.')
-    diagnostics_rate_hz: float = param(1.0, unit='Hz', low=0.1, high=100.0, read_only=True,
-                                       description='Rate of the periodic diagnostics status.')
-    pose_solve_budget_s: float = param(2.0, unit='s', low=0.01, high=600.0,
-                                       description='Compute time one goal pose may take '
-                                                   '(blocks the node); then it is rejected.')
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-
-@dataclass(frozen=True)
-class PoseCorrectionParams:
-    """
-    Closed-loop pose goals: the attitude check at the end of a plan (``pose_goal.``).
-
-    Attributes
-    ----------
-    orientation_tolerance_rad : float
-        A pose goal ends SUCCEEDED when the measured shell attitude is within this angle of
-        the goal's at the end of a plan; above it a corrective polyline is planned [rad].
-    max_corrections : int
-        Corrective polylines one goal may get; then (or when the error grows past twice the
-        first check's: diverging) the goal is ABORTED with a WARN (0: check only, never
-        correct) [-].
-    settle_speed_mps : float
-        The check waits until the shell centre is slower than this: at the generator's
-        "at rest" (0.01 m/s) the shell still turns 0.1 rad/s, and the controller is still
-        settling the last millimetres [m/s].
-    settle_timeout_s : float
-        Longest wait for that (simulated or wall time of the node); then it checks anyway [s].
-
-    """
-
-    orientation_tolerance_rad: float = param(
-        0.035, unit='rad', low=1e-6, high=math.pi,
-        description='Attitude error a pose goal may end with (measured at the end of a '
-                    'plan); above it a corrective polyline is planned.')
-    max_corrections: int = param(
-        3, unit='-', low=0, high=20,
-        description='Corrective polylines per pose goal; then, or when the error grows past '
-                    "twice the first check's, the goal is aborted with a WARN.")
-    settle_speed_mps: float = param(
-        0.002, unit='m/s', low=0.0, high=1.0,
-        description='The end of a pose plan is checked once the shell centre is slower '
-                    'than this.')
-    settle_timeout_s: float = param(
-        3.0, unit='s', low=0.0, high=60.0,
-        description='Longest wait for the robot to settle before the check.')
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-
-@dataclass
-class _PoseTrack:
-    """The pose goal whose end is checked: its goal, the stamps and errors of its attempts."""
-
-    goal_id: bytes
-    xy: np.ndarray                   # goal position (2,) [m]
-    quaternion: np.ndarray           # goal attitude (x, y, z, w)
-    stamps_ns: list[int] = field(default_factory=list)     # one per corrective contact path
-    taken: bool = True               # the generator has taken the newest contact path
-    checking: bool = False           # a state is asked for, to check the end
-    check_since_ns: int = 0          # when the plan was reported ended [ns, node clock]
-    attitude_errors: list[float] = field(default_factory=list)   # one per check [rad]
-    position_errors: list[float] = field(default_factory=list)   # one per check [m]
-    outcome: str = ''
-
-
-class PathInputNode(ReportedParameters, Node):
+class PathInputNode(PoseCorrection, ReportedParameters, Node):
     """Turn goal paths and goal poses into the contact path the trajectory generator plans."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -277,6 +184,7 @@ class PathInputNode(ReportedParameters, Node):
         self._pose_opts = DataclassParameters(self, PoseGoalOptions, prefix='pose_goal.')
         self._correction = DataclassParameters(self, PoseCorrectionParams, prefix='pose_goal.')
         self._plan_limits = DataclassParameters(self, PlanLimits, prefix='plan.')
+        self._reference = DataclassParameters(self, ReferenceOptions, prefix='reference.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
         self._done_declaring()
         self._odom: StampedPoses | None = None
@@ -294,8 +202,8 @@ class PathInputNode(ReportedParameters, Node):
         self._last_solve = 0                 # residual evaluations of the last goal pose
         self._goals = GoalBook(GOAL_HISTORY)
         self._last_goal: GoalRecord | None = None
-        self._track: _PoseTrack | None = None      # the pose goal in progress
-        self._checked: _PoseTrack | None = None    # the last one (diagnostics)
+        self._track: PoseTrack | None = None       # the pose goal in progress
+        self._checked: PoseTrack | None = None     # the last one (diagnostics)
         self._attempts: dict[bytes, list[int]] = {}  # goal id -> corrective stamps [ns]
         self._pose_goal: tuple[np.ndarray, np.ndarray] | None = None  # of the goal made
         self._pub = self.create_publisher(Path, 'contact_path', LATCHED_QOS)
@@ -364,12 +272,6 @@ class PathInputNode(ReportedParameters, Node):
         if record is not None:
             self._last_goal = record
             self._publish_goal_status()
-
-    def _on_settle_timer(self) -> None:
-        self._settle_timer.cancel()
-        track = self._track
-        if track is not None and track.checking and self._pending is None:
-            self._state.request(self._now_ns())
 
     def _on_goal_path(self, msg: Path) -> None:
         poses = path_to_poses(msg)
@@ -447,7 +349,8 @@ class PathInputNode(ReportedParameters, Node):
         budget = WorkBudget(opts.max_evaluations, lambda: _wall_s() > end_s, 'pose goal')
         try:
             traj = plan_to_pose(start, goal_xy, goal_quaternion, self._robot.value,
-                                self._plan_limits.value, opts, budget=budget)
+                                self._plan_limits.value, opts, self._reference.value,
+                                budget=budget)
         finally:
             self._last_solve = budget.used
         return traj.vertices
@@ -483,7 +386,7 @@ class PathInputNode(ReportedParameters, Node):
             return
         goal = self._accept(now)
         if self._pose_goal is not None:
-            self._track = _PoseTrack(goal.goal_id, *self._pose_goal)
+            self._track = PoseTrack(goal.goal_id, *self._pose_goal)
         # The header stamp names the goal: a restarted generator compares it with goal_status.
         self._pub.publish(xy_to_path(vertices, self._cfg.value.frame_id, goal.stamp_ns))
         self._publish_goal_status()
@@ -499,87 +402,6 @@ class PathInputNode(ReportedParameters, Node):
             self._status = Status(OK, text, {})
         self.get_logger().info(text)
         self._diag.publish()
-
-    # --- closed-loop pose goals ------------------------------------------------------------
-
-    def _check_pose(self, track: _PoseTrack, odom: StampedPoses) -> None:
-        """Compare the measured attitude with the goal's: end the goal, or correct it."""
-        xy, quat = odom.xy[0], odom.quaternions[0]
-        error = orientation_error(quat, track.quaternion)
-        miss = float(np.hypot(*(xy - track.xy)))
-        first = track.attitude_errors[0] if track.attitude_errors else None
-        track.attitude_errors.append(error)
-        track.position_errors.append(miss)
-        cfg = self._correction.value
-        done = len(track.stamps_ns)
-        said = (f'attitude error {error:.4f} rad, position error {miss * 1e3:.1f} mm after '
-                f'{done} correction(s)')
-        if error <= cfg.orientation_tolerance_rad:
-            self.get_logger().info(f'goal {format_goal_id(track.goal_id)} reached: {said}')
-            self._finish(track, GoalEvent.SUCCEEDED, said, Status(OK, f'pose goal: {said}', {}))
-            return
-        diverging = first is not None and error > _DIVERGING * first
-        if done >= cfg.max_corrections or diverging:
-            reason = (f'orientation tolerance not reached: {error:.4f} rad after {done} '
-                      'corrections')
-            why = (f'corrections diverging: {first:.4f} -> {error:.4f} rad, over '
-                   f'{_DIVERGING:g} times the first' if diverging
-                   else f'max_corrections = {cfg.max_corrections}')
-            text = (f'{reason} ({why}; orientation_tolerance_rad = '
-                    f'{cfg.orientation_tolerance_rad:g}; position error {miss * 1e3:.1f} mm)')
-            self.get_logger().warning(f'goal {format_goal_id(track.goal_id)} aborted: {text}')
-            self._finish(track, GoalEvent.ABORTED, reason, Status(WARN, text, {}))
-            return
-        start = SphereState.at_rest(float(xy[0]), float(xy[1]), quat)
-        try:
-            vertices = self._solve_pose(start, track.xy, track.quaternion)
-        except (SphereRobotError, ValueError) as exc:
-            reason = (f'orientation tolerance not reached: {error:.4f} rad after {done} '
-                      f'corrections (corrective plan {done + 1} failed: {exc})')
-            self.get_logger().warning(f'goal {format_goal_id(track.goal_id)} aborted: {reason}')
-            self._finish(track, GoalEvent.ABORTED, reason, Status(WARN, reason, {}))
-            return
-        stamps = [r.stamp_ns for r in self._goals.records()]
-        stamps += [t for ts in self._attempts.values() for t in ts]
-        stamp = max([self._now_ns()] + [t + 1 for t in stamps])
-        track.stamps_ns.append(stamp)
-        track.taken = False
-        self._attempts[track.goal_id] = track.stamps_ns
-        # Its own stamp: the generator plans it once its entry is listed ACCEPTED.
-        self._pub.publish(xy_to_path(vertices, self._cfg.value.frame_id, stamp))
-        self._publish_goal_status()
-        self._counts['corrections_published'] += 1
-        self._last_vertices = vertices
-        text = (f'goal {format_goal_id(track.goal_id)}: attitude error {error:.4f} rad > '
-                f'{cfg.orientation_tolerance_rad:g} rad (position error {miss * 1e3:.1f} mm): '
-                f'correction {done + 1} of {cfg.max_corrections}, contact path of '
-                f'{len(vertices)} vertices, {path_length(vertices):.3f} m published')
-        self.get_logger().info(text)
-        self._status = Status(OK, text, {})
-        self._diag.publish()
-
-    def _finish(self, track: _PoseTrack, event: GoalEvent, reason: str,
-                status: Status) -> None:
-        """End a checked pose goal with its verdict (goal_status, goal_events, diagnostics)."""
-        record = self._goals.apply(track.goal_id, event, reason)
-        if record is not None:
-            self._last_goal = record
-            self._event(record, event, reason)
-        self._end_track(f'{event.value}: {reason}')
-        self._publish_goal_status()
-        self._status = status
-        self._diag.publish()
-
-    def _end_track(self, outcome: str) -> None:
-        """Forget the pose goal in progress (kept for the diagnostics)."""
-        track = self._track
-        if track is None:
-            return
-        if track.checking and self._pending is None:
-            self._state.cancel()
-            self._settle_timer.cancel()
-        track.outcome = outcome
-        self._checked, self._track = track, None
 
     def _reject(self, source: str, reason: str) -> None:
         self._counts['rejected'] += 1
@@ -656,29 +478,6 @@ class PathInputNode(ReportedParameters, Node):
         values['last_goal_status'] = STATUS_NAMES[goal.status] if goal else ''
         values['last_goal_reason'] = goal.reason if goal else ''
         return self.parameter_status(Status(status.level, status.message, values))
-
-    def _pose_values(self) -> dict[str, Any]:
-        """Diagnostic values of the pose goal in progress (or the last one checked)."""
-        track = self._track or self._checked
-        if track is None:
-            return {'pose_check': '', 'pose_corrections': 0, 'pose_attitude_errors_rad': '',
-                    'pose_position_errors_m': '', 'pose_final_attitude_error_rad': '',
-                    'pose_final_position_error_m': ''}
-        if track is self._track:
-            check = ('checking the end' if track.checking else
-                     f'correction {len(track.stamps_ns)} running' if track.stamps_ns
-                     else 'plan running')
-        else:
-            check = track.outcome
-        final = track is self._checked and bool(track.attitude_errors)
-        return {
-            'pose_check': check, 'pose_corrections': len(track.stamps_ns),
-            'pose_attitude_errors_rad': ', '.join(f'{e:.5f}' for e in track.attitude_errors),
-            'pose_position_errors_m': ', '.join(f'{e:.5f}' for e in track.position_errors),
-            'pose_final_attitude_error_rad': (f'{track.attitude_errors[-1]:.5f}' if final
-                                              else ''),
-            'pose_final_position_error_m': (f'{track.position_errors[-1]:.5f}' if final
-                                            else '')}
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds

@@ -31,7 +31,8 @@ throttling (``/proc/sys/kernel/sched_rt_runtime_us``, 95 % by default) keeps a r
 real-time thread from locking a core.
 
 ROS-free: the node decides when it applies (on the wall clock only, see
-:func:`nodes.common.request_realtime`).
+:func:`nodes.runtime.request_realtime`); the ``realtime_priority`` parameter field is
+``params.realtime.realtime_priority_param``.
 """
 
 from __future__ import annotations
@@ -39,14 +40,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 import os
-from typing import Any
 
-from ros_sphere_robot.core.parameters import param
+from ros_sphere_robot.params.realtime import FIFO_PRIORITY_MAX, realtime_priority_param
 
 __all__ = ['FIFO_PRIORITY_MAX', 'NOT_REQUESTED', 'SchedulingOutcome', 'realtime_priority_param',
            'request_fifo']
-
-FIFO_PRIORITY_MAX = 99          # Linux's SCHED_FIFO range is 1..99
 
 _HOW_TO = ('grant it with an rtprio limit (a line "<user> - rtprio 98" in '
            '/etc/security/limits.conf, then log in again), CAP_SYS_NICE, or start the node '
@@ -81,15 +79,6 @@ class SchedulingOutcome:
 
 
 NOT_REQUESTED = SchedulingOutcome(0, 0, 'not requested')
-
-
-def realtime_priority_param() -> Any:
-    """Return the ``realtime_priority`` parameter field of a loop node's dataclass."""
-    return param(50, unit='-', low=0, high=FIFO_PRIORITY_MAX, read_only=True,
-                 description='SCHED_FIFO priority of every thread of the node when it runs on '
-                             'the wall clock (as ros2_control; needs an rtprio limit or '
-                             'CAP_SYS_NICE, else one WARN and time-shared scheduling); 0: '
-                             'time-shared.')
 
 
 def request_fifo(priority: int, task_dir: str = '/proc/self/task',

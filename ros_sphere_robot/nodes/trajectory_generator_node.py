@@ -20,7 +20,8 @@ Subscribed (relative names, one namespace per robot)
     rolls through poses 1..M-1 and stops at each.
     ``odom`` (nav_msgs/Odometry) and ``joint_states`` (sensor_msgs/JointState), ``STATE_QOS``:
     the robot's current state, subscribed only while a plan waits for it
-    (``nodes.common.StateRequest``: no 200 Hz traffic through this node between plans).
+    (``nodes.state_request.StateRequest``: no 200 Hz traffic through this node between
+    plans).
     ``control_mode`` (std_msgs/String, latched, from fat_controller): ``stopping: <cause>``
     drops the running plan (an empty plan is published, so no node executes it again) and
     keeps the vertices still ahead; ``resume`` plans those from the robot's measured state.
@@ -42,14 +43,15 @@ Published (all latched: reliable + transient_local, depth 1, stamp = the plan's 
     ``planned_path`` (nav_msgs/Path): the planned shell centre at ``path_rate_hz``.
     ``markers`` (visualization_msgs/MarkerArray, namespace ``planned_path``): the path as a
     LINE_STRIP. ``diagnostics``: status at ``diagnostics_rate_hz``.
-    ``goal_events`` (std_msgs/String, ``nodes.goals.GOAL_EVENTS_QOS``): ``executing`` (the
+    ``goal_events`` (std_msgs/String, ``adapters.qos.GOAL_EVENTS_QOS``): ``executing`` (the
     contact path became a plan), ``succeeded`` (the plan ran to its end), ``aborted: <cause>``
     (refused, a state discontinuity), ``canceled: stop requested``.
 ROS parameters
-    :class:`GeneratorParams` (no prefix), :class:`~ros_sphere_robot.core.planner.PlanLimits`
-    (``limits.``), :class:`~ros_sphere_robot.core.reference.ReferenceOptions`
-    (``reference.``: gimbal margin, dwell at the vertices, tacking around segments that would
-    pass the gimbal singularity, swing shape), :class:`~ros_sphere_robot.core.paths.PathLimits`
+    :class:`~ros_sphere_robot.params.trajectory_generator.GeneratorParams` (no prefix),
+    :class:`~ros_sphere_robot.core.planner.PlanLimits` (``limits.``),
+    :class:`~ros_sphere_robot.core.reference.ReferenceOptions` (``reference.``: gimbal margin,
+    dwell at the vertices, tacking around segments that would pass the gimbal singularity,
+    swing shape), :class:`~ros_sphere_robot.core.paths.PathLimits`
     (``path.``: the contact paths accepted; keep it as wide as path_input's ``limits.``),
     :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
 
@@ -74,7 +76,7 @@ limits.max_duration_s`` of the plan being made.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
 import math
 import re
 import time
@@ -88,6 +90,8 @@ from rclpy.node import Node
 
 from ros_sphere_robot.adapters.goal_status import status_array_to_records
 from ros_sphere_robot.adapters.paths import ns_to_stamp, path_to_poses, stamp_to_ns
+from ros_sphere_robot.adapters.qos import (GOAL_EVENTS_QOS, GOAL_STATUS_QOS, LATCHED_QOS,
+                                           MARKERS_QOS, MODE_QOS)
 from ros_sphere_robot.adapters.state import state_from_messages
 from ros_sphere_robot.adapters.trajectory import (path_marker,
                                                   trajectory_to_joint_trajectory,
@@ -98,24 +102,23 @@ from ros_sphere_robot.core.errors import PathError, SphereRobotError
 from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalEvent, GoalRecord,
                                          STATUS_NAMES)
 from ros_sphere_robot.core.model import SphereParams, SphereState
-from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
 from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
                                              warm_up)
 from ros_sphere_robot.core.schedule import sample_times, TrajectorySchedule
-from ros_sphere_robot.nodes.common import (ERROR, LATCHED_QOS, MARKERS_QOS, MODE_QOS,
-                                           NodeDiagnostics, OK, run_node, StateRequest, Status,
-                                           WARN)
-from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
+from ros_sphere_robot.nodes.diagnostics import ERROR, NodeDiagnostics, OK, Status, WARN
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
+from ros_sphere_robot.nodes.runtime import run_node
+from ros_sphere_robot.nodes.state_request import StateRequest
+from ros_sphere_robot.params.trajectory_generator import GeneratorParams
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-__all__ = ['GeneratorParams', 'TrajectoryGeneratorNode', 'main']
+__all__ = ['TrajectoryGeneratorNode', 'main']
 
 _NS = 1_000_000_000
 # Rest points tried when planning outlasts the time to the chosen one.
@@ -129,71 +132,6 @@ _PLAN_NOTICE = re.compile(r'(?:retimed|refused): plan (?P<stamp>\d+)'
 # Compute time of the planner: it blocks this node's executor in wall time, and the ROS clock
 # (simulated time) does not advance inside a callback. A name tests can replace.
 _wall_s = time.monotonic
-
-
-@dataclass(frozen=True)
-class GeneratorParams:
-    """
-    Parameters of the trajectory_generator node itself.
-
-    Attributes
-    ----------
-    frame_id : str
-        Floor frame of contact paths and of the published plans [-].
-    sample_rate_hz : float
-        Sampling rate of ``planned_trajectory`` / ``planned_shell_trajectory`` [Hz].
-    path_rate_hz : float
-        Sampling rate of ``planned_path`` and the path marker (display only) [Hz].
-    diagnostics_rate_hz : float
-        Rate of the periodic status [Hz].
-    start_delay_s : float
-        A plan made while idle starts this long after it is published, so that it reaches
-        the controller before it starts (the robot holds still meanwhile) [s].
-    replan_margin_s : float
-        A plan running is cut at its first rest point at least this far ahead: time to plan
-        and deliver the new path [s].
-    state_timeout_s : float
-        A plan that waits this long for the robot's state is reported (WARN) [s].
-    max_points : int
-        Largest number of samples in one published trajectory (bounds the message size) [-].
-    rest_speed_mps : float
-        The robot counts as at rest below this centre speed (reported in diagnostics) [m/s].
-    planning_budget_s : float
-        Compute time one plan may take (checked before every segment); a path that needs
-        more is refused, the goal aborted. It blocks the node's executor for at most this
-        long per rest point tried (3 at most) [s].
-
-    """
-
-    frame_id: str = param('odom', unit='-', description='Floor frame of contact paths and of '
-                                                        'the published plans.')
-    sample_rate_hz: float = param(200.0, unit='Hz', low=1.0, high=2000.0,
-                                  description='Sampling rate of planned_trajectory and '
-                                              'planned_shell_trajectory.')
-    path_rate_hz: float = param(20.0, unit='Hz', low=0.1, high=2000.0,
-                                description='Sampling rate of planned_path and the marker.')
-    diagnostics_rate_hz: float = param(2.0, unit='Hz', low=0.1, high=100.0, read_only=True,
-                                       description='Rate of the periodic diagnostics status.')
-    start_delay_s: float = param(0.5, unit='s', low=0.0, high=10.0,
-                                 description='Delay from publishing a plan made while idle '
-                                             'to its start.')
-    replan_margin_s: float = param(0.3, unit='s', low=0.0, high=10.0,
-                                   description='A running plan is cut at its first rest point '
-                                               'at least this far ahead.')
-    state_timeout_s: float = param(0.5, unit='s', low=0.01, high=3600.0,
-                                   description='A plan waiting this long for odom and '
-                                               'joint_states is reported (WARN).')
-    max_points: int = param(200000, unit='-', low=10, high=10000000,
-                            description='Largest number of samples in one published '
-                                        'trajectory.')
-    rest_speed_mps: float = param(0.01, unit='m/s', low=0.0, high=10.0,
-                                  description='Centre speed below which the robot is at rest.')
-    planning_budget_s: float = param(1.0, unit='s', low=0.001, high=600.0,
-                                     description='Compute time one plan may take (blocks the '
-                                                 'node); a path needing more is refused.')
-
-    def __post_init__(self) -> None:
-        check_fields(self)
 
 
 class TrajectoryGeneratorNode(ReportedParameters, Node):
@@ -447,14 +385,19 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                 # Keep the current plan up to its next rest point; plan on from there.
                 cut_ns = self._schedule.cut_time_ns(earliest)
                 ref = self._schedule.sample_at(cut_ns)
-                start = SphereState.at_rest(float(ref.position[0]), float(ref.position[1]),
-                                            ref.quaternion)
+                # At rest there, with the running plan's gimbal angles: they pick the branch
+                # and the multiple of 2 pi the new plan starts with (SphereState.at_rest would
+                # put q1 in [-pi, pi], and the spliced reference would jump by 2 pi there).
+                start = dataclasses.replace(
+                    SphereState.at_rest(float(ref.position[0]), float(ref.position[1]),
+                                        ref.quaternion), q=np.array(ref.q, dtype=float))
             else:
                 if state_msgs is None:
                     raise PathError('no robot state to plan from')
                 state = state_from_messages(*state_msgs)
-                start = SphereState.at_rest(float(state.position[0]),
-                                            float(state.position[1]), state.quaternion)
+                start = dataclasses.replace(
+                    SphereState.at_rest(float(state.position[0]), float(state.position[1]),
+                                        state.quaternion), q=np.array(state.q, dtype=float))
             # Pose 0 of a contact path is where it was made; the robot rolls from `start`.
             vertices, _ = contact_path(start.position, targets, self._path_limits.value)
             if len(vertices) < 2:

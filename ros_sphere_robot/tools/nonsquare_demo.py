@@ -15,8 +15,8 @@
 """
 ``nonsquare_demo``: FAT point stabilisation of the three non-square examples of thesis Ch. 4.
 
-Runs :func:`ros_sphere_robot.core.nonsquare.scenarios` (double integrator, cart-pole balanced
-upright, unicycle with Aicardi's polar law), each from its initial conditions, adaptive and
+Runs the scenario catalogue :func:`scenarios` (double integrator, cart-pole balanced upright,
+unicycle with Aicardi's polar law), each from its initial conditions, adaptive and
 non-adaptive, with and without the unknown time-varying input disturbance, prints a metrics
 table and writes into ``--out``:
 
@@ -35,23 +35,41 @@ file                               content (thesis figure it mirrors)
 Metrics per run: time after which |x| stays below 0.05 (``t_conv``; inf if never), RMS of |x|
 over the last 10 s (``residual``), final |x|, peak |u| and peak ||W_hat||_F. Fixed-step RK4 at
 100 Hz with zero-order-hold input; all values are ours (the thesis's are unknown).
+
+Scenario catalogue
+------------------
+:func:`scenarios` defines the three Ch. 4 examples on the plants, controllers and simulation of
+:mod:`ros_sphere_robot.core.nonsquare` (our systems, gains and disturbances; THESIS_NOTES
+Sec. 8): a Fourier basis with 3 harmonics over a 10 s window, gain 10, 100 Hz control, 30 s;
+LQR with Q = I, R = 1, lambda = 1, q_l = 10 and leakage 0.01 1/s for the linear-nominal cases,
+Aicardi's law with gamma = 1, k = 3, h = 2 and no leakage for the unicycle. Each disturbance is
+a constant, a harmonic of the 10 s basis window and one off-basis sinusoid, so FAT cannot
+represent it exactly.
 """
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import json
 import math
 from pathlib import Path
 import sys
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from ros_sphere_robot.core.nonsquare import (convergence_time, residual_error, Scenario,
-                                             scenarios, SimulationResult)
+from ros_sphere_robot.core.fat import FatParams
+from ros_sphere_robot.core.nonsquare import (ControlAffineSystem, convergence_time,
+                                             DoubleIntegrator, FatNonSquareController,
+                                             InvertedCartPole, LinearisableSystem,
+                                             NonSquareParams, PolarGains, PolarNominal,
+                                             residual_error, simulate, SimulationResult, Unicycle)
 
-__all__ = ['run_case', 'main']
+__all__ = ['Scenario', 'scenarios', 'run_case', 'main']
+
+Array = NDArray[np.float64]
 
 _THRESHOLD = 0.05
 _TAIL_S = 10.0
@@ -67,6 +85,114 @@ _INPUT_LABELS = {
     'cart_pole': ('F [N]',),
     'unicycle': ('u [m/s]', 'omega [rad/s]'),
 }
+
+
+_W10 = 2.0 * math.pi / 10.0  # fundamental of the 10 s basis window
+
+
+def _d_double_integrator(t: float) -> Array:
+    return np.array([0.4 + 0.3 * math.sin(_W10 * t) + 0.1 * math.sin(1.7 * t)])
+
+
+def _d_cart_pole(t: float) -> Array:
+    return np.array([0.5 + 0.4 * math.sin(_W10 * t) + 0.2 * math.sin(2.3 * t)])
+
+
+def _d_unicycle(t: float) -> Array:
+    return np.array([0.05 + 0.05 * math.sin(_W10 * t),
+                     0.1 + 0.1 * math.cos(_W10 * t) + 0.05 * math.sin(1.3 * t)])
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """
+    One of the three Ch. 4 point-stabilisation examples, with our gains and disturbance.
+
+    Attributes
+    ----------
+    name : str
+        ``double_integrator``, ``cart_pole`` or ``unicycle``.
+    system : ControlAffineSystem
+        The plant.
+    disturbance : callable
+        d(t) -> (m,), the unknown input disturbance (a constant, a harmonic of the 10 s basis
+        window and one off-basis sinusoid, so FAT cannot represent it exactly).
+    initial_states : tuple of tuple of float
+        The initial conditions of the demo.
+    duration_s, dt_s : float
+        Simulated time and controller period [s].
+    description : str
+        Units of the disturbance and state, for plots.
+    factory : callable
+        ``factory(adaptive) -> FatNonSquareController``, a fresh controller per call.
+
+    """
+
+    name: str
+    system: ControlAffineSystem
+    disturbance: Callable[[float], Array]
+    initial_states: tuple[tuple[float, ...], ...]
+    duration_s: float
+    dt_s: float
+    description: str
+    factory: Callable[[bool], FatNonSquareController] = field(repr=False)
+
+    def controller(self, adaptive: bool = True) -> FatNonSquareController:
+        """Build a fresh controller; ``adaptive=False`` disables FAT (nominal law only)."""
+        return self.factory(adaptive)
+
+    def run(self, x0: ArrayLike, adaptive: bool = True,
+            disturbed: bool = True) -> SimulationResult:
+        """Simulate from ``x0`` with or without adaptation and disturbance."""
+        return simulate(self.system, self.controller(adaptive), x0, self.duration_s, self.dt_s,
+                        self.disturbance if disturbed else None)
+
+
+def _linear_factory(system: LinearisableSystem) -> Callable[[bool], FatNonSquareController]:
+    def make(adaptive: bool) -> FatNonSquareController:
+        fat = FatParams(basis='fourier', basis_order=3, window_s=10.0, gain=10.0, leakage=0.01,
+                        weight_bound=100.0, enabled=adaptive)
+        params = NonSquareParams(mode='matched', aux_rate=1.0, state_weight=1.0,
+                                 input_weight=1.0, lyapunov_weight=10.0, fat=fat)
+        return FatNonSquareController.linear(system, params)
+    return make
+
+
+def _unicycle_factory(adaptive: bool) -> FatNonSquareController:
+    fat = FatParams(basis='fourier', basis_order=3, window_s=10.0, gain=10.0, leakage=0.0,
+                    weight_bound=100.0, enabled=adaptive)
+    return FatNonSquareController(Unicycle(), PolarNominal(PolarGains()),
+                                  NonSquareParams(fat=fat))
+
+
+def scenarios() -> dict[str, Scenario]:
+    """
+    Return the three Ch. 4 examples (our systems, gains and disturbances; THESIS_NOTES Sec. 8).
+
+    All use a Fourier basis with 3 harmonics over a 10 s window, gain 10, 100 Hz control, 30 s.
+    The linear-nominal cases use LQR with Q = I, R = 1, lambda = 1, q_l = 10 and leakage 0.01
+    1/s; the unicycle uses Aicardi's law with gamma = 1, k = 3, h = 2 and no leakage.
+    """
+    di, cp = DoubleIntegrator(), InvertedCartPole()
+    return {
+        'double_integrator': Scenario(
+            name='double_integrator', system=di, disturbance=_d_double_integrator,
+            initial_states=((1.0, 0.0), (-2.0, 1.0), (1.5, -1.5)), duration_s=30.0,
+            dt_s=0.01, description='x = (position [m], velocity [m/s]), d in m/s^2',
+            factory=_linear_factory(di)),
+        'cart_pole': Scenario(
+            name='cart_pole', system=cp, disturbance=_d_cart_pole,
+            initial_states=((0.5, 0.2, 0.0, 0.0), (-0.5, -0.3, 0.0, 0.0),
+                            (0.0, 0.25, 0.3, -0.3)), duration_s=30.0, dt_s=0.01,
+            description='x = (p [m], theta [rad], p_dot [m/s], theta_dot [rad/s]), d in N',
+            factory=_linear_factory(cp)),
+        'unicycle': Scenario(
+            name='unicycle', system=Unicycle(), disturbance=_d_unicycle,
+            initial_states=((-2.0, 1.0, 0.0), (1.0, 2.0, math.pi / 2), (2.0, -1.0, math.pi - 0.1)),
+            duration_s=30.0, dt_s=0.01,
+            description='x = (x [m], y [m], phi [rad]), d = (m/s, rad/s)',
+            factory=_unicycle_factory),
+    }
 
 
 def _metrics(run: SimulationResult) -> dict[str, float]:
@@ -86,7 +212,7 @@ def run_case(scenario: Scenario) -> list[dict[str, Any]]:
     Parameters
     ----------
     scenario : Scenario
-        One of :func:`~ros_sphere_robot.core.nonsquare.scenarios`.
+        One of :func:`scenarios`.
 
     Returns
     -------

@@ -64,6 +64,8 @@ from rclpy.serialization import serialize_message
 from ros_sphere_robot.adapters.diagnostics import array_to_msg, OK, status_to_msg
 from ros_sphere_robot.adapters.markers import markers_from_state
 from ros_sphere_robot.adapters.paths import ns_to_stamp, xy_to_path
+from ros_sphere_robot.adapters.qos import (CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS,
+                                           MARKERS_QOS, STATE_QOS)
 from ros_sphere_robot.adapters.recording import qos_from_rclpy
 from ros_sphere_robot.adapters.state import (effort_to_msg, joint_state_from_state,
                                              odometry_from_state)
@@ -71,6 +73,7 @@ from ros_sphere_robot.adapters.trajectory import (messages_to_trajectory, path_m
                                                   trajectory_to_joint_trajectory,
                                                   trajectory_to_path,
                                                   trajectory_to_shell_trajectory)
+from ros_sphere_robot.bag import BagInfo, BagWriter, new_bag_dir
 from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.harness import ClosedLoop
@@ -79,12 +82,9 @@ from ros_sphere_robot.core.parameters import from_flat
 from ros_sphere_robot.core.paths import PathLimits, prepare_path
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.recording import BagInfo, BagWriter, new_bag_dir
 from ros_sphere_robot.core.reference import plan_polyline, ReferenceOptions
 from ros_sphere_robot.core.schedule import TrajectorySchedule
-from ros_sphere_robot.nodes.common import (CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS,
-                                           LATCHED_QOS, MARKERS_QOS, STATE_QOS)
-from ros_sphere_robot.nodes.trajectory_generator_node import GeneratorParams
+from ros_sphere_robot.params.trajectory_generator import GeneratorParams
 
 from rosgraph_msgs.msg import Clock
 import yaml

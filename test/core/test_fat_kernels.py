@@ -168,7 +168,7 @@ def _midpoint_state(x, ref, half, radius):
     q = x[2:6] + 0.5 * half * quat_multiply(np.append(w, 0.0), x[2:6])
     out[2:6] = q / np.linalg.norm(q)
     out[6:9] += half * ref[9:12]
-    out[9:11] += half * x[11:13]
+    out[9:11] += half * ref[14:16]
     out[11:13] += half * ref[16:18]
     return out
 

@@ -24,9 +24,10 @@ from ros_sphere_robot.core.errors import ParameterError
 from ros_sphere_robot.core.harness import ClosedLoop, run_closed_loop
 from ros_sphere_robot.core.kinematics import orientation_error
 from ros_sphere_robot.core.model import QUAT, SphereParams, SphereState
+from ros_sphere_robot.core.orientation import plan_to_pose
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import plan_polyline, plan_to_pose
+from ros_sphere_robot.core.reference import plan_polyline
 from ros_sphere_robot.tools.fat_scenarios import (PATH_VERTICES, run_scenario,
                                                   scenario_trajectory, SCENARIOS)
 

@@ -41,7 +41,7 @@ import os
 import signal
 import sys
 from rclpy.node import Node
-from ros_sphere_robot.nodes.common import run_node
+from ros_sphere_robot.nodes.runtime import run_node
 
 class Probe(Node):
     def __init__(self):

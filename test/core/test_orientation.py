@@ -12,19 +12,23 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Position + orientation goals by rolling polylines (core/orientation.py)."""
+"""Position + orientation goals by rolling polylines, and their plans (core/orientation.py)."""
 
 import math
 
 import numpy as np
 import pytest
-
+# test/core/reference/common.py (pytest puts test/core on the path): shared with those tests
+from reference.common import PARAMS, rk4_open_loop, START
 from ros_sphere_robot.core import orientation
 from ros_sphere_robot.core.budget import BudgetExceededError, WorkBudget
 from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError, UnreachableError
-from ros_sphere_robot.core.orientation import (orientation_error, pose_goal_candidates,
-                                               PoseGoalOptions, roll_polyline, roll_segments,
-                                               solve_pose_goal)
+from ros_sphere_robot.core.orientation import (orientation_error, plan_to_pose,
+                                               pose_goal_candidates, PoseGoalOptions,
+                                               roll_polyline, roll_segments, solve_pose_goal)
+from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
+from ros_sphere_robot.core.reduced import HoopPendulum
+from ros_sphere_robot.core.reference import ReferenceOptions
 from scipy.spatial.transform import Rotation
 
 
@@ -188,7 +192,6 @@ def test_a_quarter_turn_at_the_current_position_plans_a_rollable_loop():
     """The corrective case of a closed-loop pose goal: same position, 90 deg about z."""
     from ros_sphere_robot.core.model import SphereParams, SphereState
     from ros_sphere_robot.core.planner import PlanLimits
-    from ros_sphere_robot.core.reference import plan_to_pose
 
     qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
     start = SphereState.at_rest(0.2, 0.1, [0.0, 0.0, 0.0, 1.0])
@@ -201,3 +204,47 @@ def test_a_quarter_turn_at_the_current_position_plans_a_rollable_loop():
     assert len(v) >= 4, 'the shell cannot spin on the spot: the turn needs a loop'
     end_q = roll_polyline([0.0, 0.0, 0.0, 1.0], v, 0.1)[-1]
     assert orientation_error(end_q, qg) < 1e-9, 'the loop turns the shell a quarter turn'
+
+
+# ----------------------------------------------------------------------------- plan_to_pose
+@pytest.fixture(scope='module')
+def planner():
+    return GeometricPhasePlanner(HoopPendulum.from_sphere(PARAMS))
+
+
+@pytest.mark.parametrize('seed, shape', [(5, 'beta44'), (11, 'beta44'), (5, 'optimised')])
+def test_open_loop_orientation_goal(seed, shape):
+    """Position + orientation goal: open loop to <= 1e-5 m and <= 1e-4 rad."""
+    rng = np.random.default_rng(seed)
+    goal_xy = rng.uniform(-0.8, 0.8, 2)
+    goal_q = Rotation.random(random_state=int(rng.integers(1e9))).as_quat()
+    traj = plan_to_pose(START, goal_xy, goal_q, PARAMS,
+                        options=ReferenceOptions(swing_shape=shape))
+    assert {p.shape for p in traj.plans} == {shape}
+    end = traj.sample(traj.duration + 1.0)
+    assert orientation_error(end.quaternion, goal_q) < 1e-9, 'the plan itself ends at the goal'
+    ts, xs = rk4_open_loop(traj, START.to_array(), 2.5e-4)
+    assert np.linalg.norm(xs[-1, :2] - goal_xy) <= 1e-5
+    assert orientation_error(xs[-1, 2:6], goal_q) <= 1e-4
+
+
+def test_plan_to_pose_spends_one_budget_over_all_its_rounds(planner):
+    qg = Rotation.from_euler('z', 90, degrees=True).as_quat()
+    budget = WorkBudget(1500, what='pose goal')
+    with pytest.raises(BudgetExceededError, match='max_evaluations used up'):
+        plan_to_pose(START, [99.0, 0.0], qg, PARAMS, PlanLimits(), planner=planner,
+                     budget=budget)
+    assert budget.used == 1501, 'the rounds of new seeds share the budget, not 4 x 1500'
+    ok = WorkBudget(1500, what='pose goal')
+    traj = plan_to_pose(START, [0.3, 0.2], qg, PARAMS, PlanLimits(), planner=planner,
+                        budget=ok)
+    assert ok.used <= 1500
+    end = traj.sample(traj.duration)
+    assert orientation_error(end.quaternion, qg) < 1e-6
+
+
+def test_plan_to_pose_refuses_a_goal_orientation_at_the_gimbal_singularity(planner):
+    """The goal orientation puts the first gimbal axis vertical: no reference ends there."""
+    with pytest.raises(UnreachableError, match='gimbal'):
+        plan_to_pose(START, [0.3, 0.0], Rotation.from_euler('x', 90, degrees=True).as_quat(),
+                     PARAMS, planner=planner)

@@ -32,7 +32,7 @@ import pytest
 
 from ros_sphere_robot.core.braking import BrakeLimits
 from ros_sphere_robot.core.drive_stop import DriveStopParams
-from ros_sphere_robot.nodes.plant_sim_node import PlantSimParams
+from ros_sphere_robot.params.plant_sim import PlantSimParams
 from ros_sphere_robot.tools.run_stack import Monitor, Stack
 
 pytestmark = pytest.mark.integration

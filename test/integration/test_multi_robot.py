@@ -30,7 +30,7 @@ import os
 import pytest
 
 from ros_sphere_robot.adapters.paths import xy_to_path
-from ros_sphere_robot.nodes.path_input_node import INPUT_QOS
+from ros_sphere_robot.adapters.qos import INPUT_QOS
 from ros_sphere_robot.tools.run_stack import Monitor, Stack
 
 pytestmark = pytest.mark.integration

@@ -39,9 +39,7 @@ import os
 import random
 import re
 import signal
-import subprocess
 import sys
-import threading
 import time
 
 from mcap.reader import make_reader
@@ -50,8 +48,8 @@ import pytest
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
-from ros_sphere_robot.core import recording as rec
-from ros_sphere_robot.tools.run_stack import config_path, executable_path, stack_environment
+from ros_sphere_robot import bag as rec
+from ros_sphere_robot.tools.run_stack import config_path, executable_path, WatchedProcess
 
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
@@ -78,56 +76,8 @@ TRIALS = 20
 BATCH = 4                     # recorder trials at a time (keeps the file within its budget)
 
 
-class _Proc:
-    """One executable as a process (own session), its output read line by line."""
-
-    def __init__(self, cmd):
-        env = dict(stack_environment(), PYTHONUNBUFFERED='1')
-        self.popen = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, env=env, text=True,
-                                      start_new_session=True)
-        self.lines = []
-        self.signalled_at = None
-        self.exited_at = None
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self):
-        for line in self.popen.stdout:
-            self.lines.append(line.rstrip('\n'))
-
-    def logged(self, pattern):
-        return any(re.search(pattern, line) for line in list(self.lines))
-
-    def signal(self, sig):
-        if self.signalled_at is None:
-            self.signalled_at = time.monotonic()
-        self.popen.send_signal(sig)
-
-    def poll(self):
-        if self.exited_at is None and self.popen.poll() is not None:
-            self.exited_at = time.monotonic()
-        return self.exited_at is not None
-
-    def wait_exit(self, timeout_s):
-        end = time.monotonic() + timeout_s
-        while not self.poll() and time.monotonic() < end:
-            time.sleep(0.002)
-        return self.poll()
-
-    @property
-    def stop_s(self):
-        return self.exited_at - self.signalled_at
-
-    def output(self):
-        self._reader.join(10.0)
-        return '\n'.join(self.lines)
-
-    def kill(self):
-        if self.popen.poll() is None:
-            self.popen.kill()
-            self.popen.wait(10.0)
-        self.poll()
+#: One executable as a process (own session), its output read line by line.
+_Proc = WatchedProcess
 
 
 def _node_args(exe):
@@ -214,7 +164,7 @@ def test_the_whole_stack_stopped_at_once_exits_quietly(tmp_path, kind):
 
     They stop in any order, so the plant can see its controller go silent (and the controller
     its state) before it has stopped itself: that is the shutdown, not a fault, and must not
-    print an ERROR (``nodes.common.report_fault``; seen with the real ``ros2 launch``).
+    print an ERROR (``nodes.runtime.report_fault``; seen with the real ``ros2 launch``).
     """
     ns = f'{NS}_all_{kind}'
     procs = [_start_node(exe, ns) for exe in STACK]

@@ -95,7 +95,7 @@ def _record_full_state(monitor):
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import MultiDOFJointTrajectory
     from ros_sphere_robot.adapters.wire import decode_odometry
-    from ros_sphere_robot.nodes.common import LATCHED_QOS
+    from ros_sphere_robot.adapters.qos import LATCHED_QOS
     monitor.raw_odom, monitor.raw_joints, monitor.shell_plans = {}, {}, []
     deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     monitor.node.create_subscription(

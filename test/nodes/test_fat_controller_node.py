@@ -39,14 +39,14 @@ from rclpy.parameter import Parameter
 
 from ros_sphere_robot.adapters.diagnostics import values_from_status
 from ros_sphere_robot.adapters.paths import ns_to_stamp
+from ros_sphere_robot.adapters.qos import (COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, MODE_QOS,
+                                           STATE_QOS)
 from ros_sphere_robot.adapters.state import (effort_from_msg, joint_state_from_state,
                                              odometry_from_state)
 from ros_sphere_robot.adapters.trajectory import (trajectory_to_joint_trajectory,
                                                   trajectory_to_shell_trajectory)
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.reference import ReferenceArrays
-from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS,
-                                           MODE_QOS, STATE_QOS)
 from ros_sphere_robot.nodes.fat_controller_node import FatControllerNode
 
 from rosgraph_msgs.msg import Clock
@@ -668,6 +668,10 @@ def test_a_fresh_plan_that_reaches_the_controller_late_is_followed(rig):
                for m in modes]
     late = [int(n[1]) for n in notices if n]
     assert len(late) == 1 and late[0] >= 500_000_000, modes
+    # Retimed at the update's own instant (on the 5 ms state grid), not at the reference
+    # instant half a period later (controller.hold_midpoint): a start that absorbed the
+    # look-ahead left the predicted state half a period ahead of its reference.
+    assert late[0] % 5_000_000 == 0, f'retimed {late[0]} ns late: off the update instants'
 
 
 def test_a_position_jump_drops_the_plan_holds_and_reports_it(rig):

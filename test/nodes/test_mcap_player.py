@@ -35,7 +35,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
-from ros_sphere_robot.core import recording as rec
+from ros_sphere_robot import bag as rec
 from ros_sphere_robot.nodes.mcap_player_node import McapPlayerNode
 from ros_sphere_robot.nodes.mcap_recorder_node import McapRecorderNode
 

@@ -42,8 +42,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
+from ros_sphere_robot import bag as rec
 from ros_sphere_robot.adapters.recording import message_class
-from ros_sphere_robot.core import recording as rec
 from ros_sphere_robot.nodes.mcap_recorder_node import McapRecorderNode
 
 from rosbags.rosbag2 import Reader

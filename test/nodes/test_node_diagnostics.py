@@ -36,8 +36,9 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from ros_sphere_robot.adapters.diagnostics import values_from_status
+from ros_sphere_robot.adapters.qos import DIAGNOSTICS_QOS
 from ros_sphere_robot.core.model import SphereParams
-from ros_sphere_robot.nodes.common import DIAGNOSTICS_QOS, NodeDiagnostics, OK, Status
+from ros_sphere_robot.nodes.diagnostics import NodeDiagnostics, OK, Status
 from ros_sphere_robot.nodes.plant_sim_node import PlantSimNode
 
 from rosgraph_msgs.msg import Clock

@@ -26,7 +26,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.perturbations import Perturbations
-from ros_sphere_robot.nodes.common import ERROR, OK, Status, WARN
+from ros_sphere_robot.nodes.diagnostics import ERROR, OK, Status, WARN
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
 
 

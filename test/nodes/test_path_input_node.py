@@ -36,13 +36,13 @@ from rclpy.parameter import Parameter
 from ros_sphere_robot.adapters.diagnostics import ERROR, OK, values_from_status, WARN
 from ros_sphere_robot.adapters.goal_status import status_array_to_records
 from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
+from ros_sphere_robot.adapters.qos import (GOAL_EVENTS_QOS, GOAL_STATUS_QOS, INPUT_QOS,
+                                           LATCHED_QOS, RECEIVED_GOALS_QOS, STATE_QOS)
 from ros_sphere_robot.core.goals import format_event, GoalEvent, parse_event
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
 from ros_sphere_robot.core.paths import path_length
 from ros_sphere_robot.nodes import path_input_node as pin
-from ros_sphere_robot.nodes.common import LATCHED_QOS, STATE_QOS
-from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS, RECEIVED_GOALS_QOS
-from ros_sphere_robot.nodes.path_input_node import INPUT_QOS, PathInputNode
+from ros_sphere_robot.nodes.path_input_node import PathInputNode
 
 from std_msgs.msg import String
 

@@ -15,8 +15,9 @@
 """
 plant_sim node: rates, command hold and watchdog, bad input, parameters, /clock mode.
 
-The node runs in-process in an isolated rclpy context next to a probe node; the shared helpers
-it relies on (``StalenessWatchdog``, ``RateMonitor``) are checked first without ROS.
+The node runs in-process in an isolated rclpy context next to a probe node; the monitors it
+relies on (``StalenessWatchdog``, ``RateMonitor``) are tested without ROS in
+test/core/test_monitoring.py.
 """
 
 import math
@@ -37,6 +38,7 @@ from rclpy.parameter import Parameter
 
 from ros_sphere_robot.adapters.diagnostics import values_from_status
 from ros_sphere_robot.adapters.paths import stamp_to_ns
+from ros_sphere_robot.adapters.qos import COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
 from ros_sphere_robot.adapters.state import effort_to_msg
 from ros_sphere_robot.core.actuator import ActuatorParams
 from ros_sphere_robot.core.braking import BrakeLimits
@@ -45,10 +47,9 @@ from ros_sphere_robot.core.drive_stop import DriveStopParams
 from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.parameters import iter_specs
 from ros_sphere_robot.core.perturbations import Perturbations
-from ros_sphere_robot.nodes.common import (COMMAND_QOS, DIAGNOSTICS_QOS, RateMonitor,
-                                           StalenessWatchdog, STATE_QOS)
-from ros_sphere_robot.nodes.fat_controller_node import FatControllerParams
-from ros_sphere_robot.nodes.plant_sim_node import InitialState, PlantSimNode, PlantSimParams
+from ros_sphere_robot.nodes.plant_sim_node import PlantSimNode
+from ros_sphere_robot.params.fat_controller import FatControllerParams
+from ros_sphere_robot.params.plant_sim import InitialState, PlantSimParams
 
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -58,42 +59,6 @@ from visualization_msgs.msg import MarkerArray
 pytestmark = pytest.mark.ros
 MS = 1_000_000
 PKG = 'ros_sphere_robot'
-
-
-# -- shared helpers, no ROS ------------------------------------------------------------------
-def test_watchdog_goes_stale_after_the_timeout_and_on_a_backwards_clock():
-    dog = StalenessWatchdog(0.1)
-    assert dog.is_stale(0) and not dog.ever_fed(), 'never fed is stale'
-    dog.feed(1000 * MS)
-    assert dog.check(1050 * MS) == (False, True), 'fresh after a feed (a transition)'
-    assert dog.check(1099 * MS) == (False, False)
-    assert dog.check(1101 * MS) == (True, True), 'stale once older than the timeout'
-    assert dog.is_stale(900 * MS), 'a clock that went backwards cannot vouch for freshness'
-    dog.timeout_s = 1.0
-    assert not dog.is_stale(1500 * MS)
-    with pytest.raises(ValueError):
-        dog.timeout_s = 0.0
-
-
-def test_rate_monitor_reports_rate_jitter_and_gaps():
-    mon = RateMonitor(200.0)
-    rng = np.random.default_rng(3)
-    t = 0
-    first = None
-    for k in range(1000):
-        t += 5 * MS + int(rng.uniform(0, 0.2 * MS))  # late by 0..0.2 ms
-        if k == 500:
-            t += 10 * MS                             # one tick lost: a 3-period gap
-        mon.tick(t)
-        first = t if first is None else first
-    st = mon.stats()
-    assert st.count == 999
-    assert st.rate_hz == pytest.approx(1e9 * 999 / (t - first), rel=1e-9)
-    assert 0.05e-3 < st.period_error_p50_s < 0.15e-3, 'median lateness ~0.1 ms'
-    assert st.period_error_max_s == pytest.approx(10e-3, abs=0.3e-3)
-    assert st.max_gap_periods == pytest.approx(3.0, abs=0.05)
-    mon.tick(0)                                      # clock reset: window restarts
-    assert mon.stats().count == 0
 
 
 def median_window_rate(times, window=1.0):

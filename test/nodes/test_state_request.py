@@ -21,7 +21,8 @@ from nav_msgs.msg import Odometry
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from ros_sphere_robot.nodes.common import STATE_QOS, StateRequest
+from ros_sphere_robot.adapters.qos import STATE_QOS
+from ros_sphere_robot.nodes.state_request import StateRequest
 
 pytestmark = pytest.mark.ros
 NS = f'/state_request_{os.getpid()}'

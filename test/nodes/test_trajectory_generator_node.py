@@ -19,6 +19,7 @@ A peer node plays a robot at rest (odom + joint_states) and sends contact paths;
 read back from the published messages with the controller's adapter.
 """
 
+import math
 from pathlib import Path as FsPath
 import re
 import time
@@ -35,14 +36,14 @@ from rclpy.parameter import Parameter
 from ros_sphere_robot.adapters.diagnostics import ERROR, OK
 from ros_sphere_robot.adapters.goal_status import records_to_status_array
 from ros_sphere_robot.adapters.paths import path_to_poses, stamp_to_ns, xy_to_path
+from ros_sphere_robot.adapters.qos import (GOAL_EVENTS_QOS, GOAL_STATUS_QOS, LATCHED_QOS,
+                                           MODE_QOS, STATE_QOS)
 from ros_sphere_robot.adapters.state import joint_state_from_state, odometry_from_state
 from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
 from ros_sphere_robot.core.goals import GoalBook, GoalEvent, parse_event
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
 from ros_sphere_robot.nodes import trajectory_generator_node as tgn
-from ros_sphere_robot.nodes.common import LATCHED_QOS, MODE_QOS, STATE_QOS
-from ros_sphere_robot.nodes.goals import GOAL_EVENTS_QOS, GOAL_STATUS_QOS
 from ros_sphere_robot.nodes.trajectory_generator_node import TrajectoryGeneratorNode
 
 from sensor_msgs.msg import JointState
@@ -191,6 +192,14 @@ def test_new_path_while_moving_keeps_the_current_segment(ros_context):
             'the swing under way must not change'
         at_cut = new.sample((boundary_ns - new_start) / 1e9)
         np.testing.assert_allclose(at_cut.position, [0.5, 0.0], atol=1e-6)
+        # Rolled 0.5 m, the shell turned 5 rad and q1 with it: the new plan starts from the
+        # running plan's gimbal angles, not their principal values (a 2 pi jump in q1 at the
+        # cut, which a controller sampling between the 200 Hz samples read as a whip).
+        cut_s = (boundary_ns - new_start) / 1e9
+        q_before, q_after = new.sample(cut_s - 0.01).q, new.sample(cut_s + 0.01).q
+        assert abs(at_cut.q[0]) > math.pi, f'the test rolls q1 past pi: {at_cut.q}'
+        assert np.abs(q_after - q_before).max() < 0.1, (
+            f'the gimbal angles jump at the cut: {q_before} -> {q_after}')
         np.testing.assert_allclose(new.sample(new.duration).position, [0.8, -0.3], atol=1e-6,
                                    err_msg='then it goes to the new goal (pose 0 is skipped)')
     finally:

@@ -35,8 +35,8 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
 
+from ros_sphere_robot import bag as rec
 from ros_sphere_robot.adapters.recording import message_class
-from ros_sphere_robot.core import recording as rec
 from ros_sphere_robot.core.perturbations import MeasurementNoise
 from ros_sphere_robot.tools import bag_report, offline_run
 
@@ -144,6 +144,17 @@ def test_cli_help_and_a_bad_goal(tmp_path):
     assert offline_run.main(['offline_run', 'nan,0', '-o', str(tmp_path / 'bad')]) == 1
 
 
+def test_the_tool_imports_no_node_module():
+    """Its parameters come from ``params``, its QoS from ``adapters.qos``: no node is loaded."""
+    probe = ('import sys, ros_sphere_robot.tools.offline_run\n'
+             'print(" ".join(sorted(m for m in sys.modules\n'
+             '                      if m.startswith("ros_sphere_robot.nodes"))))\n')
+    res = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == '', f'offline_run imports {res.stdout.strip()}'
+
+
 def test_live_nodes_on_the_same_plan_agree_with_the_offline_run(run, ros_context, tmp_path):
     """
     The real plant_sim and fat_controller nodes, fed the offline run's plan, track alike.
@@ -159,7 +170,7 @@ def test_live_nodes_on_the_same_plan_agree_with_the_offline_run(run, ros_context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.parameter import Parameter
-    from ros_sphere_robot.nodes.common import LATCHED_QOS
+    from ros_sphere_robot.adapters.qos import LATCHED_QOS
     from ros_sphere_robot.nodes.fat_controller_node import FatControllerNode
     from ros_sphere_robot.nodes.mcap_recorder_node import McapRecorderNode
     from ros_sphere_robot.nodes.plant_sim_node import PlantSimNode
