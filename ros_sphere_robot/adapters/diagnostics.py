@@ -27,6 +27,7 @@ from typing import Any, Iterable, Mapping
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from ros_sphere_robot.core.errors import InvalidInputError
 
 __all__ = ['OK', 'WARN', 'ERROR', 'STALE', 'LEVEL_NAMES', 'format_value', 'status_to_msg',
            'array_to_msg', 'values_from_status']
@@ -72,7 +73,8 @@ def status_to_msg(name: str, level: int, message: str, values: Mapping[str, Any]
 
     """
     if level not in LEVEL_NAMES:
-        raise ValueError(f'diagnostic level must be one of {sorted(LEVEL_NAMES)}, got {level}')
+        raise InvalidInputError(f'diagnostic level must be one of {sorted(LEVEL_NAMES)}, '
+                                f'got {level}')
     return DiagnosticStatus(level=bytes([level]), name=name, message=message,
                             hardware_id=hardware_id,
                             values=[KeyValue(key=str(k), value=format_value(v))

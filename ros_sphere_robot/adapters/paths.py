@@ -33,6 +33,7 @@ from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from ros_sphere_robot.core.errors import InvalidInputError
 from std_msgs.msg import Header
 
 __all__ = ['StampedPoses', 'stamp_to_ns', 'ns_to_stamp', 'path_to_poses', 'poses_to_path',
@@ -74,8 +75,8 @@ class StampedPoses:
         pos = np.asarray(self.positions, dtype=float).reshape(-1, 3)
         quat = np.asarray(self.quaternions, dtype=float).reshape(-1, 4)
         if len(pos) != len(quat):
-            raise ValueError(f'positions ({len(pos)}) and quaternions ({len(quat)}) '
-                             'must have the same length')
+            raise InvalidInputError(f'positions ({len(pos)}) and quaternions ({len(quat)}) '
+                                    'must have the same length')
         object.__setattr__(self, 'positions', pos)
         object.__setattr__(self, 'quaternions', quat)
         object.__setattr__(self, 'stamp_ns', int(self.stamp_ns))

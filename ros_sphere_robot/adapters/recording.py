@@ -33,6 +33,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rclpy.serialization import serialize_message
 
 from ros_sphere_robot.bag import INFINITE_NS, QosProfile
+from ros_sphere_robot.core.errors import InvalidInputError
 
 from rosgraph_msgs.msg import Clock
 
@@ -169,7 +170,7 @@ def message_class(type_name: str) -> type:
     if len(parts) == 2:
         parts = [parts[0], 'msg', parts[1]]
     if len(parts) != 3:
-        raise ValueError(f'message type {type_name!r} is not of the form pkg/msg/Type')
+        raise InvalidInputError(f'message type {type_name!r} is not of the form pkg/msg/Type')
     module = importlib.import_module(f'{parts[0]}.{parts[1]}')
     return getattr(module, parts[2])
 

@@ -26,27 +26,9 @@ from ros_sphere_robot.core.model import SphereParams
 from ros_sphere_robot.core.planner.geometric_phase import GeometricPhasePlanner
 from ros_sphere_robot.core.planner.quadrature import _GRAM, _HB, _HW_PHI
 from ros_sphere_robot.core.planner.swing import N_BASIS
-from ros_sphere_robot.core.reduced import CartPole, HoopPendulum, PlanarBallbot
-from scipy.integrate import solve_ivp
+from ros_sphere_robot.core.reduced import CartPole, HoopPendulum
 
-
-HOOP = HoopPendulum.from_sphere(SphereParams())
-SYSTEMS = [HOOP, CartPole(), PlanarBallbot()]
-IDS = [s.name for s in SYSTEMS]
-
-
-def _integrate(plan, t_eval):
-    """Integrate phi_ddot = F(theta(t), ...) independently of the planner's quadrature."""
-    system = plan.system
-
-    def rhs(t, y):
-        th, thd, thdd, _ = plan.base(t)
-        return [y[1], float(system.fibre_acceleration(th, thd, thdd))]
-
-    sol = solve_ivp(rhs, (0.0, plan.duration), [0.0, 0.0], method='DOP853', t_eval=t_eval,
-                    rtol=1e-13, atol=1e-13)
-    assert sol.success
-    return sol.y
+from .common import HOOP, IDS, integrate_fibre as _integrate, SYSTEMS
 
 
 @pytest.mark.parametrize('system', SYSTEMS, ids=IDS)
