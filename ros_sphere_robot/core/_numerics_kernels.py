@@ -99,7 +99,8 @@ def solve_inplace(A: FloatArray, b: FloatArray, out: FloatArray) -> None:  # pra
         acc = b[c]
         for j in range(c + 1, n):
             acc -= A[c, j] * out[j]
-        out[c] = acc / A[c, c]
+        d = A[c, c]
+        out[c] = acc / d if d != 0.0 else np.nan
 
 
 @njit(cache=True)

@@ -34,13 +34,9 @@ from __future__ import annotations
 
 from typing import Callable
 
-from ros_sphere_robot.core.errors import ConvergenceError, InvalidInputError
+from ros_sphere_robot.core.errors import BudgetExceededError, InvalidInputError
 
 __all__ = ['BudgetExceededError', 'WorkBudget']
-
-
-class BudgetExceededError(ConvergenceError):
-    """A solver ran out of its work budget (units or deadline) before it found an answer."""
 
 
 class WorkBudget:

@@ -57,8 +57,8 @@ from ros_sphere_robot.core.braking import BrakeLimits, BrakeReference, plan_brak
 from ros_sphere_robot.core.controller import ControllerParams, FatTrackingController
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.model import SphereParams
+from ros_sphere_robot.core.monitoring import tracking_sample
 from ros_sphere_robot.core.parameters import check_fields, param
-from ros_sphere_robot.core.supervisor import tracking_sample
 
 __all__ = ['DriveStopParams', 'DriveStopPhase', 'DriveSafeStop']
 

@@ -48,7 +48,8 @@ class GimbalSingularityError(UnreachableError):
     Raised by the swing check of the reference generator
     (:func:`~ros_sphere_robot.core.reference.swing.build_swing`) when ``|cos q2|`` would fall
     below ``ReferenceOptions.min_gimbal_cos`` (q2 near +-90 deg, the pendulum axis along the
-    shell's first gimbal axis); the message names the segment, its heading and length.
+    shell's first gimbal axis), or the gimbal rate above ``max_gimbal_rate_rad_s`` (it grows
+    as 1 / |cos q2| there); the message names the segment, its heading and length.
     :func:`~ros_sphere_robot.core.reference.plan_polyline` catches it to replace the segment
     by a zigzag (``auto_tack``); without tacking it reaches the caller, as an
     :class:`UnreachableError` (which is how callers catch it).
@@ -57,6 +58,10 @@ class GimbalSingularityError(UnreachableError):
 
 class ConvergenceError(SphereRobotError, RuntimeError):
     """A numerical solver (root-find, least squares, BVP) did not converge."""
+
+
+class BudgetExceededError(ConvergenceError):
+    """A solver ran out of its work budget (units or deadline) before it found an answer."""
 
 
 class SimulationError(SphereRobotError, FloatingPointError):

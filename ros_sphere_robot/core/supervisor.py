@@ -68,17 +68,13 @@ from dataclasses import dataclass, replace
 import enum
 import math
 
-import numpy as np
-from numpy.typing import ArrayLike
-
 from ros_sphere_robot.core.controller import ControllerParams
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
-from ros_sphere_robot.core.kinematics import quat_matrix_scalar
-from ros_sphere_robot.core.model import STATE_SIZE
+from ros_sphere_robot.core.monitoring import TrackingSample
 from ros_sphere_robot.core.parameters import check_fields, param
 
-__all__ = ['SupervisorMode', 'SupervisorParams', 'TrackingSample', 'SupervisorDecision',
-           'LoopSupervisor', 'stop_controller_params', 'tracking_sample', 'FAT_MIN_RATE_HZ']
+__all__ = ['SupervisorMode', 'SupervisorParams', 'SupervisorDecision', 'LoopSupervisor',
+           'stop_controller_params', 'FAT_MIN_RATE_HZ']
 
 _NS = 1e-9
 
@@ -191,37 +187,6 @@ class SupervisorParams:
 
 
 @dataclass(frozen=True)
-class TrackingSample:
-    """
-    Tracking figures of one control update (from the state and the controller diagnostics).
-
-    Attributes
-    ----------
-    position_error_m : float
-        |p - p_ref| [m] (``ControllerDiagnostics.position_error_norm``).
-    lean_rad : float
-        Pendulum angle from the floor's downward vertical [rad].
-    pendulum_rate_rad_s : float
-        Angular rate of the pendulum body axis in the floor frame, |d e_p / dt| [rad/s].
-    saturated : bool
-        Whether the torque was clipped (``ControllerDiagnostics.saturated``).
-    speed_mps : float
-        Shell centre speed R |omega_xy| [m/s].
-    x_m, y_m : float
-        Measured position of the shell centre [m] (NaN: unknown, no jump check).
-
-    """
-
-    position_error_m: float = 0.0
-    lean_rad: float = 0.0
-    pendulum_rate_rad_s: float = 0.0
-    saturated: bool = False
-    speed_mps: float = 0.0
-    x_m: float = math.nan
-    y_m: float = math.nan
-
-
-@dataclass(frozen=True)
 class SupervisorDecision:
     """
     What the loop should do after one update.
@@ -256,58 +221,6 @@ class SupervisorDecision:
     may_resume: bool = False
     started_stop: bool = False
     discontinuity: bool = False
-
-
-def tracking_sample(state: ArrayLike, position_error_m: float, saturated: bool,
-                    radius: float) -> TrackingSample:
-    """
-    Return the :class:`TrackingSample` of a measured state (node-side helper, scalar math).
-
-    Parameters
-    ----------
-    state : array_like, shape (13,)
-        Measured state (layout in ``core/model.py``).
-    position_error_m : float
-        |p - p_ref| [m] (``ControllerDiagnostics.position_error_norm``).
-    saturated : bool
-        ``ControllerDiagnostics.saturated``.
-    radius : float
-        Shell radius R [m].
-
-    Returns
-    -------
-    TrackingSample
-        Lean from the vertical, the pendulum axis rate |(omega + E q_dot) x e_p| and the
-        centre speed R |omega_xy| of the state.
-
-    """
-    x = state if isinstance(state, np.ndarray) else np.asarray(state, dtype=float)
-    if x.shape != (STATE_SIZE,):
-        raise InvalidInputError(f'state must be a finite array of shape ({STATE_SIZE},)')
-    # Scalar arithmetic (it runs on every control update): R of the shell, the pendulum axis
-    # e = R d(q) (kinematics.pendulum_axis), the gimbal axes a1 = R e1, a2 = R e2(q1)
-    # (kinematics.gimbal_axes) and e_dot = (omega + a1 q1_dot + a2 q2_dot) x e.
-    qx, qy, qz, qw, wx, wy, wz, q1, q2, r1, r2 = (float(v) for v in x[2:13])
-    if not all(math.isfinite(v) for v in (qx, qy, qz, qw, wx, wy, wz, q1, q2, r1, r2)):
-        raise InvalidInputError(f'state must be a finite array of shape ({STATE_SIZE},)')
-    n = qx * qx + qy * qy + qz * qz + qw * qw
-    if n < 1e-12:
-        raise InvalidInputError('state quaternion must be non-zero')
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_matrix_scalar(qx, qy, qz, qw)
-    s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
-    d0, d1, d2 = -s1 * c2, s2, -c1 * c2
-    ex, ey, ez = (r00 * d0 + r01 * d1 + r02 * d2, r10 * d0 + r11 * d1 + r12 * d2,
-                  r20 * d0 + r21 * d1 + r22 * d2)
-    # a2 = R (cos q1, 0, -sin q1)
-    a2x, a2y, a2z = r00 * c1 - r02 * s1, r10 * c1 - r12 * s1, r20 * c1 - r22 * s1
-    ox, oy, oz = wx + r01 * r1 + a2x * r2, wy + r11 * r1 + a2y * r2, wz + r21 * r1 + a2z * r2
-    edx, edy, edz = oy * ez - oz * ey, oz * ex - ox * ez, ox * ey - oy * ex
-    return TrackingSample(position_error_m=float(position_error_m),
-                          lean_rad=math.acos(max(-1.0, min(1.0, -ez))),
-                          pendulum_rate_rad_s=math.sqrt(edx * edx + edy * edy + edz * edz),
-                          saturated=bool(saturated),
-                          speed_mps=float(radius * math.hypot(wx, wy)),
-                          x_m=float(x[0]), y_m=float(x[1]))
 
 
 def stop_controller_params(params: ControllerParams, rate_hz: float) -> ControllerParams:

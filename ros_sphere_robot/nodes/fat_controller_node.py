@@ -109,11 +109,10 @@ from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerP
 from ros_sphere_robot.core.errors import SphereRobotError
 from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.monitoring import (DurationWindow, RateMonitor, StalenessWatchdog,
-                                              StatePairing)
+                                              StatePairing, tracking_sample)
 from ros_sphere_robot.core.reference import SampledTrajectory
 from ros_sphere_robot.core.supervisor import (LoopSupervisor, stop_controller_params,
-                                              SupervisorMode, SupervisorParams,
-                                              tracking_sample)
+                                              SupervisorMode, SupervisorParams)
 from ros_sphere_robot.nodes.controller_inputs import PlanInput, StateInput
 from ros_sphere_robot.nodes.diagnostics import ERROR, NodeDiagnostics, OK, Status, WARN
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters

@@ -25,10 +25,11 @@ from ros_sphere_robot.core.braking import (BrakeLimits, plan_brake, steady_decel
 from ros_sphere_robot.core.controller import ControllerParams, FatTrackingController
 from ros_sphere_robot.core.kinematics import centre_velocity, pendulum_axis
 from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.monitoring import tracking_sample
 from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_polyline
 from ros_sphere_robot.core.simulation import SpherePlant
-from ros_sphere_robot.core.supervisor import stop_controller_params, tracking_sample
+from ros_sphere_robot.core.supervisor import stop_controller_params
 
 P = SphereParams()
 LIMITS = BrakeLimits()

@@ -25,12 +25,12 @@ from ros_sphere_robot.core.braking import plan_brake
 from ros_sphere_robot.core.controller import ControllerParams, FatTrackingController
 from ros_sphere_robot.core.errors import ParameterError
 from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.monitoring import tracking_sample, TrackingSample
 from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import plan_polyline
 from ros_sphere_robot.core.simulation import SpherePlant
 from ros_sphere_robot.core.supervisor import (LoopSupervisor, stop_controller_params,
-                                              SupervisorMode, SupervisorParams, tracking_sample,
-                                              TrackingSample)
+                                              SupervisorMode, SupervisorParams)
 
 MS = 1_000_000
 REST = TrackingSample()
