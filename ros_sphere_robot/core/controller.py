@@ -108,7 +108,7 @@ from ros_sphere_robot.core._fat_kernels import REF_SIZE
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.fat import FatEstimator, FatParams
-from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
+from ros_sphere_robot.core.model import QUAT, SphereParams, STATE_SIZE
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.reduced import HoopPendulum
 
@@ -511,7 +511,7 @@ class FatTrackingController:
         """
         if x.shape != (STATE_SIZE,) or not np.all(np.isfinite(x)):
             raise InvalidInputError(f'state must be a finite array of shape ({STATE_SIZE},)')
-        qn = float(x[2:6] @ x[2:6])
+        qn = float(x[QUAT] @ x[QUAT])
         if not 0.25 < qn < 4.0:
             raise InvalidInputError('state quaternion must be (nearly) unit')
         if abs(math.cos(x[10])) < 1e-3:

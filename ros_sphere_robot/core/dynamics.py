@@ -87,7 +87,8 @@ from ros_sphere_robot.core._dynamics_kernels import (_accel_kernel, _blocks_kern
                                                      _energy_kernel, _NO_PERTURBATION,
                                                      _rhs_kernel, N_PERTURBATION, WORK_SIZE)
 from ros_sphere_robot.core.errors import InvalidInputError
-from ros_sphere_robot.core.model import _vec as _vector, SphereParams, STATE_SIZE
+from ros_sphere_robot.core.model import (_vec as _vector, OMEGA, Q, QDOT, QUAT, SphereParams,
+                                         STATE_SIZE)
 from ros_sphere_robot.core.perturbations import Perturbations
 
 __all__ = ['dynamics_blocks', 'accelerations', 'state_derivative', 'energy', 'power',
@@ -139,7 +140,7 @@ def gravity_of(params: SphereParams, gravity: Optional[ArrayLike] = None,
 
 def _state(x: ArrayLike) -> NDArray[np.float64]:
     arr = _vector('x', x, STATE_SIZE)
-    if not 0.5 < float(np.dot(arr[2:6], arr[2:6])) < 2.0:
+    if not 0.5 < float(np.dot(arr[QUAT], arr[QUAT])) < 2.0:
         raise InvalidInputError('x: the quaternion x[2:6] must be (nearly) unit')
     return arr
 
@@ -297,9 +298,9 @@ def energy(params: SphereParams, x: ArrayLike, gravity: Optional[ArrayLike] = No
 def power(x: ArrayLike, tau: ArrayLike, tau_ext: Optional[ArrayLike] = None) -> float:
     """Return the power of the motors and external torques, tau . q_dot + tau_ext . omega [W]."""
     arr = _state(x)
-    out = float(np.dot(_vector('tau', tau, 2), arr[11:13]))
+    out = float(np.dot(_vector('tau', tau, 2), arr[QDOT]))
     if tau_ext is not None:
-        out += float(np.dot(_vector('tau_ext', tau_ext, 3), arr[6:9]))
+        out += float(np.dot(_vector('tau_ext', tau_ext, 3), arr[OMEGA]))
     return out
 
 
@@ -308,7 +309,7 @@ def pendulum_com(params: SphereParams, x: ArrayLike) -> NDArray[np.float64]:
     from ros_sphere_robot.core.kinematics import pendulum_axis
     arr = _state(x)
     c = np.array([arr[0], arr[1], params.shell_radius])
-    return c + params.pendulum_com * pendulum_axis(arr[2:6], arr[9:11])
+    return c + params.pendulum_com * pendulum_axis(arr[QUAT], arr[Q])
 
 
 def contact_point_velocity(params: SphereParams, x: ArrayLike,
@@ -322,7 +323,7 @@ def contact_point_velocity(params: SphereParams, x: ArrayLike,
     arr = _state(x)
     xd = _vector('x_dot', x_dot, STATE_SIZE)
     R = params.shell_radius
-    w = arr[6:9]
+    w = arr[OMEGA]
     return np.array([xd[0], xd[1], 0.0]) + np.cross(w, np.array([0.0, 0.0, -R]))
 
 

@@ -50,7 +50,7 @@ from ros_sphere_robot.core.controller import (ControllerDiagnostics, ControllerP
                                               FatTrackingController, ReferenceLike)
 from ros_sphere_robot.core.errors import InvalidInputError, ParameterError
 from ros_sphere_robot.core.kinematics import pendulum_axis
-from ros_sphere_robot.core.model import SphereParams, STATE_SIZE
+from ros_sphere_robot.core.model import Q, QUAT, SphereParams, STATE_SIZE
 from ros_sphere_robot.core.perturbations import Perturbations
 from ros_sphere_robot.core.simulation import SpherePlant
 
@@ -196,7 +196,7 @@ class ClosedLoopResult:
 
 def _pendulum_lean(x: FloatArray) -> float:
     """Angle [rad] between the pendulum body axis and the floor's downward vertical."""
-    e_p = pendulum_axis(x[2:6], x[9:11])
+    e_p = pendulum_axis(x[QUAT], x[Q])
     return math.acos(max(-1.0, min(1.0, -float(e_p[2]))))
 
 
