@@ -23,7 +23,7 @@ d(t) in R^p over a window of length T as a weighted sum of orthonormal basis fun
 and adapts an estimate W_hat online from a tracking error, so no regressor of the plant is
 needed (thesis Sec. 2.4 and Ch. 4; THESIS_NOTES Secs. 6-7). This module holds the building
 blocks shared by the robot's tracking controller (``core/controller.py``) and the non-square
-controllers (``core/nonsquare.py``).
+controllers (``core/nonsquare/``).
 
 Conventions
 -----------

@@ -18,7 +18,7 @@ One rest-to-rest swing of a hoop-pendulum plan, rolled by the robot along a stra
 Method (THESIS_NOTES Sec. 4)
 ----------------------------
 A straight segment is planned for the reduced hoop-pendulum (``core/reduced.py``) by the
-geometric-phase planner (``core/planner.py``) as one or several rest-to-rest swings; the hoop
+geometric-phase planner (``core/planner/``) as one or several rest-to-rest swings; the hoop
 plan ``theta(t), phi(t)`` of a swing is mapped to the robot:
 
 * travel direction ``t = (cos a, sin a, 0)`` (heading ``a``), rolling axis ``n = z x t``;
