@@ -121,6 +121,7 @@ class Stack:
         self.executables = list(executables) + ([RECORDER] if record else [])
         self.real_time_factor = real_time_factor
         self.lockstep = lockstep and real_time_factor is not None
+        self.log_paths: dict[str, list[FsPath]] = {}  # per process: its logs, oldest first
         self.procs: dict[str, subprocess.Popen] = {}
         self.return_codes: dict[str, int | None] = {}
 
@@ -155,7 +156,8 @@ class Stack:
         """Start every process (each in its own session, so a terminal Ctrl-C reaches us)."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         for exe in self.executables:
-            log = open(self.log_dir / f'{exe}.log', 'wb')
+            self.log_paths[exe] = [self.log_dir / f'{exe}.log']
+            log = open(self.log_paths[exe][0], 'wb')
             try:
                 self.procs[exe] = subprocess.Popen(self.command(exe), stdout=log,
                                                    stderr=subprocess.STDOUT,
@@ -181,6 +183,7 @@ class Stack:
         while (self.log_dir / f'{exe}.{n}.log').exists():
             n += 1
         path = self.log_dir / f'{exe}.{n}.log'
+        self.log_paths.setdefault(exe, []).append(path)
         with open(path, 'wb') as log:
             self.procs[exe] = subprocess.Popen(self.command(exe), stdout=log,
                                                stderr=subprocess.STDOUT,
@@ -227,11 +230,19 @@ class Stack:
         return all(self.return_codes.get(e) == 0 for e in self.procs)
 
     def log_tail(self, exe: str, lines: int = 15) -> str:
-        """Return the last lines of one process's log."""
-        path = self.log_dir / f'{exe}.log'
-        if not path.is_file():
-            return ''
-        return '\n'.join(path.read_text(errors='replace').splitlines()[-lines:])
+        """
+        Return the last lines of one process's logs.
+
+        A restarted process has a log per run: the last ``lines`` lines of each, oldest
+        first, the later ones under a ``(restarted: <file>)`` line.
+        """
+        parts = []
+        for k, path in enumerate(self.log_paths.get(exe, [self.log_dir / f'{exe}.log'])):
+            if not path.is_file():
+                continue
+            tail = '\n'.join(path.read_text(errors='replace').splitlines()[-lines:])
+            parts.append(f'(restarted: {path.name})\n{tail}' if k else tail)
+        return '\n'.join(parts)
 
     def log_tails(self, lines: int = 15) -> str:
         """Return the last lines of every process's log, each under a ``--- exe ---`` line."""

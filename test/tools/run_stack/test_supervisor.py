@@ -116,3 +116,23 @@ def test_watched_process_kill_ends_a_process_that_ignores_signals():
     proc.kill()
     assert proc.poll() and proc.popen.returncode == -signal.SIGKILL
     assert proc.signalled_at is None and proc.exited_at is not None, 'a kill is no signal'
+
+
+def test_a_restarted_process_logs_to_a_file_of_its_own_and_the_tails_show_both(tmp_path,
+                                                                               monkeypatch):
+    runs = iter(['first run', 'second run'])
+
+    def command(self, exe):
+        return [sys.executable, '-c', f'print("{exe}: {next(runs)}")']
+    monkeypatch.setattr(Stack, 'command', command)
+    stack = Stack('robot3', tmp_path, record=False, executables=('path_input',))
+    stack.start()
+    assert stack.procs['path_input'].wait(30.0) == 0
+    path = stack.restart('path_input')
+    assert stack.procs['path_input'].wait(30.0) == 0
+    assert path == tmp_path / 'path_input.1.log'
+    assert stack.log_paths['path_input'] == [tmp_path / 'path_input.log', path]
+    assert stack.log_tail('path_input') == ('path_input: first run\n'
+                                            '(restarted: path_input.1.log)\n'
+                                            'path_input: second run')
+    assert stack.log_tails() == '\n--- path_input ---\n' + stack.log_tail('path_input')
