@@ -77,7 +77,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from ros_sphere_robot.tools.run_stack import DDS_TRANSPORT_ENV
+from ros_sphere_robot.tools.run_stack import dds_overrides
 
 PACKAGE = 'ros_sphere_robot'
 STACK_NODES = ('path_input', 'trajectory_generator', 'fat_controller', 'plant_sim')
@@ -133,13 +133,14 @@ def _time_parameters(exe, lockstep, real_time_factor):
 
 def _transport_env():
     """
-    Return Fast DDS's transport choice for the nodes: run_stack's, unless the environment sets one.
+    Return the nodes' DDS variables: Fast DDS over UDP only, whatever the discovery range.
 
-    One default for both (``tools.run_stack.DDS_TRANSPORT_ENV``, where the reasons are: Fast
-    DDS 2.14's shared memory can leave a node restarted after a crash receiving nothing, and
-    can stall publishers for 333 ms when a participant joins).
+    run_stack's choice (``tools.run_stack.dds``, where the reasons are: Fast DDS 2.14's shared
+    memory can leave a node restarted after a crash receiving nothing, and can stall
+    publishers for 333 ms when a participant joins); an environment that chose its own
+    transport, profile or static peers is left alone.
     """
-    return {k: v for k, v in DDS_TRANSPORT_ENV.items() if k not in os.environ}
+    return dds_overrides(os.environ)
 
 
 def _stack(context, *args, **kwargs):

@@ -12,16 +12,23 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Shared fixtures: every test process gets its own ROS domain, discovery stays on localhost."""
+"""Shared fixtures: every test process gets its own ROS domain; discovery on localhost, UDP."""
 
 import os
 
 import pytest
 
+from ros_sphere_robot.tools.run_stack.dds import dds_overrides
+
 # One DDS world per test process (pytest-xdist is not used): pick a domain from the PID so
 # that concurrent test runs on one machine do not hear each other.
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# ... over UDP only, the stack's choice (tools/run_stack/dds.py): with LOCALHOST, rmw_fastrtps
+# adds Fast DDS's shared memory, which can leave a node restarted after a SIGKILL deaf (a
+# restarted path_input never got /clock in a fresh-clone run of test_faults). This process
+# and every process it starts (the stack's, the nodes' tests') inherit the profile.
+os.environ.update(dds_overrides(os.environ))
 
 
 @pytest.fixture

@@ -293,12 +293,18 @@ def test_a_malformed_argument_is_an_error_naming_it(launch_module, name, value):
         _nodes(launch_module, **values)
 
 
-def test_the_nodes_get_the_stacks_dds_transport_unless_the_environment_chooses(
+def test_the_nodes_get_the_stacks_dds_environment_unless_the_environment_chooses(
         launch_module, monkeypatch):
-    from ros_sphere_robot.tools.run_stack import DDS_TRANSPORT_ENV
-    monkeypatch.delenv('FASTDDS_BUILTIN_TRANSPORTS', raising=False)
-    for exe, node in _nodes(launch_module).items():
-        assert node.kwargs['additional_env'] == DDS_TRANSPORT_ENV, exe
+    from ros_sphere_robot.tools.run_stack import dds_overrides
+    for key in ('FASTDDS_BUILTIN_TRANSPORTS', 'FASTRTPS_DEFAULT_PROFILES_FILE',
+                'ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY'):
+        monkeypatch.delenv(key, raising=False)
+    for scope in ('SUBNET', 'LOCALHOST'):
+        monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', scope)
+        expected = dds_overrides({'ROS_AUTOMATIC_DISCOVERY_RANGE': scope})
+        assert expected['FASTDDS_BUILTIN_TRANSPORTS'] == 'UDPv4'
+        for exe, node in _nodes(launch_module).items():
+            assert node.kwargs['additional_env'] == expected, (scope, exe)
     monkeypatch.setenv('FASTDDS_BUILTIN_TRANSPORTS', 'SHM')
     for exe, node in _nodes(launch_module).items():
         assert node.kwargs['additional_env'] == {}, f'{exe}: the user chose'

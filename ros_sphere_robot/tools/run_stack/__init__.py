@@ -15,13 +15,15 @@
 """
 run_stack: the main job - start the whole stack, roll it to a goal, summarise, stop cleanly.
 
-A package of three modules, re-exported here (``from ros_sphere_robot.tools.run_stack import
+A package of four modules, re-exported here (``from ros_sphere_robot.tools.run_stack import
 Monitor, Stack``; the console script is ``ros_sphere_robot.tools.run_stack:main``,
 ``python -m ros_sphere_robot.tools.run_stack`` runs it too):
 
 * :mod:`~ros_sphere_robot.tools.run_stack.supervisor`: :class:`Stack`, the stack's processes
   (the real executables, their logs, simulated time and lockstep, a clean stop), the
-  :class:`WatchedProcess` helper, the executables, paths and DDS environment;
+  :class:`WatchedProcess` helper, the executables and paths;
+* :mod:`~ros_sphere_robot.tools.run_stack.dds`: the nodes' DDS environment (Fast DDS over UDP
+  only, whatever the discovery range);
 * :mod:`~ros_sphere_robot.tools.run_stack.monitor`: :class:`Monitor`, an rclpy node that sends
   goals and measures the run (odom, torques, diagnostics, ``at_goal``, :class:`RunSummary`);
 * :mod:`~ros_sphere_robot.tools.run_stack.cli`: the ``run_stack`` command (:func:`main`).
@@ -30,12 +32,14 @@ Monitor, Stack``; the console script is ``ros_sphere_robot.tools.run_stack:main`
 """
 
 from ros_sphere_robot.tools.run_stack.cli import DEFAULT_PATH, main, run
+from ros_sphere_robot.tools.run_stack.dds import dds_overrides, localhost_udp_profile
 from ros_sphere_robot.tools.run_stack.monitor import Monitor, PLANT_FAILURE_PREFIX, RunSummary
-from ros_sphere_robot.tools.run_stack.supervisor import (config_path, DDS_TRANSPORT_ENV,
-                                                         executable_path, PACKAGE, RECORDER,
-                                                         Stack, stack_environment,
-                                                         STACK_EXECUTABLES, WatchedProcess)
+from ros_sphere_robot.tools.run_stack.supervisor import (config_path, executable_path,
+                                                         PACKAGE, RECORDER, Stack,
+                                                         stack_environment, STACK_EXECUTABLES,
+                                                         WatchedProcess)
 
-__all__ = ['DDS_TRANSPORT_ENV', 'DEFAULT_PATH', 'PACKAGE', 'PLANT_FAILURE_PREFIX', 'RECORDER',
+__all__ = ['DEFAULT_PATH', 'PACKAGE', 'PLANT_FAILURE_PREFIX', 'RECORDER',
            'STACK_EXECUTABLES', 'Monitor', 'RunSummary', 'Stack', 'WatchedProcess',
-           'config_path', 'executable_path', 'main', 'run', 'stack_environment']
+           'config_path', 'dds_overrides', 'executable_path', 'localhost_udp_profile',
+           'main', 'run', 'stack_environment']

@@ -22,8 +22,9 @@ namespace, with the installed ``config/<node>.yaml``, each logging to a file; op
 stack on simulated time in lockstep. It stops them with SIGINT (the recorder last).
 :class:`WatchedProcess` is one executable as a process whose output is read line by line (for
 tests and benchmarks that wait for log lines and time a stop). Also the stack's constants and
-paths: :data:`STACK_EXECUTABLES`, :data:`RECORDER`, :data:`DDS_TRANSPORT_ENV`,
-:func:`stack_environment`, :func:`executable_path`, :func:`config_path`.
+paths: :data:`STACK_EXECUTABLES`, :data:`RECORDER`, :func:`stack_environment` (Fast DDS over
+UDP only: :mod:`~ros_sphere_robot.tools.run_stack.dds`), :func:`executable_path`,
+:func:`config_path`.
 """
 
 from __future__ import annotations
@@ -37,27 +38,25 @@ import threading
 import time
 from typing import Any, Mapping, Sequence
 
-__all__ = ['DDS_TRANSPORT_ENV', 'PACKAGE', 'RECORDER', 'STACK_EXECUTABLES', 'Stack',
+from ros_sphere_robot.tools.run_stack.dds import dds_overrides
+
+__all__ = ['PACKAGE', 'RECORDER', 'STACK_EXECUTABLES', 'Stack',
            'WatchedProcess', 'config_path', 'executable_path', 'stack_environment']
 
 PACKAGE = 'ros_sphere_robot'
 #: Started in this order (the plant first: everything else waits for its state).
 STACK_EXECUTABLES = ('plant_sim', 'fat_controller', 'trajectory_generator', 'path_input')
 RECORDER = 'mcap_recorder'
-#: Fast DDS's builtin transports for the stack's processes unless the environment chooses:
-#: UDP over loopback. Fast DDS 2.14's shared-memory transport (Jazzy's) can leave a node
-#: restarted after a crash receiving nothing (eProsima/Fast-DDS#5053, seen here: a restarted
-#: controller never got /clock), and its port health check can stall unrelated publishers for
-#: 333 ms when a participant joins (eProsima/Fast-DDS#6535). Measured cost: arrival->command
-#: p99 0.71 ms instead of 0.57 ms, 2-3 % of a core more per loop node (docs/operation.md).
-DDS_TRANSPORT_ENV = {'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
 
 
 def stack_environment(base: Mapping[str, str] | None = None) -> dict[str, str]:
-    """Return the environment of the stack's processes: ``base`` (os.environ) + the defaults."""
+    """
+    Return the environment of the stack's processes: ``base`` (os.environ), DDS over UDP only.
+
+    The DDS variables are :func:`~ros_sphere_robot.tools.run_stack.dds.dds_overrides`'.
+    """
     env = dict(os.environ if base is None else base)
-    for key, value in DDS_TRANSPORT_ENV.items():
-        env.setdefault(key, value)
+    env.update(dds_overrides(env))
     return env
 
 

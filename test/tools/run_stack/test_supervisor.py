@@ -24,14 +24,18 @@ import signal
 import sys
 import time
 
+from ros_sphere_robot.tools.run_stack.dds import dds_overrides
 from ros_sphere_robot.tools.run_stack.supervisor import (config_path, executable_path, RECORDER,
                                                          Stack, stack_environment,
                                                          STACK_EXECUTABLES, WatchedProcess)
 
 
-def test_the_stack_runs_fast_dds_over_udp_unless_the_environment_chooses():
+def test_the_stack_environment_is_the_callers_with_the_dds_overrides():
     env = stack_environment({'PATH': '/bin'})
-    assert env == {'PATH': '/bin', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+    assert env == {'PATH': '/bin', **dds_overrides({})}
+    local = {'PATH': '/bin', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    assert stack_environment(local) == {**local, **dds_overrides(local)}
+    assert stack_environment(local)['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SYSTEM_DEFAULT'
     assert stack_environment({'FASTDDS_BUILTIN_TRANSPORTS': 'SHM'}) == {
         'FASTDDS_BUILTIN_TRANSPORTS': 'SHM'}, 'a choice of the environment is kept'
 
