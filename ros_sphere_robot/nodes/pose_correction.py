@@ -37,10 +37,10 @@ from typing import Any
 import numpy as np
 
 from ros_sphere_robot.adapters.paths import StampedPoses, xy_to_path
-from ros_sphere_robot.core.errors import SphereRobotError
+from ros_sphere_robot.core.errors import InvalidInputError, SphereRobotError
 from ros_sphere_robot.core.goals import format_goal_id, GoalEvent
 from ros_sphere_robot.core.model import SphereState
-from ros_sphere_robot.core.orientation import orientation_error
+from ros_sphere_robot.core.orientation import orientation_error, unit_quaternion
 from ros_sphere_robot.core.paths import path_length
 from ros_sphere_robot.nodes.diagnostics import OK, Status, WARN
 
@@ -78,6 +78,17 @@ class PoseCorrection:
     def _check_pose(self, track: PoseTrack, odom: StampedPoses) -> None:
         """Compare the measured attitude with the goal's: end the goal, or correct it."""
         xy, quat = odom.xy[0], odom.quaternions[0]
+        try:
+            if not np.all(np.isfinite(xy)):
+                raise InvalidInputError(f'position must be finite, got {xy.tolist()}')
+            quat = unit_quaternion('quaternion', quat)
+        except InvalidInputError as exc:
+            # a malformed measurement checks nothing (a zero quaternion would have no attitude
+            # error, a NaN position no miss); the robot is at rest at the plan's end
+            reason = f'measured state not usable to check the pose: {exc}'
+            self.get_logger().warning(f'goal {format_goal_id(track.goal_id)} aborted: {reason}')
+            self._finish(track, GoalEvent.ABORTED, reason, Status(WARN, reason, {}))
+            return
         error = orientation_error(quat, track.quaternion)
         miss = float(np.hypot(*(xy - track.xy)))
         first = track.attitude_errors[0] if track.attitude_errors else None
@@ -103,8 +114,9 @@ class PoseCorrection:
             self.get_logger().warning(f'goal {format_goal_id(track.goal_id)} aborted: {text}')
             self._finish(track, GoalEvent.ABORTED, reason, Status(WARN, text, {}))
             return
-        start = SphereState.at_rest(float(xy[0]), float(xy[1]), quat)
         try:
+            # at the gimbal singularity the measured attitude has no rest state of its own
+            start = SphereState.at_rest(float(xy[0]), float(xy[1]), quat)
             vertices = self._solve_pose(start, track.xy, track.quaternion)
         except (SphereRobotError, ValueError) as exc:
             reason = (f'orientation tolerance not reached: {error:.4f} rad after {done} '
