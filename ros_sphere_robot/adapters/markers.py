@@ -60,9 +60,16 @@ def _marker(marker_id: int, kind: int, stamp: Time, frame_id: str, lifetime_s: f
     m.header.frame_id = frame_id
     m.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
     m.pose.orientation.w = 1.0
-    sec = int(lifetime_s)
-    m.lifetime = Duration(sec=sec, nanosec=int(round((lifetime_s - sec) * 1e9)))
+    m.lifetime = _duration(lifetime_s)
     return m
+
+
+def _duration(seconds: float) -> Duration:
+    """Return ``seconds`` (finite, >= 0; else ``ValueError``) as a Duration, nanosec < 1e9."""
+    if not (math.isfinite(seconds) and seconds >= 0.0):
+        raise ValueError(f'marker lifetime must be finite and >= 0 s, got {seconds!r}')
+    sec, nanosec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
+    return Duration(sec=sec, nanosec=nanosec)
 
 
 def marker_points(position: Sequence[float], quaternion: Sequence[float],
@@ -109,6 +116,11 @@ def markers_from_state(state: SphereState, params: SphereParams, stamp: Time,
     -------
     visualization_msgs.msg.MarkerArray
         Four markers.
+
+    Raises
+    ------
+    ValueError
+        A negative or non-finite ``lifetime_s``.
 
     """
     r = params.shell_radius

@@ -226,10 +226,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if unknown:
         parser.error(f'unknown scenario(s): {", ".join(unknown)}')
     plots = set(wanted) if args.plots == 'all' else set() if args.plots == 'none' \
-        else {w.strip() for w in args.plots.split(',')}
+        else {w.strip() for w in args.plots.split(',') if w.strip()}
+    unknown = sorted(plots - set(wanted))
+    if unknown:
+        parser.error(f'--plots names scenario(s) not run: {", ".join(unknown)}')
     os.makedirs(args.out, exist_ok=True)
     traj = scenario_trajectory()
     rows = []
+    drawn = 0
     t_start = time.perf_counter()
     for name in wanted:
         sc = known[name]
@@ -248,6 +252,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                   f'max {1e3 * m.max_tracking_error:7.2f} mm  peak tau {m.peak_torque:.3f} N m')
         if name in plots and len(runs) == 2:
             _plot(os.path.join(args.out, f'fat_{name}.png'), sc, runs)
+            drawn += 1
     with open(os.path.join(args.out, 'fat_metrics.csv'), 'w', encoding='utf-8') as fh:
         fh.write(','.join(_COLUMNS) + '\n')
         for r in rows:
@@ -257,7 +262,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         fh.write('|' + '---|' * len(_COLUMNS) + '\n')
         for r in rows:
             fh.write('| ' + ' | '.join(r) + ' |\n')
-    print(f'wrote {args.out}/fat_metrics.csv, fat_metrics.md and {len(plots)} plot(s) '
+    print(f'wrote {args.out}/fat_metrics.csv, fat_metrics.md and {drawn} plot(s) '
           f'in {time.perf_counter() - t_start:.1f} s')
     return 0
 

@@ -30,6 +30,7 @@ import sys
 from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterUninitializedException
 
 NODES = (
     ('path_input', 'ros_sphere_robot.nodes.path_input_node', 'PathInputNode'),
@@ -44,13 +45,25 @@ END = '<!-- END PARAMETER TABLES -->'
 
 _TYPES = {ParameterType.PARAMETER_BOOL: 'bool', ParameterType.PARAMETER_INTEGER: 'int',
           ParameterType.PARAMETER_DOUBLE: 'double', ParameterType.PARAMETER_STRING: 'string',
+          ParameterType.PARAMETER_BYTE_ARRAY: 'byte[]',
+          ParameterType.PARAMETER_BOOL_ARRAY: 'bool[]',
+          ParameterType.PARAMETER_INTEGER_ARRAY: 'int[]',
           ParameterType.PARAMETER_DOUBLE_ARRAY: 'double[]',
           ParameterType.PARAMETER_STRING_ARRAY: 'string[]'}
 
 
+def _shortest(value: float) -> str:
+    """Return ``value`` as %g with 6 or more digits, as many as read back as ``value``."""
+    for digits in range(6, 17):   # 200, 1e+07, 6.283185307179586 (not 6.28319 > 2 pi)
+        text = f'{value:.{digits}g}'
+        if float(text) == value:
+            return text
+    return f'{value:.17g}'
+
+
 def _fmt(value: Any) -> str:
     if isinstance(value, float):
-        return f'{value:g}'
+        return _shortest(value)
     if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
         return '[' + ', '.join(_fmt(v) for v in list(value)) + ']'
     if isinstance(value, bool):
@@ -77,7 +90,10 @@ def node_rows(node: Any) -> list[str]:
     rows = []
     for name in sorted(node._parameters):  # noqa: SLF001 - the node's declared parameters
         desc = node.describe_parameter(name)
-        value = node.get_parameter(name).value
+        try:
+            value = node.get_parameter(name).value
+        except ParameterUninitializedException:   # declared with a type, no default
+            value = '(no default)'
         text = ' '.join(desc.description.split()) or '(ROS built-in)'
         if isinstance(value, float) and not math.isfinite(value):
             value = str(value)

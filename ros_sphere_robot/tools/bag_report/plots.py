@@ -84,59 +84,54 @@ def plot_report(s: RunSeries, output: str | Path) -> list[Path]:
         plt.close(fig)
         files.append(path)
 
+    def two_panels(name: str, ylabels: tuple[str, str], curves: list[tuple]) -> None:
+        """Save two stacked panels over t; a curve is (panel, t [s], y, style, label)."""
+        fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        for panel, t, y, style, label in curves:
+            ax[panel].plot(t, y, style, label=label)
+        ax[0].set_ylabel(ylabels[0])
+        ax[1].set_ylabel(ylabels[1])
+        ax[1].set_xlabel('t [s]')
+        for a in ax:
+            a.grid(True)
+            a.legend(loc='best', fontsize='small')
+        save(fig, name)
+
     # Shell displacement and velocity (Fig. 2.10).
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    curves = []
     for k, lab in enumerate('xy'):
-        ax[0].plot(sec(s.odom_t), s.odom_p[:, k], label=f'{lab}')
-        ax[1].plot(sec(s.odom_t), s.odom_v[:, k], label=f'v{lab}')
+        curves += [(0, sec(s.odom_t), s.odom_p[:, k], '-', lab),
+                   (1, sec(s.odom_t), s.odom_v[:, k], '-', f'v{lab}')]
         if s.shell_t.size:
-            ax[0].plot(sec(s.shell_t), s.shell_p[:, k], '--', label=f'{lab} ref')
-            ax[1].plot(sec(s.shell_t), s.shell_v[:, k], '--', label=f'v{lab} ref')
-    ax[0].set_ylabel('centre position [m]')
-    ax[1].set_ylabel('centre velocity [m/s]')
-    ax[1].set_xlabel('t [s]')
-    for a in ax:
-        a.grid(True)
-        a.legend(loc='best', fontsize='small')
-    save(fig, 'shell_motion.png')
+            curves += [(0, sec(s.shell_t), s.shell_p[:, k], '--', f'{lab} ref'),
+                       (1, sec(s.shell_t), s.shell_v[:, k], '--', f'v{lab} ref')]
+    two_panels('shell_motion.png', ('centre position [m]', 'centre velocity [m/s]'), curves)
 
     # Pendulum angles and rates (Fig. 2.11).
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    curves = []
     for k in range(2):
-        ax[0].plot(sec(s.js_t), s.js_q[:, k], label=f'q{k + 1}')
-        ax[1].plot(sec(s.js_t), s.js_qd[:, k], label=f'q{k + 1} rate')
+        curves += [(0, sec(s.js_t), s.js_q[:, k], '-', f'q{k + 1}'),
+                   (1, sec(s.js_t), s.js_qd[:, k], '-', f'q{k + 1} rate')]
         if s.ref_t.size:
-            ax[0].plot(sec(s.ref_t), s.ref_q[:, k], '--', label=f'q{k + 1} ref')
-            ax[1].plot(sec(s.ref_t), s.ref_qd[:, k], '--', label=f'q{k + 1} rate ref')
-    ax[0].set_ylabel('gimbal angle [rad]')
-    ax[1].set_ylabel('gimbal rate [rad/s]')
-    ax[1].set_xlabel('t [s]')
-    for a in ax:
-        a.grid(True)
-        a.legend(loc='best', fontsize='small')
-    save(fig, 'pendulum.png')
+            curves += [(0, sec(s.ref_t), s.ref_q[:, k], '--', f'q{k + 1} ref'),
+                       (1, sec(s.ref_t), s.ref_qd[:, k], '--', f'q{k + 1} rate ref')]
+    two_panels('pendulum.png', ('gimbal angle [rad]', 'gimbal rate [rad/s]'), curves)
 
     # Accelerations and torques (Figs. 2.12, 2.13).
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    curves = []
     if s.js_t.size > 2:
         tj = sec(s.js_t)
         qdd = np.gradient(s.js_qd, tj, axis=0)
         for k in range(2):
-            ax[0].plot(tj, qdd[:, k], label=f'q{k + 1} accel (measured)')
-            ax[1].plot(tj, s.js_tau[:, k], label=f'tau{k + 1} applied')
+            curves += [(0, tj, qdd[:, k], '-', f'q{k + 1} accel (measured)'),
+                       (1, tj, s.js_tau[:, k], '-', f'tau{k + 1} applied')]
     for k in range(2):
         if s.ref_t.size:
-            ax[0].plot(sec(s.ref_t), s.ref_qdd[:, k], '--', label=f'q{k + 1} accel ref')
-            ax[1].plot(sec(s.ref_t), s.ref_tau[:, k], '--', label=f'tau{k + 1} feedforward')
+            curves += [(0, sec(s.ref_t), s.ref_qdd[:, k], '--', f'q{k + 1} accel ref'),
+                       (1, sec(s.ref_t), s.ref_tau[:, k], '--', f'tau{k + 1} feedforward')]
         if s.cmd_t.size and not s.js_t.size:
-            ax[1].plot(sec(s.cmd_t), s.cmd_tau[:, k], label=f'tau{k + 1} command')
-    ax[0].set_ylabel('gimbal acceleration [rad/s^2]')
-    ax[1].set_ylabel('torque [N m]')
-    ax[1].set_xlabel('t [s]')
-    for a in ax:
-        a.grid(True)
-        a.legend(loc='best', fontsize='small')
-    save(fig, 'accel_torque.png')
+            curves.append((1, sec(s.cmd_t), s.cmd_tau[:, k], '-', f'tau{k + 1} command'))
+    two_panels('accel_torque.png', ('gimbal acceleration [rad/s^2]', 'torque [N m]'), curves)
 
     # Contact-point trace on the plane (Fig. 2.26).
     fig, ax = plt.subplots(figsize=(6, 6))
