@@ -27,7 +27,7 @@
                                    # ours (default 0.035, 2 deg): a margin under 2 deg for
                                    # the creep after the check
       max_corrections: 3
-    plan:                          # keep equal to trajectory_generator's limits.*
+    plan:                          # = trajectory_generator's limits.* (test/test_config.py)
       max_swing_rad: 0.2
       max_swing_rate_rad_s: 2.0
       max_torque_nm: 0.0
@@ -37,7 +37,7 @@
       fixed_duration_s: 0.0
       max_swings: 32
       duration_resolution_s: 0.001
-    reference:                     # keep equal to trajectory_generator's reference.*
+    reference:                     # = trajectory_generator's reference.* (test_config.py)
       max_gimbal_rate_rad_s: 24.0
     robot:
       shell_radius: 0.1
