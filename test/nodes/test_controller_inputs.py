@@ -51,26 +51,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
+from .common import RecordingLogger
+
 R = SphereParams().shell_radius
 NS = 1_000_000_000
 T0 = 7 * NS                      # the node clock when the tests start [ns]
-
-
-class _Logger:
-    def __init__(self):
-        self.lines = []
-
-    def info(self, text, **_kwargs):
-        self.lines.append(('info', text))
-
-    def warning(self, text, **_kwargs):
-        self.lines.append(('warning', text))
-
-    def error(self, text, **_kwargs):
-        self.lines.append(('error', text))
-
-    def count(self, level, words):
-        return sum(1 for lv, text in self.lines if lv == level and words in text)
 
 
 class _Clock:
@@ -126,7 +111,7 @@ class StateHost(StateInput):
         self._destroyed = []                    # subscriptions destroyed on the polled node
         self._cfg = _cfg(**overrides)
         self.clock = _Clock(T0)
-        self.logger = _Logger()
+        self.logger = RecordingLogger()
         self._odom = self._joints = None
         self._odom_stamp_ns = self._joints_stamp_ns = self._joints_ns = 0
         self._odom_dog = StalenessWatchdog(self._cfg.value.state_timeout_s)
@@ -398,7 +383,7 @@ class PlanHost(PlanInput):
 
     def __init__(self, **overrides):
         self._cfg = _cfg(**overrides)
-        self.logger = _Logger()
+        self.logger = RecordingLogger()
         self._joint_traj = self._shell_traj = self._trajectory = self._hold = None
         self._trajectory_error = ''
         self._brake = None

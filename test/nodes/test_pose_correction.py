@@ -39,6 +39,8 @@ from ros_sphere_robot.nodes.diagnostics import OK, WARN
 from ros_sphere_robot.nodes.pose_correction import PoseCorrection, PoseTrack
 from ros_sphere_robot.params.path_input import PathInputParams, PoseCorrectionParams
 
+from .common import RecordingLogger
+
 R = SphereParams().shell_radius
 GOAL_XY = (0.3, 0.2)
 
@@ -49,20 +51,6 @@ def _yaw(angle):
 
 
 GOAL_Q = _yaw(math.pi / 2)
-
-
-class _Logger:
-    def __init__(self):
-        self.lines = []
-
-    def info(self, text, **_kwargs):
-        self.lines.append(('info', text))
-
-    def warning(self, text, **_kwargs):
-        self.lines.append(('warning', text))
-
-    def error(self, text, **_kwargs):
-        self.lines.append(('error', text))
 
 
 class _Calls:
@@ -97,7 +85,7 @@ class Host(PoseCorrection):
         self._last_goal = None
         self._last_vertices = None
         self._track = self._checked = self._pending = None
-        self.logger = _Logger()
+        self.logger = RecordingLogger()
         self.events, self.solves, self.goal_status_published = [], [], 0
         self.now_ns = now_ns
         self._solve = solve
