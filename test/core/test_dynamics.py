@@ -145,6 +145,30 @@ def test_moment_balance_about_contact_point_newton_euler(pi):
 
 
 @pytest.mark.parametrize('pi', range(len(PARAMS)))
+def test_on_a_level_floor_gravity_gives_no_moment_about_the_vertical(pi):
+    """
+    The vertical row of the contact-point balance holds no gravity: a lean cannot spin.
+
+    On a level floor every gravity moment about the contact point is horizontal, so the z row
+    of rows 0:3 is the same with and without gravity while the horizontal rows are not: a
+    pendulum lean turns the direction of travel (it precesses the horizontal angular
+    momentum) but cannot spin the shell about the vertical; only the pendulum's inertial
+    reactions can (issue 16's note).
+    """
+    p = PARAMS[pi]
+    rng = np.random.default_rng(70 + pi)
+    tilted = 0.0
+    for _ in range(20):
+        x = random_state(rng)
+        H, h = dyn.dynamics_blocks(p, x)
+        H0, h0 = dyn.dynamics_blocks(p, x, gravity=(0.0, 0.0, 0.0))
+        np.testing.assert_array_equal(H, H0)
+        assert h[2] == pytest.approx(h0[2], rel=1e-12, abs=1e-15)
+        tilted = max(tilted, float(np.abs(h[:2] - h0[:2]).max()))
+    assert tilted > 1e-3, 'gravity is in the horizontal rows: a lean does make a moment there'
+
+
+@pytest.mark.parametrize('pi', range(len(PARAMS)))
 def test_gimbal_rows_obey_lagrange_equations(pi):
     # q1, q2 are true coordinates and the rolling constraint does not involve them, so
     # d/dt dT/dq_dot - dT/dq + dV/dq = tau holds with T, V computed independently.
