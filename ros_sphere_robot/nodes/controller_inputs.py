@@ -238,9 +238,16 @@ class PlanInput:
         j, s = self._joint_traj, self._shell_traj
         if j is None or s is None or j.stamp_ns != s.stamp_ns:
             return
+        if j.stamp_ns == self._plan_stamp_ns:
+            # The plan taken last, delivered again (a latched half read anew after discovery
+            # was lost and found): it runs on as it is, retimed, checked or refused; taking it
+            # anew would put back its original start and check it again.
+            return
         if not j.t.size and not s.t.size:
             self._trajectory = None        # an empty plan cancels: hold where the robot is
             self._hold = None
+            self._plan_stamp_ns = j.stamp_ns
+            self._trajectory_error = ''    # no plan, so no refused one either
             self.get_logger().info('empty planned trajectory: holding at rest')
             return
         try:

@@ -184,7 +184,7 @@ class FatControllerNode(StateInput, PlanInput, ReportedParameters, Node):
         self._shell_traj: ShellTrajectoryArrays | None = None
         self._trajectory: SampledTrajectory | None = None
         self._trajectory_start_ns = 0
-        self._plan_stamp_ns = 0                # header stamp of the plan adopted last
+        self._plan_stamp_ns = 0                # header stamp of the plan taken last
         self._trajectory_checked = True       # a new plan is checked on its first use
         self._late_plans = 0                  # plans from rest re-timed to their first use
         self._hold: HoldReference | None = None

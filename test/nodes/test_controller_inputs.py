@@ -631,6 +631,34 @@ def test_a_plan_from_rest_first_used_late_with_the_robot_at_rest_at_its_start_is
     assert host.modes == [f'retimed: plan {P1} started 500000000 ns late']
 
 
+def test_the_plan_taken_last_delivered_again_runs_on_as_it_was_retimed():
+    """A latched half read anew (discovery lost and found) must not put back the old start."""
+    host = PlanHost()
+    traj = _adopted(host, _plan(P1, (0.0, 0.0), (0.5, 0.0), duration=1.0))
+    now = P1 + 500_000_000
+    host._check_trajectory(now, _robot())
+    assert host._trajectory_start_ns == now
+    joint, shell = _plan(P1, (0.0, 0.0), (0.5, 0.0), duration=1.0)
+    host._on_joint_traj(joint)
+    host._on_shell_traj(shell)
+    assert host._trajectory is traj and host._trajectory_start_ns == now, 'still retimed'
+    assert host._trajectory_checked, 'not checked again'
+    assert host.logger.count('info', 'new planned trajectory') == 1
+
+
+def test_a_cancelled_plan_stays_cancelled_when_the_cancel_is_delivered_again():
+    host = PlanHost()
+    host.receive(_plan(P1))
+    host._trajectory_error = 'not executed: an earlier refusal'
+    host.receive(_empty_plan(P2))
+    assert host._trajectory is None and host._plan_stamp_ns == P2
+    assert host._trajectory_error == '', 'no plan, so no refused one either'
+    host.receive(_empty_plan(P2))
+    assert host.logger.count('info', 'empty planned trajectory') == 1
+    host.receive(_plan(P1 + P2))                  # a new plan is taken as always
+    assert host._trajectory is not None and host._plan_stamp_ns == P1 + P2
+
+
 def test_a_plan_first_used_before_its_start_is_not_retimed():
     host = PlanHost()
     _adopted(host, _plan(P1, (0.0, 0.0), (0.5, 0.0), duration=1.0))
