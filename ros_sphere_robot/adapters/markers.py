@@ -34,9 +34,10 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from builtin_interfaces.msg import Duration, Time
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
 
+from ros_sphere_robot.adapters.paths import seconds_to_duration
 from ros_sphere_robot.core.kinematics import quat_matrix_scalar
 from ros_sphere_robot.core.model import SphereParams, SphereState
 
@@ -60,16 +61,8 @@ def _marker(marker_id: int, kind: int, stamp: Time, frame_id: str, lifetime_s: f
     m.header.frame_id = frame_id
     m.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
     m.pose.orientation.w = 1.0
-    m.lifetime = _duration(lifetime_s)
+    m.lifetime = seconds_to_duration(lifetime_s)
     return m
-
-
-def _duration(seconds: float) -> Duration:
-    """Return ``seconds`` (finite, >= 0; else ``ValueError``) as a Duration, nanosec < 1e9."""
-    if not (math.isfinite(seconds) and seconds >= 0.0):
-        raise ValueError(f'marker lifetime must be finite and >= 0 s, got {seconds!r}')
-    sec, nanosec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
-    return Duration(sec=sec, nanosec=nanosec)
 
 
 def marker_points(position: Sequence[float], quaternion: Sequence[float],
@@ -119,7 +112,7 @@ def markers_from_state(state: SphereState, params: SphereParams, stamp: Time,
 
     Raises
     ------
-    ValueError
+    InvalidInputError
         A negative or non-finite ``lifetime_s``.
 
     """

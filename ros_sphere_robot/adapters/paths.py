@@ -27,8 +27,9 @@ the path header on output, as ``nav_msgs/Path`` users expect.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
-from builtin_interfaces.msg import Time
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -36,8 +37,9 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.errors import InvalidInputError
 from std_msgs.msg import Header
 
-__all__ = ['StampedPoses', 'stamp_to_ns', 'ns_to_stamp', 'path_to_poses', 'poses_to_path',
-           'pose_stamped_to_poses', 'poses_to_pose_stamped', 'odometry_to_poses', 'xy_to_path']
+__all__ = ['StampedPoses', 'stamp_to_ns', 'ns_to_stamp', 'seconds_to_duration', 'path_to_poses',
+           'poses_to_path', 'pose_stamped_to_poses', 'poses_to_pose_stamped', 'odometry_to_poses',
+           'xy_to_path']
 
 _NS = 1_000_000_000
 
@@ -100,6 +102,14 @@ def ns_to_stamp(stamp_ns: int) -> Time:
     """Return integer nanoseconds as a ``builtin_interfaces/Time`` (non-negative)."""
     stamp_ns = max(0, int(stamp_ns))
     return Time(sec=stamp_ns // _NS, nanosec=stamp_ns % _NS)
+
+
+def seconds_to_duration(seconds: float) -> Duration:
+    """Return ``seconds`` (finite, >= 0, else ``InvalidInputError``) as a Duration (ns < 1e9)."""
+    if not (math.isfinite(seconds) and seconds >= 0.0):
+        raise InvalidInputError(f'a duration must be finite and >= 0 s, got {seconds!r}')
+    sec, nanosec = divmod(int(round(seconds * _NS)), _NS)
+    return Duration(sec=sec, nanosec=nanosec)
 
 
 def _pose_to_arrays(pose: Pose) -> tuple[list[float], list[float]]:

@@ -46,7 +46,8 @@ from nav_msgs.msg import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ros_sphere_robot.adapters.paths import ns_to_stamp, stamp_to_ns, xy_to_path
+from ros_sphere_robot.adapters.paths import (ns_to_stamp, seconds_to_duration, stamp_to_ns,
+                                             xy_to_path)
 from ros_sphere_robot.adapters.plan_wire import JointTrajectoryArrays, ShellTrajectoryArrays
 from ros_sphere_robot.adapters.state import JOINT_NAMES
 from ros_sphere_robot.core.errors import InvalidInputError
@@ -67,11 +68,6 @@ __all__ = ['JOINT_NAMES', 'SHELL_JOINT', 'PATH_MARKER_NS', 'sample_times',
 SHELL_JOINT = 'shell'
 PATH_MARKER_NS = 'planned_path'
 _NS = 1_000_000_000
-
-
-def _duration(t: float) -> Duration:
-    ns = int(round(t * _NS))
-    return Duration(sec=ns // _NS, nanosec=ns % _NS)
 
 
 def _seconds(d: Duration) -> float:
@@ -105,7 +101,7 @@ def trajectory_to_joint_trajectory(samples: ReferenceArrays, start_ns: int,
                           joint_names=list(JOINT_NAMES))
     msg.points = [JointTrajectoryPoint(positions=q[k].tolist(), velocities=qd[k].tolist(),
                                        accelerations=qdd[k].tolist(), effort=tau[k].tolist(),
-                                       time_from_start=_duration(t[k]))
+                                       time_from_start=seconds_to_duration(t[k]))
                   for k in range(len(t))]
     return msg
 
@@ -156,7 +152,7 @@ def trajectory_to_shell_trajectory(samples: ReferenceArrays, start_ns: int, radi
         tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = (float(c) for c in quat[k])
         points.append(MultiDOFJointTrajectoryPoint(
             transforms=[tf], velocities=[_twist(v[k], w[k])],
-            accelerations=[_twist(a[k], wd[k])], time_from_start=_duration(t[k])))
+            accelerations=[_twist(a[k], wd[k])], time_from_start=seconds_to_duration(t[k])))
     msg.points = points
     return msg
 

@@ -30,6 +30,7 @@ import pytest
 from ros_sphere_robot.adapters import markers
 from ros_sphere_robot.adapters.markers import MARKER_NAMESPACE, marker_points, markers_from_state
 from ros_sphere_robot.adapters.paths import ns_to_stamp
+from ros_sphere_robot.core.errors import InvalidInputError
 from ros_sphere_robot.core.model import SphereParams, SphereState
 
 from visualization_msgs.msg import Marker, MarkerArray
@@ -117,7 +118,7 @@ def test_lifetime_is_split_into_seconds_and_nanoseconds(lifetime_s, sec, nanosec
 
 @pytest.mark.parametrize('lifetime_s', [-0.5, math.inf, math.nan])
 def test_a_negative_or_non_finite_lifetime_is_refused(lifetime_s):
-    with pytest.raises(ValueError, match='marker lifetime must be finite and >= 0 s'):
+    with pytest.raises(InvalidInputError, match='a duration must be finite and >= 0 s'):
         _build(lifetime_s=lifetime_s)
 
 

@@ -19,11 +19,14 @@ import math
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
+import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from ros_sphere_robot.adapters.paths import (ns_to_stamp, path_to_poses, pose_stamped_to_poses,
                                              poses_to_path, poses_to_pose_stamped,
-                                             stamp_to_ns, StampedPoses, xy_to_path)
+                                             seconds_to_duration, stamp_to_ns, StampedPoses,
+                                             xy_to_path)
+from ros_sphere_robot.core.errors import InvalidInputError
 
 
 def _random_poses(n, seed=3):
@@ -77,3 +80,17 @@ def test_xy_to_path_puts_points_at_height_with_identity_orientation():
     back = path_to_poses(msg)
     np.testing.assert_array_equal(back.positions, [[1.0, 2.0, 0.1], [3.0, 4.0, 0.1]])
     np.testing.assert_array_equal(back.quaternions, [[0, 0, 0, 1.0]] * 2)
+
+
+@pytest.mark.parametrize('seconds, sec, nanosec', [
+    (0.0, 0, 0), (0.1, 0, 100_000_000), (2.5, 2, 500_000_000), (0.9999999999, 1, 0)])
+def test_seconds_to_duration_rounds_to_the_nanosecond_and_carries_into_seconds(seconds, sec,
+                                                                               nanosec):
+    d = seconds_to_duration(seconds)
+    assert (d.sec, d.nanosec) == (sec, nanosec)
+
+
+@pytest.mark.parametrize('seconds', [-1e-3, math.inf, math.nan])
+def test_seconds_to_duration_refuses_negative_and_non_finite_durations(seconds):
+    with pytest.raises(InvalidInputError, match='a duration must be finite and >= 0 s'):
+        seconds_to_duration(seconds)
