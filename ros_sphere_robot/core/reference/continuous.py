@@ -1,0 +1,491 @@
+# Copyright 2026 ros_sphere_robot maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The continuous mode: roll a smooth path without stopping, consistent with the full 3-D model.
+
+Method (``docs/planning.md``, "Continuous mode"; THESIS_NOTES Sec. 4)
+--------------------------------------------------------------------
+The shell's centre follows a smooth curve (:func:`~ros_sphere_robot.core.reference.curve.
+fit_curve`) with a smooth time law (:func:`~ros_sphere_robot.core.reference.curve.time_law`):
+centre velocity ``v`` and acceleration ``a`` are given. Everything else follows from the
+balance of angular momentum about the contact point (floor axes, a level floor, the
+pendulum's axial inertia ``J_a`` = 0; ``d`` the pendulum's unit body axis, ``lam`` its
+horizontal part, ``P(u) = (u_y, -u_x)``)::
+
+    J_o omega_dot + (m + m_p) R e_z x a + J_p d x d_ddot + m_p l d x a + m_p R l e_z x d_ddot
+        = -m_p g l d x e_z
+
+* its horizontal rows, with the rolling constraint ``omega_h = e_z x v / R``, are two
+  equations for the lean alone::
+
+      (J_c / R + m_p l d_z) a + J_p P(d x d_ddot) + m_p R l lam_ddot = m_p g l lam
+
+  linearised ``(m_p R l - J_p) lam_ddot - m_p g l lam = -(J_c / R - m_p l) a``: a saddle
+  (``lam ~ exp(+-w0 t)``, w0 = 14.5 rad/s for the example robot), so the bounded lean is
+  two-sided: it starts before the motion (pre-actuation) and settles after it (stable
+  inversion, Devasia, Chen & Paden 1996). It is solved as a boundary-value problem on the
+  time grid, lean zero at both ends, by fixed-point iteration on the nonlinear terms with
+  one tridiagonal solve per iteration. In a curve the lean has a part toward the centre of
+  the turn: the lean-to-turn of a rolling disc comes out of the same equation;
+* its vertical row gives the spin: ``J_o omega_z_dot = -m_p l [d x a]_z - J_p [d x
+  d_ddot]_z``. Gravity has no vertical moment, and the lean is nearly parallel to the
+  acceleration, so the spin stays tiny (it is integrated, not neglected);
+* the shell's orientation is integrated from ``omega`` (fourth-order Magnus steps); the
+  gimbal angles are the pendulum axis in shell axes, their rates and accelerations follow
+  analytically (:func:`~ros_sphere_robot.core.reference.gimbal.gimbal_motion`);
+* the motor torques come from the full model's gimbal rows, and its shell rows give the
+  residual (the moment the reference asks of nothing): zero up to the time discretisation.
+
+Why the gimbal stays clear of its singularity in a turn, without spin: rolling without spin
+along a circle of radius r, a body axis tilted by ``atan(R / r)`` out of the floor, toward
+the centre, turns with the heading (``e1_dot = omega x e1`` is the heading's rotation when
+``tan(beta) = R kappa``). The gimbal's first axis, aligned with the rolling axis at the start,
+circles that tilted axis: ``|q2|`` stays within about ``2 atan(R |kappa|)`` plus the lean
+(23 deg at r = 0.5 m). A path that starts along the gimbal's first axis (the shell rolling
+about an axis near that of the pendulum's swing) reaches the singularity in a quarter turn
+and is refused; the polyline mode tacks there.
+
+Limits: the curvature is refused above ``1 / min_turn_radius_m``; the speed is slowed for the
+lateral and tangential accelerations; a reference whose lean (``PlanLimits.max_swing_rad``),
+torque (``max_torque_nm``), speed or gimbal rate exceeds its limit is planned again slower
+(up to ``slowdown_tries`` times), then refused. Approximations: the floor is taken level and
+``J_a`` zero (their terms appear in the reported residual); the path is smoothed within
+``tolerance_m``.
+
+Conventions
+-----------
+As ``core/reference/samples.py``; time 0 is the start of the pre-actuation, the centre starts
+moving ``preactuation_s`` later.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import solve_banded
+
+from ros_sphere_robot.core.dynamics import CompiledDynamics
+from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
+from ros_sphere_robot.core.kinematics import quats_from_rotvecs, quats_to_matrices
+from ros_sphere_robot.core.model import SphereParams, SphereState
+from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.planner import PlanLimits
+from ros_sphere_robot.core.reference.curve import ContactCurve, fit_curve, time_law, TimeLaw
+from ros_sphere_robot.core.reference.gimbal import gimbal_motion, start_gimbal
+from ros_sphere_robot.core.reference.options import ReferenceOptions
+from ros_sphere_robot.core.reference.sampled import SampledTrajectory
+from ros_sphere_robot.core.reference.samples import ReferenceArrays
+
+__all__ = ['ContinuousOptions', 'ContinuousInfo', 'plan_continuous', 'lean_inversion']
+
+FloatArray = NDArray[np.float64]
+_TWO_PI = 2.0 * math.pi
+_MAX_ITER = 20
+_SLOWDOWN = 0.75   # factor on speed and accelerations per retry
+
+
+@dataclass(frozen=True)
+class ContinuousOptions:
+    """
+    Options of the continuous mode (:func:`plan_continuous`; the generator's ``continuous.*``).
+
+    Attributes
+    ----------
+    max_speed_mps : float
+        Top speed of the shell centre [m/s].
+    max_accel_mps2 : float
+        Largest tangential acceleration [m/s^2].
+    max_lateral_accel_mps2 : float
+        Largest lateral (centripetal) acceleration: slows the curves [m/s^2].
+    min_turn_radius_m : float
+        Tighter curves of the smoothed path are refused [m].
+    tolerance_m : float
+        Smoothing tolerance of the path (RMS distance) [m].
+    corner_fraction, max_corner_m : float
+        Corners of a sparse path are rounded first, as the smooth mode does [-, m].
+    smoothing_window_s : float
+        Width of the time law's smoothing window [s].
+    preactuation_s, settle_s : float
+        Time before the motion (the lean starts first) and after it (the lean settles) [s].
+    sample_rate_hz : float
+        Rate of the reference's samples [Hz].
+    slowdown_tries : int
+        Slower plans tried when a limit is exceeded [-].
+
+    """
+
+    max_speed_mps: float = param(0.5, unit='m/s', low=0.01, high=5.0,
+                                 description='Top speed of the continuous mode.')
+    max_accel_mps2: float = param(0.25, unit='m/s^2', low=0.01, high=10.0,
+                                  description='Largest tangential acceleration of the '
+                                              'continuous mode.')
+    max_lateral_accel_mps2: float = param(0.25, unit='m/s^2', low=0.01, high=10.0,
+                                          description='Largest lateral acceleration in '
+                                                      'curves (slows them).')
+    min_turn_radius_m: float = param(0.2, unit='m', low=0.01, high=100.0,
+                                     description='Paths curving tighter are refused.')
+    tolerance_m: float = param(0.01, unit='m', low=1e-4, high=1.0,
+                               description='Smoothing tolerance of the path (RMS).')
+    corner_fraction: float = param(0.4, unit='', low=0.01, high=0.5,
+                                   description='Corners of a sparse path are rounded from '
+                                               'this fraction of the shorter adjacent '
+                                               'segment.')
+    max_corner_m: float = param(0.3, unit='m', low=1e-3, high=100.0,
+                                description='Cap on the corner rounding distance.')
+    smoothing_window_s: float = param(0.4, unit='s', low=0.01, high=10.0,
+                                      description='Width of the time law smoothing window.')
+    preactuation_s: float = param(0.5, unit='s', low=0.1, high=5.0,
+                                  description='Lean before the centre moves (stable '
+                                              'inversion).')
+    settle_s: float = param(0.5, unit='s', low=0.1, high=5.0,
+                            description='Lean settling after the centre stops.')
+    sample_rate_hz: float = param(200.0, unit='Hz', low=50.0, high=5000.0,
+                                  description='Rate of the continuous reference samples.')
+    slowdown_tries: int = param(6, unit='-', low=0, high=50,
+                                description='Slower plans tried when a limit is exceeded.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class ContinuousInfo:
+    """
+    Figures of a continuous plan (reported by the generator and the benchmark).
+
+    Attributes
+    ----------
+    duration_s : float
+        Whole reference, pre-actuation and settling included [s].
+    motion_s : float
+        Time the centre moves [s].
+    length_m : float
+        Arc length of the smoothed path [m].
+    deviation_m : float
+        Largest distance of the input points from the smoothed path [m].
+    max_lean_rad, max_torque_nm, max_gimbal_rate_rad_s, min_gimbal_cos, max_residual_nm : float
+        Extremes along the reference [rad, N m, rad/s, -, N m].
+    min_speed_mps : float
+        Slowest speed between the first and last 5 % of the path [m/s].
+    slowdowns : int
+        Times the plan was slowed down to meet a limit [-].
+
+    """
+
+    duration_s: float
+    motion_s: float
+    length_m: float
+    deviation_m: float
+    max_lean_rad: float
+    max_torque_nm: float
+    max_gimbal_rate_rad_s: float
+    min_gimbal_cos: float
+    max_residual_nm: float
+    min_speed_mps: float
+    slowdowns: int
+
+
+def _perp_inv(u: FloatArray) -> FloatArray:
+    """``P(u) = (u_y, -u_x)``: the horizontal part of ``u`` turned by -90 deg."""
+    return np.column_stack([u[:, 1], -u[:, 0]])
+
+
+def _second_difference(x: FloatArray, h: float, edge: FloatArray) -> FloatArray:
+    """Central second differences of rows of ``x`` with ``edge`` just outside both ends."""
+    padded = np.vstack([edge[None, :], x, edge[None, :]])
+    return (padded[2:] - 2.0 * padded[1:-1] + padded[:-2]) / (h * h)
+
+
+def _first_difference(x: FloatArray, h: float, edge: FloatArray) -> FloatArray:
+    """Central first differences of rows of ``x`` with ``edge`` just outside both ends."""
+    padded = np.vstack([edge[None, :], x, edge[None, :]])
+    return (padded[2:] - padded[:-2]) / (2.0 * h)
+
+
+def _axis(lam: FloatArray) -> FloatArray:
+    """Unit pendulum axis (n, 3) from its horizontal part, hanging below the centre."""
+    r2 = np.einsum('ij,ij->i', lam, lam)
+    if np.any(r2 >= 1.0):
+        raise UnreachableError('continuous mode: the lean would pass the horizontal')
+    return np.column_stack([lam, -np.sqrt(1.0 - r2)])
+
+
+def lean_inversion(accel: FloatArray, h: float, params: SphereParams) -> FloatArray:
+    """
+    Bounded lean for a given centre acceleration: the stable inversion of the horizontal rows.
+
+    Solves ``(J_c / R + m_p l d_z) a + J_p P(d x d_ddot) + m_p R l lam_ddot = m_p g l lam`` on
+    the uniform grid (second differences, lean zero just outside both ends) by iterating
+    ``L lam = -G(lam)`` with ``L lam = (m_p R l - J_p) lam_ddot - m_p g l lam`` (tridiagonal)
+    and ``G`` the rest.
+
+    Parameters
+    ----------
+    accel : ndarray, shape (n, 2)
+        Centre acceleration on the grid (zero near both ends) [m/s^2].
+    h : float
+        Grid step [s].
+    params : SphereParams
+        Robot (J_a is not used).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        Horizontal part of the pendulum's unit axis [-].
+
+    Raises
+    ------
+    UnreachableError
+        A robot whose lean is not a saddle (J_p >= m_p R l), or no convergence.
+
+    """
+    hoop = params.hoop()
+    m_p, l, R, g = hoop.m_p, hoop.l, hoop.R, hoop.g
+    c2 = m_p * R * l - hoop.J_p
+    if c2 <= 0.0:
+        raise UnreachableError('continuous mode: needs J_p < m_p R l (pendulum inertia '
+                               f'{hoop.J_p:.4g} >= {m_p * R * l:.4g} kg m^2)')
+    n = len(accel)
+    ab = np.empty((3, n))
+    ab[0] = ab[2] = c2 / (h * h)
+    ab[1] = -2.0 * c2 / (h * h) - m_p * g * l
+    lam = np.zeros((n, 2))
+    down = np.array([0.0, 0.0, -1.0])
+    for _ in range(_MAX_ITER):
+        d = _axis(lam)
+        d_dd = _second_difference(d, h, down)
+        lam_dd = d_dd[:, :2]
+        G = ((hoop.J_c / R + m_p * l * d[:, 2])[:, None] * accel
+             + hoop.J_p * (_perp_inv(np.cross(d, d_dd)) + lam_dd))
+        new = solve_banded((1, 1), ab, -G)
+        change = float(np.max(np.abs(new - lam)))
+        lam = new
+        if change < 1e-13:
+            return lam
+    if change < 1e-9:
+        return lam
+    raise UnreachableError(f'continuous mode: the lean did not converge (change {change:.2g})')
+
+
+def _integrate_orientation(quat0: FloatArray, omega: FloatArray, omega_dot: FloatArray,
+                           h: float) -> FloatArray:
+    """Orientations (n, 4) from floor-frame ``omega`` by fourth-order Magnus steps."""
+    w0, w1 = omega[:-1], omega[1:]
+    rotvec = (0.5 * h * (w0 + w1) + (h * h / 12.0) * (omega_dot[:-1] - omega_dot[1:])
+              + (h * h / 12.0) * np.cross(w1, w0))
+    steps = quats_from_rotvecs(rotvec)
+    quat = np.empty((len(omega), 4))
+    x, y, z, w = (float(v) for v in quat0)
+    quat[0] = quat0
+    for k, (bx, by, bz, bw) in enumerate(steps.tolist()):
+        # Hamilton product step * q (rotation in floor axes)
+        x, y, z, w = (bw * x + bx * w + by * z - bz * y, bw * y - bx * z + by * w + bz * x,
+                      bw * z + bx * y - by * x + bz * w, bw * w - bx * x - by * y - bz * z)
+        norm = math.sqrt(x * x + y * y + z * z + w * w)
+        x, y, z, w = x / norm, y / norm, z / norm, w / norm
+        quat[k + 1] = (x, y, z, w)
+    return quat
+
+
+def _segments(poly: FloatArray, curve: ContactCurve, arc: FloatArray,
+              t: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
+    """Segment index per sample (the input segment nearest) and the segment boundaries."""
+    m = len(poly)
+    if m <= 2:
+        return np.zeros(len(arc), dtype=np.int64), np.array([t[0], t[-1]])
+    inner = poly[1:-1]
+    near = np.empty(m - 2)
+    for k, p in enumerate(inner):
+        near[k] = curve.s[int(np.argmin(np.hypot(*(curve.position - p).T)))]
+    near = np.maximum.accumulate(near)
+    seg = np.searchsorted(near, arc, side='right').astype(np.int64)
+    crossing = [t[min(int(np.searchsorted(arc, c, side='left')), len(t) - 1)] for c in near]
+    return seg, np.concatenate([[t[0]], crossing, [t[-1]]])
+
+
+def _build(start_state: SphereState, poly: FloatArray, curve: ContactCurve, law: TimeLaw,
+           params: SphereParams, options: ContinuousOptions, model: CompiledDynamics
+           ) -> tuple[ReferenceArrays, FloatArray, FloatArray]:
+    """The reference along one time law: arrays, lean (n, 2) and signed cos q2 (n,)."""
+    h = law.dt
+    pre = int(round(options.preactuation_s / h))
+    post = int(round(options.settle_s / h))
+    S = curve.length
+    arc = np.concatenate([np.zeros(pre), law.s, np.full(post, S)])
+    sd = np.concatenate([np.zeros(pre), law.s_dot, np.zeros(post)])
+    sdd = np.concatenate([np.zeros(pre), law.s_ddot, np.zeros(post)])
+    n = len(arc)
+    t = np.arange(n) * h
+    pos, tan, kap = curve.at(arc)
+    nrm = np.column_stack([-tan[:, 1], tan[:, 0]])
+    vel = sd[:, None] * tan
+    acc = sdd[:, None] * tan + (sd * sd * kap)[:, None] * nrm
+    lam = lean_inversion(acc, h, params)
+    hoop = params.hoop()
+    R, J_o = hoop.R, hoop.J_o
+    down = np.array([0.0, 0.0, -1.0])
+    d = _axis(lam)
+    d_dot = _first_difference(d, h, down)
+    d_dd = _second_difference(d, h, down)
+    lam_x_a = lam[:, 0] * acc[:, 1] - lam[:, 1] * acc[:, 0]
+    spin_dot = -(hoop.m_p * hoop.l * lam_x_a
+                 + hoop.J_p * (d[:, 0] * d_dd[:, 1] - d[:, 1] * d_dd[:, 0])) / J_o
+    impulse = np.concatenate([[0.0], np.cumsum(0.5 * (lam_x_a[1:] + lam_x_a[:-1]) * h)])
+    spin = -(hoop.m_p * hoop.l * impulse
+             + hoop.J_p * (d[:, 0] * d_dot[:, 1] - d[:, 1] * d_dot[:, 0])) / J_o
+    omega = np.column_stack([-vel[:, 1] / R, vel[:, 0] / R, spin])
+    omega_dot = np.column_stack([-acc[:, 1] / R, acc[:, 0] / R, spin_dot])
+    quat = _integrate_orientation(start_state.quaternion, omega, omega_dot, h)
+    rot = quats_to_matrices(quat)
+    u1 = d_dot - np.cross(omega, d)
+    u2 = (d_dd - np.cross(omega_dot, d) - 2.0 * np.cross(omega, d_dot)
+          + np.cross(omega, np.cross(omega, d)))
+    to_shell = (lambda v: np.einsum('nji,nj->ni', rot, v))
+    q_start, branch, q2_offset = start_gimbal(start_state)
+    q1_raw, q2, q_dot, q_ddot, c2 = gimbal_motion(branch, q2_offset, to_shell(d),
+                                                  to_shell(u1), to_shell(u2))
+    q1 = np.unwrap(q1_raw)
+    q1 += _TWO_PI * round((q_start[0] - q1[0]) / _TWO_PI)
+    q = np.column_stack([q1, q2])
+    states = np.ascontiguousarray(np.concatenate([pos, quat, omega, q, q_dot], axis=1))
+    accels = np.concatenate([omega_dot, q_ddot], axis=1)
+    out = np.empty((n, 5))
+    H = np.empty((5, 5))
+    hv = np.empty(5)
+    for i in range(n):
+        model.blocks_into(states[i], H, hv)
+        out[i] = H @ accels[i] + hv
+    seg, bounds = _segments(poly, curve, arc, t)
+    arrays = ReferenceArrays(t=t, position=pos, quaternion=quat, omega=omega,
+                             omega_dot=omega_dot, q=q, q_dot=q_dot, q_ddot=q_ddot,
+                             tau_ff=out[:, 3:], residual=out[:, :3], segment=seg)
+    return arrays, lam, c2, bounds
+
+
+def plan_continuous(start_state: SphereState, vertices: ArrayLike,
+                    params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
+                    options: ContinuousOptions = ContinuousOptions(),
+                    reference: ReferenceOptions = ReferenceOptions()
+                    ) -> tuple[SampledTrajectory, ContinuousInfo]:
+    """
+    Plan a reference that rolls a smooth path without stopping (the continuous mode).
+
+    The method is in the module docstring. Limits: ``limits.max_swing_rad`` bounds the lean
+    (the pendulum's angle from the vertical), ``limits.max_torque_nm`` the torques and
+    ``limits.max_speed_mps`` (when set) the speed on top of ``options.max_speed_mps``;
+    ``reference.min_gimbal_cos`` is the gimbal margin, ``reference.max_gimbal_rate_rad_s``
+    (when set) the gimbal rates. A plan over a limit is planned again with speed and
+    accelerations times 0.75 (``options.slowdown_tries`` times) before it is refused.
+
+    Parameters
+    ----------
+    start_state : SphereState
+        Start, at rest with the pendulum hanging (as :func:`plan_polyline`).
+    vertices : array_like, shape (M, 2)
+        Path points after the start, dense or sparse [m]; the last is reached exactly.
+    params : SphereParams
+        Robot model.
+    limits : PlanLimits
+        Lean, torque and speed limits.
+    options : ContinuousOptions
+        The mode's own limits and resolution.
+    reference : ReferenceOptions
+        Gimbal margin and rate limit.
+
+    Returns
+    -------
+    trajectory : SampledTrajectory
+        Samples at ``options.sample_rate_hz``; segment k is the part of the path nearest
+        input segment k.
+    info : ContinuousInfo
+        Figures of the plan.
+
+    Raises
+    ------
+    PathError
+        Mis-shaped or non-finite vertices, a zero-length segment, a curve tighter than
+        ``options.min_turn_radius_m``.
+    UnreachableError
+        The gimbal would come near its singularity, or a limit is still exceeded after the
+        slow-downs.
+
+    """
+    if not isinstance(start_state, SphereState):
+        raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
+    pts = np.asarray(vertices, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)) or len(pts) == 0:
+        raise PathError(f'vertices must be finite with shape (M >= 1, 2), got {pts.shape}')
+    poly = np.vstack([start_state.position[None, :], pts])
+    curve = fit_curve(poly, options.tolerance_m, options.corner_fraction, options.max_corner_m)
+    k_max = float(np.max(np.abs(curve.curvature)))
+    if k_max * options.min_turn_radius_m > 1.0:
+        where = float(curve.s[int(np.argmax(np.abs(curve.curvature)))])
+        raise PathError(f'continuous mode: the smoothed path turns with radius '
+                        f'{1.0 / k_max:.3g} m at {where:.3g} m along it, tighter than '
+                        f'continuous.min_turn_radius_m = {options.min_turn_radius_m} m; '
+                        f'smooth the path or use the polyline mode')
+    model = CompiledDynamics(params)
+    h = 1.0 / options.sample_rate_hz
+    v_max = options.max_speed_mps
+    if limits.max_speed_mps > 0.0:
+        v_max = min(v_max, limits.max_speed_mps)
+    a_t, a_n = options.max_accel_mps2, options.max_lateral_accel_mps2
+    for tries in range(options.slowdown_tries + 1):
+        law = time_law(curve, v_max, a_t, a_n, options.smoothing_window_s, h)
+        arrays, lam, c2, bounds = _build(start_state, poly, curve, law, params, options, model)
+        c_min = float(np.min(np.abs(c2)))
+        if c_min < reference.min_gimbal_cos:
+            i = int(np.argmin(np.abs(c2)))
+            raise UnreachableError(
+                f'continuous mode: the pendulum gimbal would reach |cos q2| = {c_min:.3g} '
+                f'(margin {reference.min_gimbal_cos}) at {arrays.t[i]:.2f} s, '
+                f'{float(np.interp(arrays.t[i], arrays.t, _arc(arrays))):.3g} m along the '
+                f'path: the shell rolls too far about the gimbal axis (the path runs along '
+                f"the shell's axle); use the polyline mode, which tacks")
+        lean = float(np.max(np.arcsin(np.minimum(1.0, np.hypot(lam[:, 0], lam[:, 1])))))
+        torque = float(np.max(np.abs(arrays.tau_ff)))
+        rate = float(np.max(np.abs(arrays.q_dot)))
+        over = [f'lean {lean:.3g} rad > {limits.max_swing_rad}'] if lean > limits.max_swing_rad \
+            else []
+        if 0.0 < limits.max_torque_nm < torque:
+            over.append(f'torque {torque:.3g} N m > {limits.max_torque_nm}')
+        if 0.0 < reference.max_gimbal_rate_rad_s < rate:
+            over.append(f'gimbal rate {rate:.3g} rad/s > {reference.max_gimbal_rate_rad_s}')
+        if not over:
+            break
+        if tries == options.slowdown_tries:
+            raise UnreachableError(f'continuous mode: {", ".join(over)} after {tries} '
+                                   f'slow-downs; lower the speed and acceleration limits')
+        v_max *= _SLOWDOWN
+        a_t *= _SLOWDOWN
+        a_n *= _SLOWDOWN
+    inner = (law.s > 0.05 * curve.length) & (law.s < 0.95 * curve.length)
+    info = ContinuousInfo(
+        duration_s=float(arrays.t[-1]), motion_s=law.duration, length_m=curve.length,
+        deviation_m=curve.deviation_m, max_lean_rad=lean, max_torque_nm=torque,
+        max_gimbal_rate_rad_s=rate, min_gimbal_cos=c_min,
+        max_residual_nm=float(np.max(np.abs(arrays.residual))),
+        min_speed_mps=float(np.min(law.s_dot[inner])) if np.any(inner) else 0.0,
+        slowdowns=tries)
+    return SampledTrajectory(arrays, params.shell_radius, bounds), info
+
+
+def _arc(arrays: ReferenceArrays) -> FloatArray:
+    """Distance travelled along the samples [m] (for messages)."""
+    steps = np.hypot(*np.diff(arrays.position, axis=0).T)
+    return np.concatenate([[0.0], np.cumsum(steps)])
