@@ -35,6 +35,9 @@ Modules (one idea each; the public names are re-exported here)
 ``polyline``    :func:`plan_polyline`: straight legs, tacking, the escape leg; :func:`warm_up`
 ``sampled``     :class:`SampledTrajectory`: rebuilt from fixed-rate samples (messages)
 ``smooth``      :func:`plan_smooth`: the APPROXIMATE mode through rounded corners
+``curve``       smooth contact curves through goal paths and their time laws
+``continuous``  :func:`plan_continuous`: the continuous mode, consistent with the full model
+                through curves (no stops; the lean by stable inversion)
 
 The pose goal (position and orientation) is planned by
 :func:`ros_sphere_robot.core.orientation.plan_to_pose`: it solves for polylines and plans them
@@ -47,6 +50,8 @@ axes, state layout of ``core/model.py``; time from 0 at the start of the traject
 before 0 and after ``duration`` (details in ``samples``).
 """
 
+from ros_sphere_robot.core.reference.continuous import (ContinuousInfo, ContinuousOptions,
+                                                        ContinuousTrajectory, plan_continuous)
 from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.polyline import plan_polyline, warm_up
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
@@ -57,4 +62,5 @@ from ros_sphere_robot.core.reference.trajectory import Trajectory
 
 __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceSource',
            'Trajectory', 'SampledTrajectory', 'plan_polyline', 'SmoothOptions', 'plan_smooth',
-           'sample_times', 'warm_up']
+           'sample_times', 'warm_up', 'ContinuousOptions', 'ContinuousInfo',
+           'ContinuousTrajectory', 'plan_continuous']

@@ -91,7 +91,8 @@ from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
 from ros_sphere_robot.core.reference.samples import ReferenceArrays
 
-__all__ = ['ContinuousOptions', 'ContinuousInfo', 'plan_continuous', 'lean_inversion']
+__all__ = ['ContinuousOptions', 'ContinuousInfo', 'ContinuousTrajectory', 'plan_continuous',
+           'lean_inversion']
 
 FloatArray = NDArray[np.float64]
 _TWO_PI = 2.0 * math.pi
@@ -198,6 +199,37 @@ class ContinuousInfo:
     max_residual_nm: float
     min_speed_mps: float
     slowdowns: int
+
+
+class ContinuousTrajectory(SampledTrajectory):
+    """
+    A continuous-mode reference: samples, plus what a schedule and a splice need.
+
+    At rest only at its start and end (:meth:`rest_times`). ``vertices`` are the input path
+    with the start first (segment k runs from vertex k to vertex k + 1, as
+    :class:`~ros_sphere_robot.core.reference.Trajectory`'s), ``curve`` and ``law`` the
+    smoothed path and its time law (the centre moves from ``t = motion_start_s``), ``info``
+    the plan's figures.
+    """
+
+    def __init__(self, arrays: ReferenceArrays, radius: float, segment_boundaries: FloatArray,
+                 vertices: FloatArray, curve: ContactCurve, law: TimeLaw, motion_start_s: float,
+                 info: ContinuousInfo) -> None:
+        super().__init__(arrays, radius, segment_boundaries)
+        self.vertices = vertices
+        self.curve = curve
+        self.law = law
+        self.motion_start_s = motion_start_s
+        self.info = info
+
+    @property
+    def n_segments(self) -> int:
+        """Return the number of input segments."""
+        return len(self.vertices) - 1
+
+    def rest_times(self) -> FloatArray:
+        """Return the times the robot is at rest: the start and the end [s]."""
+        return np.array([0.0, self.duration])
 
 
 def _perp_inv(u: FloatArray) -> FloatArray:
@@ -381,7 +413,7 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
                     params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
                     options: ContinuousOptions = ContinuousOptions(),
                     reference: ReferenceOptions = ReferenceOptions()
-                    ) -> tuple[SampledTrajectory, ContinuousInfo]:
+                    ) -> ContinuousTrajectory:
     """
     Plan a reference that rolls a smooth path without stopping (the continuous mode).
 
@@ -409,11 +441,9 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
 
     Returns
     -------
-    trajectory : SampledTrajectory
+    ContinuousTrajectory
         Samples at ``options.sample_rate_hz``; segment k is the part of the path nearest
-        input segment k.
-    info : ContinuousInfo
-        Figures of the plan.
+        input segment k; ``info`` has the plan's figures.
 
     Raises
     ------
@@ -460,8 +490,11 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
         lean = float(np.max(np.arcsin(np.minimum(1.0, np.hypot(lam[:, 0], lam[:, 1])))))
         torque = float(np.max(np.abs(arrays.tau_ff)))
         rate = float(np.max(np.abs(arrays.q_dot)))
+        lean_rate = float(np.max(np.hypot(*np.gradient(lam, h, axis=0).T)))
         over = [f'lean {lean:.3g} rad > {limits.max_swing_rad}'] if lean > limits.max_swing_rad \
             else []
+        if 0.0 < limits.max_swing_rate_rad_s < lean_rate:
+            over.append(f'lean rate {lean_rate:.3g} rad/s > {limits.max_swing_rate_rad_s}')
         if 0.0 < limits.max_torque_nm < torque:
             over.append(f'torque {torque:.3g} N m > {limits.max_torque_nm}')
         if 0.0 < reference.max_gimbal_rate_rad_s < rate:
@@ -482,7 +515,8 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
         max_residual_nm=float(np.max(np.abs(arrays.residual))),
         min_speed_mps=float(np.min(law.s_dot[inner])) if np.any(inner) else 0.0,
         slowdowns=tries)
-    return SampledTrajectory(arrays, params.shell_radius, bounds), info
+    return ContinuousTrajectory(arrays, params.shell_radius, bounds, poly, curve, law,
+                                options.preactuation_s, info)
 
 
 def _arc(arrays: ReferenceArrays) -> FloatArray:

@@ -244,6 +244,9 @@ class TimeLaw:
     s, s_dot, s_ddot : ndarray, shape (n,)
         Arc length [m], speed [m/s] and tangential acceleration [m/s^2] at ``k dt``; rest at
         both ends.
+    raw_speed : ndarray, shape (n - m + 1,)
+        The speed before smoothing on the same grid (``s_dot`` is its convolution with an
+        ``m``-sample window; a plan spliced on keeps it up to the splice) [m/s].
 
     """
 
@@ -251,6 +254,7 @@ class TimeLaw:
     s: FloatArray
     s_dot: FloatArray
     s_ddot: FloatArray
+    raw_speed: FloatArray
 
     @property
     def duration(self) -> float:
@@ -322,4 +326,4 @@ def time_law(curve: ContactCurve, max_speed: float, max_accel: float, max_latera
     sm *= scale
     acc = np.gradient(sm, dt)
     acc[0] = acc[-1] = 0.0
-    return TimeLaw(dt=dt, s=arc, s_dot=sm, s_ddot=acc)
+    return TimeLaw(dt=dt, s=arc, s_dot=sm, s_ddot=acc, raw_speed=speed * scale)
