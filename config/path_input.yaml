@@ -8,6 +8,7 @@
     odom_timeout_s: 0.5
     diagnostics_rate_hz: 1.0
     pose_solve_budget_s: 2.0       # compute time of one goal pose (docs/operation.md, Preemption)
+    mode: polyline                 # = trajectory_generator's mode (test/test_config.py)
     limits:
       max_poses: 5000
       max_coordinate_m: 1000.0

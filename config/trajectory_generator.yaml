@@ -14,6 +14,14 @@
     max_points: 200000
     rest_speed_mps: 0.01
     planning_budget_s: 1.0   # compute time of one plan (docs/operation.md, Preemption)
+    mode: polyline           # or continuous: no stops, a smoothed curve through every pose
+                             # (docs/planning.md, Continuous mode); = path_input's mode
+    continuous:              # the continuous mode's own limits (defaults; lean, torque and
+      max_speed_mps: 0.5     # gimbal limits are limits.* and reference.*)
+      max_accel_mps2: 0.25
+      max_lateral_accel_mps2: 0.25
+      min_turn_radius_m: 0.2
+      tolerance_m: 0.01
     limits:
       # ours (defaults 1.2 rad, no rate limit): gentle swings. The shell's attitude is the
       # holonomy of the rolled path, so it integrates every millimetre of tracking deviation:

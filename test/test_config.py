@@ -49,3 +49,9 @@ def test_path_input_plans_with_the_generators_limits_reference_options_and_robot
             f'{generator[key]!r}')
     if ours != 'robot':       # path_input needs only the radius of the robot
         assert set(path_input) == set(generator), 'the same options, none left to a default'
+
+
+def test_path_input_and_the_generator_roll_paths_in_the_same_mode():
+    # path_input keeps every pose only in continuous mode; a generator in the other mode
+    # would stop at each of hundreds of poses, or roll a simplified polyline continuously
+    assert _params('path_input')['mode'] == _params('trajectory_generator')['mode']

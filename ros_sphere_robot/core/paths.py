@@ -45,9 +45,14 @@ from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.errors import PathError
 from ros_sphere_robot.core.parameters import check_fields, param
 
-__all__ = ['PathLimits', 'PathInfo', 'PreparedPath', 'validate_path', 'simplify_path',
-           'contact_path', 'prepare_path', 'polyline_segments', 'polyline_from_segments',
-           'path_length', 'validate_goal_position']
+__all__ = ['PLAN_MODES', 'PathLimits', 'PathInfo', 'PreparedPath', 'validate_path',
+           'simplify_path', 'contact_path', 'prepare_path', 'polyline_segments',
+           'polyline_from_segments', 'path_length', 'validate_goal_position']
+
+# How a contact path is rolled (the generator's and path_input's ``mode``): 'polyline' stops
+# at every vertex and is exact (core.reference.plan_polyline); 'continuous' rolls a smoothed
+# curve through every pose without stopping (core.reference.plan_continuous).
+PLAN_MODES = ('polyline', 'continuous')
 
 
 @dataclass(frozen=True)

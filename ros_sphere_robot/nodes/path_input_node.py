@@ -37,7 +37,9 @@ Subscribed (relative names, one namespace per robot)
 Published
     ``contact_path`` (nav_msgs/Path, latched: reliable + transient_local, depth 1): polyline
     from the robot's position (pose 0) to the goal, z = 0, identity orientations; the robot
-    stops at every pose. Its header stamp is the goal's acceptance stamp (``GoalInfo.stamp``).
+    stops at every pose in ``mode: polyline``, and rolls a smoothed curve through every
+    (unsimplified) pose in ``mode: continuous``. Its header stamp is the goal's acceptance
+    stamp (``GoalInfo.stamp``).
     ``goal_status`` (action_msgs/GoalStatusArray, latched, depth 1): every goal gets an id (a
     UUID) and its acceptance stamp; the status of the last ``nodes.goals.GOAL_HISTORY`` goals,
     newest last. This node is the only writer (docs/operation.md, "Goal lifecycle").
@@ -304,7 +306,11 @@ class PathInputNode(PoseCorrection, ReportedParameters, Node):
     def _path_vertices(self, poses: StampedPoses) -> Callable[[StampedPoses], _Made]:
         def make(odom: StampedPoses) -> _Made:
             self._check_frame('goal_path', poses)
-            prepared = prepare_path(odom.xy[0], poses.positions, self._limits.value)
+            limits = self._limits.value
+            if self._cfg.value.mode == 'continuous':
+                # every pose is kept: the generator smooths them into one curve
+                limits = replace(limits, simplify_tolerance_m=0.0)
+            prepared = prepare_path(odom.xy[0], poses.positions, limits)
             info = prepared.info
             # Dropping the robot's own position and merging collinear poses is routine;
             # duplicates / zero-length segments point at a sender's bug: worth a warning.
@@ -322,6 +328,11 @@ class PathInputNode(PoseCorrection, ReportedParameters, Node):
             if not np.any(poses.quaternions[0]):
                 # No orientation asked for: roll straight to the position.
                 return contact_path(odom.xy[0], goal[None, :], limits)[0], ''
+            if self._cfg.value.mode == 'continuous':
+                raise PathError("a goal_pose with an orientation needs mode 'polyline': its "
+                                'polyline is solved for the attitude it leaves, which the '
+                                'continuous mode does not keep (send an all-zero quaternion '
+                                'for the position only)')
             self._pose_goal = (goal.copy(), poses.quaternions[0].copy())
             if self._odom_speed > _MOVING_MPS:
                 # Rolling: the generator plans on from the end of the current segment, not

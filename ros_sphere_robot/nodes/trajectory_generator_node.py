@@ -104,8 +104,9 @@ from ros_sphere_robot.core.goals import (format_event, format_goal_id, GoalEvent
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.paths import contact_path, PathLimits, validate_path
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference import (plan_polyline, ReferenceArrays, ReferenceOptions,
-                                             warm_up)
+from ros_sphere_robot.core.reference import (ContinuousOptions, ContinuousTrajectory,
+                                             plan_continuous, plan_polyline, ReferenceArrays,
+                                             ReferenceOptions, Trajectory, warm_up)
 from ros_sphere_robot.core.schedule import sample_times, TrajectorySchedule
 from ros_sphere_robot.nodes.diagnostics import ERROR, NodeDiagnostics, OK, Status, WARN
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
@@ -145,6 +146,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._options = DataclassParameters(self, ReferenceOptions, prefix='reference.')
         self._path_limits = DataclassParameters(self, PathLimits, prefix='path.')
         self._robot = DataclassParameters(self, SphereParams, prefix='robot.')
+        self._continuous = DataclassParameters(self, ContinuousOptions, prefix='continuous.')
         self._done_declaring()
         cfg = self._cfg.value
         self._state = StateRequest(self, {'odom': Odometry, 'joint_states': JointState},
@@ -412,8 +414,7 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
             budget = WorkBudget(deadline=lambda: _wall_s() > end_s,
                                 what=f'planning_budget_s = {cfg.planning_budget_s:g} s')
             try:
-                traj = plan_polyline(start, vertices, self._robot.value, self._limits.value,
-                                     self._options.value, budget=budget)
+                traj = self._plan_vertices(start, vertices, budget)
             finally:
                 self._last_plan_ms = (time.perf_counter() - wall0) * 1e3
             from_ns = self._now_ns()
@@ -453,11 +454,28 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         when = 'at the end of the current segment' if moving else 'from rest'
         text = (f'planned {len(vertices) - 1} segment(s), {traj.duration:.2f} s, starting '
                 f'{when} (planning {self._last_plan_ms:.0f} ms)')
+        if isinstance(traj, ContinuousTrajectory):
+            info = traj.info
+            text += (f'; continuous: {info.length_m:.2f} m without a stop, lean up to '
+                     f'{info.max_lean_rad:.3f} rad, |cos q2| >= {info.min_gimbal_cos:.2f}, '
+                     f'path within {info.deviation_m * 1e3:.1f} mm, residual '
+                     f'{info.max_residual_nm:.1e} N m, {info.slowdowns} slow-down(s)')
         self.get_logger().info(text)
         self._status = Status(OK, text, {})
         if self._goal is not None:
             self._event(self._goal, GoalEvent.EXECUTING, text)
         self._diag.publish()
+
+    def _plan_vertices(self, start: SphereState, vertices: NDArray[np.float64],
+                       budget: WorkBudget) -> Trajectory | ContinuousTrajectory:
+        """Plan a contact path from rest at ``start`` in the node's mode."""
+        if self._cfg.value.mode == 'continuous':
+            traj = plan_continuous(start, vertices[1:], self._robot.value, self._limits.value,
+                                   self._continuous.value, self._options.value)
+            budget.check()
+            return traj
+        return plan_polyline(start, vertices, self._robot.value, self._limits.value,
+                             self._options.value, budget=budget)
 
     def _publish(self, samples: ReferenceArrays, start_ns: int) -> None:
         cfg = self._cfg.value

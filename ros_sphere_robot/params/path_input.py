@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import math
 
 from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.paths import PLAN_MODES
 
 __all__ = ['PathInputParams', 'PoseCorrectionParams']
 
@@ -49,6 +50,12 @@ class PathInputParams:
         Compute time one goal pose may take (solver and candidate plans); then it is
         rejected. ``pose_goal.max_evaluations`` usually ends the work first, the same on
         every machine; this bounds it on a starved one [s].
+    mode : str
+        The trajectory generator's ``mode`` (keep them equal): ``'polyline'`` simplifies a
+        goal path within ``limits.simplify_tolerance_m`` (every kept pose is a stop);
+        ``'continuous'`` keeps every distinct pose (the generator smooths them) and refuses
+        a goal pose with an orientation (its polyline is solved for the attitude it leaves,
+        which a continuous roll does not keep) [-].
 
     """
 
@@ -62,6 +69,9 @@ class PathInputParams:
     pose_solve_budget_s: float = param(2.0, unit='s', low=0.01, high=600.0,
                                        description='Compute time one goal pose may take '
                                                    '(blocks the node); then it is rejected.')
+    mode: str = param('polyline', unit='-', choices=PLAN_MODES,
+                      description="The generator's mode (keep equal): 'continuous' keeps "
+                                  'every pose of a goal path and refuses oriented goal poses.')
 
     def __post_init__(self) -> None:
         check_fields(self)

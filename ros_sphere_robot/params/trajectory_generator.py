@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ros_sphere_robot.core.parameters import check_fields, param
+from ros_sphere_robot.core.paths import PLAN_MODES
 
 __all__ = ['GeneratorParams']
 
@@ -60,6 +61,10 @@ class GeneratorParams:
         Compute time one plan may take (checked before every segment); a path that needs
         more is refused, the goal aborted. It blocks the node's executor for at most this
         long per rest point tried (3 at most) [s].
+    mode : str
+        How contact paths are rolled: ``'polyline'`` stops at every vertex (exact);
+        ``'continuous'`` rolls a smoothed curve through every pose without stopping
+        (``continuous.*``; docs/planning.md, "Continuous mode") [-].
 
     """
 
@@ -89,6 +94,10 @@ class GeneratorParams:
     planning_budget_s: float = param(1.0, unit='s', low=0.001, high=600.0,
                                      description='Compute time one plan may take (blocks the '
                                                  'node); a path needing more is refused.')
+    mode: str = param('polyline', unit='-', choices=PLAN_MODES,
+                      description="How contact paths are rolled: 'polyline' (a stop at every "
+                                  "vertex, exact) or 'continuous' (a smoothed curve, no "
+                                  'stops).')
 
     def __post_init__(self) -> None:
         check_fields(self)

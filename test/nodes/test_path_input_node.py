@@ -692,3 +692,39 @@ def test_a_repeated_goal_is_one_goal_and_every_goal_is_republished_for_the_recor
                                  RECEIVED_GOALS_QOS)
     assert rig.spin_until(lambda: len(received) == 2, 30.0)
     assert received == [goal, other], 'the goals acted on, as received'
+
+
+# --- mode: continuous (issue 16) ----------------------------------------------------------
+
+def test_continuous_mode_keeps_every_pose_of_a_dense_path(ros_context):
+    dense = np.column_stack([np.linspace(0.0, 1.0, 101), 0.002 * np.sin(np.arange(101))])
+    kept = {}
+    for mode in ('polyline', 'continuous'):
+        r = Rig(ros_context, overrides=[Parameter('mode', value=mode)],
+                namespace=f'/pi_{mode}')
+        try:
+            r.odom()
+            status, paths = r.send_path(dense)
+            assert _level(status) == OK, status.message
+            kept[mode] = path_to_poses(paths[0]).xy
+        finally:
+            r.close()
+    assert len(kept['polyline']) == 2, 'polyline mode merges poses within 1 cm of the line'
+    # continuous: every pose but those within start_tolerance_m of the robot (the first)
+    np.testing.assert_allclose(kept['continuous'], np.vstack([[0.0, 0.0], dense[1:]]),
+                               atol=1e-12)
+
+
+def test_continuous_mode_refuses_an_oriented_goal_pose_and_takes_a_position_only_one(
+        ros_context):
+    r = Rig(ros_context, overrides=[Parameter('mode', value='continuous')])
+    try:
+        r.odom()
+        r.send_path([[0.0, 0.0], [0.5, 0.0]])
+        status, paths = r.send_pose((0.4, -0.3), (0.0, 0.0, 0.3826834, 0.9238795))
+        _assert_refused(r, status, paths, "mode 'polyline'", 'all-zero quaternion')
+        status, paths = r.send_pose((0.4, -0.3), (0.0, 0.0, 0.0, 0.0))
+        assert _level(status) == OK, status.message
+        np.testing.assert_allclose(path_to_poses(paths[0]).xy, [[0, 0], [0.4, -0.3]])
+    finally:
+        r.close()

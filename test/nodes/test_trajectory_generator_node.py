@@ -41,15 +41,21 @@ from ros_sphere_robot.adapters.qos import (GOAL_EVENTS_QOS, GOAL_STATUS_QOS, LAT
 from ros_sphere_robot.adapters.state import joint_state_from_state, odometry_from_state
 from ros_sphere_robot.adapters.trajectory import messages_to_trajectory
 from ros_sphere_robot.core.goals import GoalBook, GoalEvent, parse_event
-from ros_sphere_robot.core.model import SphereState
+from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.orientation import orientation_error, roll_polyline
+from ros_sphere_robot.core.paths import contact_path, PathLimits
+from ros_sphere_robot.core.planner import PlanLimits
+from ros_sphere_robot.core.reference import (ContinuousOptions, plan_continuous,
+                                             ReferenceOptions)
 from ros_sphere_robot.nodes import trajectory_generator_node as tgn
 from ros_sphere_robot.nodes.trajectory_generator_node import TrajectoryGeneratorNode
+from ros_sphere_robot.tools.curve_paths import quarter_circle_line
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
+import yaml
 
 pytestmark = pytest.mark.ros
 CONFIG = FsPath(__file__).resolve().parents[2] / 'config' / 'trajectory_generator.yaml'
@@ -583,5 +589,81 @@ def test_planning_stops_within_its_budget_and_the_next_path_is_served(ros_contex
         monkeypatch.setattr(tgn, '_wall_s', time.monotonic)
         traj, _ = r.send([[0.0, 0.0], [0.5, 0.0]])
         np.testing.assert_allclose(traj.sample(traj.duration).position, [0.5, 0.0], atol=1e-6)
+    finally:
+        r.close()
+
+
+# --- mode: continuous (issue 16) ----------------------------------------------------------
+
+_CONTINUOUS = Parameter('mode', value='continuous')
+
+
+def _shipped_limits():
+    """Return the plan limits, gimbal and continuous options of the shipped config."""
+    body = yaml.safe_load(CONFIG.read_text())['/**/trajectory_generator']['ros__parameters']
+    return (PlanLimits(**body['limits']), ReferenceOptions(**body['reference']),
+            ContinuousOptions(**body['continuous']))
+
+
+def test_continuous_mode_rolls_a_dense_path_without_stopping(ros_context):
+    r = Rig(ros_context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
+            overrides=[_CONTINUOUS])
+    try:
+        pts = np.vstack([[0.0, 0.0], quarter_circle_line()])
+        traj, start_ns = r.send(pts)
+        delay = r.node._cfg.value.start_delay_s
+        limits, reference, options = _shipped_limits()
+        # pose 0 is where the path was made; goal points within start_tolerance_m of the
+        # robot are dropped (the first one here, 0.9 cm away), as for every contact path
+        vertices, dropped = contact_path([0.0, 0.0], pts[1:], PathLimits())
+        assert dropped == 1
+        expected = plan_continuous(SphereState(), vertices[1:], SphereParams(),
+                                   limits, options, reference)
+        # The message's samples are the in-process plan's (after the start delay).
+        ts = np.linspace(0.0, expected.duration, 400)
+        got = traj.sample_many(ts + delay)
+        want = expected.sample_many(ts)
+        assert np.abs(got.position - want.position).max() < 1e-9
+        assert np.abs(got.q - want.q).max() < 1e-9
+        assert np.abs(got.tau_ff - want.tau_ff).max() < 1e-9
+        np.testing.assert_allclose(traj.sample(traj.duration).position, pts[-1], atol=1e-6)
+        # Never stopping in between: the speed stays up away from the ends.
+        inner = np.linspace(delay + expected.motion_start_s + 1.0,
+                            delay + expected.motion_start_s + expected.info.motion_s - 1.0,
+                            300)
+        speed = np.hypot(*traj.sample_many(inner).omega[:, :2].T) * R
+        assert speed.min() > 0.1, f'the continuous plan slows to {speed.min():.3f} m/s'
+        assert r.node._status.level == OK and 'continuous' in r.node._status.message, \
+            r.node._status.message
+        assert float(np.abs(got.residual).max()) < 1e-5, \
+            'the shell rows of the full model hold along the published reference'
+    finally:
+        r.close()
+
+
+def test_continuous_mode_refuses_a_curve_too_tight_and_keeps_the_last_plan(ros_context):
+    r = Rig(ros_context, overrides=[_CONTINUOUS])
+    try:
+        r.send(np.vstack([[0.0, 0.0], quarter_circle_line()]))
+        good = r.joints[-1]
+        # a dense path with a sharp corner: smoothed within 1 cm it turns on about 2 cm
+        corner = np.vstack([np.column_stack([np.linspace(0.0, 0.5, 51), np.zeros(51)]),
+                            np.column_stack([np.full(50, 0.5), np.linspace(0.01, 0.5, 50)])])
+        status = r.send(corner, expect_plan=False)
+        assert _level(status) == ERROR and 'min_turn_radius_m' in status.message, \
+            status.message
+        assert r.joints[-1] is good, 'the last good plan stays published'
+    finally:
+        r.close()
+
+
+def test_the_mode_parameter_takes_the_two_modes_only(ros_context):
+    r = Rig(ros_context)
+    try:
+        assert r.node._cfg.value.mode == 'polyline', 'polyline is the default'
+        res = r.node.set_parameters([Parameter('mode', value='zigzag')])[0]
+        assert not res.successful and r.node._cfg.value.mode == 'polyline'
+        res = r.node.set_parameters([_CONTINUOUS])[0]
+        assert res.successful and r.node._cfg.value.mode == 'continuous'
     finally:
         r.close()

@@ -35,11 +35,10 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import splev, splprep
-from scipy.ndimage import maximum_filter1d
-
 from ros_sphere_robot.core.errors import PathError, UnreachableError
 from ros_sphere_robot.core.paths import polyline_segments
+from scipy.interpolate import splev, splprep
+from scipy.ndimage import maximum_filter1d
 
 __all__ = ['ContactCurve', 'TimeLaw', 'round_corners', 'fit_curve', 'time_law']
 
