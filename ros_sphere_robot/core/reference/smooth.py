@@ -46,6 +46,7 @@ from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import polyline_segments
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
 from ros_sphere_robot.core.reduced import HoopPendulum
+from ros_sphere_robot.core.reference.curve import round_corners
 from ros_sphere_robot.core.reference.gimbal import gimbal_angles, start_gimbal
 from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
@@ -86,63 +87,6 @@ class SmoothOptions:
         check_fields(self)
 
 
-def _smooth_path(poly: FloatArray, options: SmoothOptions,
-                 ds: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """
-    Arc-length table of the polyline with G2 corners: s, position (n, 2), heading, curvature.
-
-    Each corner P is replaced by the cubic Bezier (P - d t_in, P, P, P + d t_out): tangent to
-    both lines and of zero curvature at its ends, so the curvature is continuous.
-    """
-    _, lengths = polyline_segments(poly)
-    m = len(poly)
-    d = np.zeros(m)
-    for k in range(1, m - 1):
-        d[k] = min(options.corner_fraction * min(lengths[k - 1], lengths[k]),
-                   options.max_corner_m)
-    pts, head, curv = [], [], []
-
-    def add_line(a: FloatArray, b: FloatArray) -> None:
-        L = float(np.hypot(*(b - a)))
-        n = max(2, int(math.ceil(L / ds)) + 1)
-        u = np.linspace(0.0, 1.0, n)
-        pts.append(a + u[:, None] * (b - a))
-        head.append(np.full(n, math.atan2(b[1] - a[1], b[0] - a[0])))
-        curv.append(np.zeros(n))
-
-    def add_corner(b0: FloatArray, p: FloatArray, b3: FloatArray) -> None:
-        approx = float(np.hypot(*(p - b0)) + np.hypot(*(b3 - p)))
-        n = max(9, int(math.ceil(approx / ds)) + 1)
-        u = np.linspace(0.0, 1.0, n)[:, None]
-        pos = (1 - u) ** 3 * b0 + 3 * u * (1 - u) * p + u ** 3 * b3
-        d1 = -3 * (1 - u) ** 2 * b0 + 3 * (1 - 2 * u) * p + 3 * u ** 2 * b3
-        d2 = 6 * (1 - u) * b0 - 6 * p + 6 * u * b3
-        speed = np.hypot(d1[:, 0], d1[:, 1])
-        pts.append(pos)
-        head.append(np.arctan2(d1[:, 1], d1[:, 0]))
-        curv.append((d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed ** 3)
-
-    start = poly[0]
-    for k in range(1, m):
-        t_in = (poly[k] - poly[k - 1]) / lengths[k - 1]
-        end = poly[k] - d[k] * t_in
-        add_line(start, end)
-        if 0 < k < m - 1 and d[k] > 0.0:
-            t_out = (poly[k + 1] - poly[k]) / lengths[k]
-            b3 = poly[k] + d[k] * t_out
-            add_corner(end, poly[k], b3)
-            start = b3
-        else:
-            start = end
-    P = np.vstack(pts)
-    psi = np.unwrap(np.concatenate(head))
-    kap = np.concatenate(curv)
-    keep = np.concatenate([[True], np.hypot(*np.diff(P, axis=0).T) > 1e-12])
-    P, psi, kap = P[keep], psi[keep], kap[keep]
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(P, axis=0).T))])
-    return s, P, psi, kap
-
-
 def plan_smooth(start_state: SphereState, vertices: ArrayLike,
                 params: SphereParams = SphereParams(), limits: PlanLimits = PlanLimits(),
                 options: SmoothOptions = SmoothOptions(),
@@ -151,9 +95,11 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
     Plan an APPROXIMATE reference that rolls through rounded corners without stopping.
 
     Not exact (THESIS_NOTES Sec. 4): on a curve the shell needs a roll and a spin moment that
-    a pendulum held in the plane of travel cannot supply. The corners of the polyline are
-    replaced by G2 curves (:func:`_smooth_path`); the whole path is one geometric-phase move
-    along its arc length (``phi_des = S / R``, swings from ``limits``); the shell rolls without
+    a pendulum held in the plane of travel cannot supply (the continuous mode,
+    :func:`~ros_sphere_robot.core.reference.continuous.plan_continuous`, leans it out of that
+    plane and is exact). The corners of the polyline are replaced by G2 curves
+    (:func:`~ros_sphere_robot.core.reference.curve.round_corners`); the whole path is one
+    geometric-phase move along its arc length (``phi_des = S / R``, swings from ``limits``); the shell rolls without
     slip or spin along it (orientation integrated at ``sample_rate_hz``); the pendulum keeps
     the planned angle ``theta`` in the plane of travel (axis ``-cos(theta) z - sin(theta) t``).
     ``q_dot``, ``q_ddot`` are central finite differences of ``q``; ``tau_ff`` comes from the
@@ -205,7 +151,8 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
     if planner is None:
         planner = GeometricPhasePlanner(HoopPendulum.from_sphere(params))
     ds = 5e-4
-    s_tab, p_tab, psi_tab, kap_tab = _smooth_path(poly, options, ds)
+    s_tab, p_tab, psi_tab, kap_tab = round_corners(poly, options.corner_fraction,
+                                                   options.max_corner_m, ds)
     S = float(s_tab[-1])
     plans = planner.plan_with_limits(S / R, limits, 1.0 / options.sample_rate_hz)
     dt = 1.0 / options.sample_rate_hz
