@@ -100,8 +100,9 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
     plane and is exact). The corners of the polyline are replaced by G2 curves
     (:func:`~ros_sphere_robot.core.reference.curve.round_corners`); the whole path is one
     geometric-phase move along its arc length (``phi_des = S / R``, swings from ``limits``);
-    the shell rolls without slip or spin along it (orientation integrated at ``sample_rate_hz``); the pendulum keeps
-    the planned angle ``theta`` in the plane of travel (axis ``-cos(theta) z - sin(theta) t``).
+    the shell rolls without slip or spin along it (orientation integrated at
+    ``sample_rate_hz``); the pendulum keeps the planned angle ``theta`` in the plane of travel
+    (axis ``-cos(theta) z - sin(theta) t``).
     ``q_dot``, ``q_ddot`` are central finite differences of ``q``; ``tau_ff`` comes from the
     pendulum rows of the full model, and the shell residual (the moment the pendulum cannot
     supply: comparable to the drive torque in the corners) is reported in ``residual``. The
