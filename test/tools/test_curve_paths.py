@@ -61,4 +61,3 @@ def test_the_nav2_like_path_has_200_poses_around_a_corner_and_is_seeded():
     np.testing.assert_array_equal(pts, nav2_corner(), err_msg='seeded: the same path')
     spacing = np.hypot(*np.diff(pts, axis=0).T)
     assert 0.005 < spacing.min() and spacing.max() < 0.03
-
