@@ -36,6 +36,7 @@ TOOLS = {
     'gp_tables': 'gp_tables',
     'fat_scenarios': 'fat_scenarios',
     'nonsquare_demo': 'nonsquare_demo',
+    'continuous_report': 'continuous_report',
 }
 
 setup(

@@ -15,7 +15,7 @@
     rest_speed_mps: 0.01
     planning_budget_s: 1.0   # compute time of one plan (docs/operation.md, Preemption)
     mode: polyline           # or continuous: no stops, a smoothed curve through every pose
-                             # (docs/planning.md, Continuous mode); = path_input's mode
+                             # (docs/paths.md, Continuous mode); = path_input's mode
     continuous:              # the continuous mode's own limits (defaults; lean, torque and
       max_speed_mps: 0.5     # gimbal limits are limits.* and reference.*)
       max_accel_mps2: 0.25

@@ -64,7 +64,7 @@ class GeneratorParams:
     mode : str
         How contact paths are rolled: ``'polyline'`` stops at every vertex (exact);
         ``'continuous'`` rolls a smoothed curve through every pose without stopping
-        (``continuous.*``; docs/planning.md, "Continuous mode") [-].
+        (``continuous.*``; docs/paths.md, "Continuous mode") [-].
 
     """
 
