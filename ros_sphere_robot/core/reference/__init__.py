@@ -58,9 +58,10 @@ from ros_sphere_robot.core.reference.sampled import SampledTrajectory
 from ros_sphere_robot.core.reference.samples import (ReferenceArrays, ReferenceSample,
                                                      ReferenceSource, sample_times)
 from ros_sphere_robot.core.reference.smooth import plan_smooth, SmoothOptions
+from ros_sphere_robot.core.reference.splice import splice_continuous
 from ros_sphere_robot.core.reference.trajectory import Trajectory
 
 __all__ = ['ReferenceOptions', 'ReferenceSample', 'ReferenceArrays', 'ReferenceSource',
            'Trajectory', 'SampledTrajectory', 'plan_polyline', 'SmoothOptions', 'plan_smooth',
            'sample_times', 'warm_up', 'ContinuousOptions', 'ContinuousInfo',
-           'ContinuousTrajectory', 'plan_continuous']
+           'ContinuousTrajectory', 'plan_continuous', 'splice_continuous']

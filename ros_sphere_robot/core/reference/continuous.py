@@ -15,7 +15,7 @@
 """
 The continuous mode: roll a smooth path without stopping, consistent with the full 3-D model.
 
-Method (``docs/planning.md``, "Continuous mode"; THESIS_NOTES Sec. 4)
+Method (``docs/paths.md``, "Continuous mode"; THESIS_NOTES Sec. 4)
 --------------------------------------------------------------------
 The shell's centre follows a smooth curve (:func:`~ros_sphere_robot.core.reference.curve.
 fit_curve`) with a smooth time law (:func:`~ros_sphere_robot.core.reference.curve.time_law`):
@@ -72,13 +72,11 @@ moving ``preactuation_s`` later.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import solve_banded
-
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
 from ros_sphere_robot.core.kinematics import quats_from_rotvecs, quats_to_matrices
@@ -90,6 +88,7 @@ from ros_sphere_robot.core.reference.gimbal import gimbal_motion, start_gimbal
 from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
 from ros_sphere_robot.core.reference.samples import ReferenceArrays
+from scipy.linalg import solve_banded
 
 __all__ = ['ContinuousOptions', 'ContinuousInfo', 'ContinuousTrajectory', 'plan_continuous',
            'lean_inversion']
@@ -208,19 +207,24 @@ class ContinuousTrajectory(SampledTrajectory):
     At rest only at its start and end (:meth:`rest_times`). ``vertices`` are the input path
     with the start first (segment k runs from vertex k to vertex k + 1, as
     :class:`~ros_sphere_robot.core.reference.Trajectory`'s), ``curve`` and ``law`` the
-    smoothed path and its time law (the centre moves from ``t = motion_start_s``), ``info``
-    the plan's figures.
+    smoothed path and its time law (the law's sample k is at ``t = motion_start_s + k dt``:
+    the centre moves from ``motion_start_s``), ``info`` the plan's figures.
+    ``starts_at_rest`` is False for a plan spliced onto a moving one
+    (:func:`~ros_sphere_robot.core.reference.splice.splice_continuous`): its curve and law
+    then begin a little before its time 0 (``motion_start_s`` <= 0), where the plan it
+    continues still held.
     """
 
     def __init__(self, arrays: ReferenceArrays, radius: float, segment_boundaries: FloatArray,
                  vertices: FloatArray, curve: ContactCurve, law: TimeLaw, motion_start_s: float,
-                 info: ContinuousInfo) -> None:
+                 info: ContinuousInfo, starts_at_rest: bool = True) -> None:
         super().__init__(arrays, radius, segment_boundaries)
         self.vertices = vertices
         self.curve = curve
         self.law = law
         self.motion_start_s = motion_start_s
         self.info = info
+        self.starts_at_rest = starts_at_rest
 
     @property
     def n_segments(self) -> int:
@@ -228,7 +232,9 @@ class ContinuousTrajectory(SampledTrajectory):
         return len(self.vertices) - 1
 
     def rest_times(self) -> FloatArray:
-        """Return the times the robot is at rest: the start and the end [s]."""
+        """Return the times the robot is at rest: the start (unless spliced on) and the end [s]."""
+        if not self.starts_at_rest:
+            return np.array([self.duration])
         return np.array([0.0, self.duration])
 
 
@@ -237,43 +243,49 @@ def _perp_inv(u: FloatArray) -> FloatArray:
     return np.column_stack([u[:, 1], -u[:, 0]])
 
 
-def _second_difference(x: FloatArray, h: float, edge: FloatArray) -> FloatArray:
-    """Central second differences of rows of ``x`` with ``edge`` just outside both ends."""
-    padded = np.vstack([edge[None, :], x, edge[None, :]])
+def _second_difference(x: FloatArray, h: float, edge: FloatArray,
+                       first: FloatArray | None = None) -> FloatArray:
+    """Return central second differences of rows of ``x`` (``first`` or ``edge`` before)."""
+    padded = np.vstack([(edge if first is None else first)[None, :], x, edge[None, :]])
     return (padded[2:] - 2.0 * padded[1:-1] + padded[:-2]) / (h * h)
 
 
-def _first_difference(x: FloatArray, h: float, edge: FloatArray) -> FloatArray:
-    """Central first differences of rows of ``x`` with ``edge`` just outside both ends."""
-    padded = np.vstack([edge[None, :], x, edge[None, :]])
+def _first_difference(x: FloatArray, h: float, edge: FloatArray,
+                      first: FloatArray | None = None) -> FloatArray:
+    """Return central first differences of rows of ``x`` (edges as the second ones)."""
+    padded = np.vstack([(edge if first is None else first)[None, :], x, edge[None, :]])
     return (padded[2:] - padded[:-2]) / (2.0 * h)
 
 
 def _axis(lam: FloatArray) -> FloatArray:
-    """Unit pendulum axis (n, 3) from its horizontal part, hanging below the centre."""
+    """Return the unit pendulum axis (n, 3) from its horizontal part, below the centre."""
     r2 = np.einsum('ij,ij->i', lam, lam)
     if np.any(r2 >= 1.0):
         raise UnreachableError('continuous mode: the lean would pass the horizontal')
     return np.column_stack([lam, -np.sqrt(1.0 - r2)])
 
 
-def lean_inversion(accel: FloatArray, h: float, params: SphereParams) -> FloatArray:
+def lean_inversion(accel: FloatArray, h: float, params: SphereParams,
+                   left: FloatArray | None = None) -> FloatArray:
     """
     Bounded lean for a given centre acceleration: the stable inversion of the horizontal rows.
 
     Solves ``(J_c / R + m_p l d_z) a + J_p P(d x d_ddot) + m_p R l lam_ddot = m_p g l lam`` on
-    the uniform grid (second differences, lean zero just outside both ends) by iterating
-    ``L lam = -G(lam)`` with ``L lam = (m_p R l - J_p) lam_ddot - m_p g l lam`` (tridiagonal)
-    and ``G`` the rest.
+    the uniform grid (second differences, lean zero just outside both ends, or ``left`` just
+    before the first sample) by iterating ``L lam = -G(lam)`` with
+    ``L lam = (m_p R l - J_p) lam_ddot - m_p g l lam`` (tridiagonal) and ``G`` the rest.
 
     Parameters
     ----------
     accel : ndarray, shape (n, 2)
-        Centre acceleration on the grid (zero near both ends) [m/s^2].
+        Centre acceleration on the grid (zero near the end) [m/s^2].
     h : float
         Grid step [s].
     params : SphereParams
         Robot (J_a is not used).
+    left : ndarray, shape (2,), optional
+        Lean one step before the first sample (a plan that continues another one: its lean
+        there); default zero, the pendulum hanging [-].
 
     Returns
     -------
@@ -298,13 +310,18 @@ def lean_inversion(accel: FloatArray, h: float, params: SphereParams) -> FloatAr
     ab[1] = -2.0 * c2 / (h * h) - m_p * g * l
     lam = np.zeros((n, 2))
     down = np.array([0.0, 0.0, -1.0])
+    first = None if left is None else _axis(np.asarray(left, dtype=float).reshape(1, 2))[0]
     for _ in range(_MAX_ITER):
         d = _axis(lam)
-        d_dd = _second_difference(d, h, down)
+        d_dd = _second_difference(d, h, down, first)
         lam_dd = d_dd[:, :2]
         G = ((hoop.J_c / R + m_p * l * d[:, 2])[:, None] * accel
              + hoop.J_p * (_perp_inv(np.cross(d, d_dd)) + lam_dd))
-        new = solve_banded((1, 1), ab, -G)
+        rhs = -G
+        if first is not None:
+            # the known lean before the first sample moves to the right-hand side of L
+            rhs[0] -= (c2 / (h * h)) * first[:2]
+        new = solve_banded((1, 1), ab, rhs)
         change = float(np.max(np.abs(new - lam)))
         lam = new
         if change < 1e-13:
@@ -350,49 +367,84 @@ def _segments(poly: FloatArray, curve: ContactCurve, arc: FloatArray,
     return seg, np.concatenate([[t[0]], crossing, [t[-1]]])
 
 
-def _build(start_state: SphereState, poly: FloatArray, curve: ContactCurve, law: TimeLaw,
-           params: SphereParams, options: ContinuousOptions, model: CompiledDynamics
-           ) -> tuple[ReferenceArrays, FloatArray, FloatArray]:
-    """The reference along one time law: arrays, lean (n, 2) and signed cos q2 (n,)."""
+@dataclass(frozen=True)
+class _Start:
+    """
+    What a reference continues from (plan_continuous: rest; a splice: a moving reference).
+
+    ``quaternion`` is the orientation at the first sample, ``q`` the gimbal angles the first
+    sample's q1 is unwrapped next to, ``branch`` and ``q2_offset`` as
+    :func:`~ros_sphere_robot.core.reference.gimbal.gimbal_angles`; ``spin`` the spin omega_z at
+    the first sample (None: from rest, zero impulse at the first sample) [rad/s], ``lean`` the
+    lean one step before the first sample (None: hanging) [-].
+    """
+
+    quaternion: FloatArray
+    q: FloatArray
+    branch: float
+    q2_offset: float
+    spin: float | None = None
+    lean: FloatArray | None = None
+
+    @classmethod
+    def at_rest(cls, state: SphereState) -> _Start:
+        """Start from rest at ``state`` with the pendulum hanging (its q picks the branch)."""
+        q_start, branch, q2_offset = start_gimbal(state)
+        return cls(quaternion=state.quaternion, q=q_start, branch=branch, q2_offset=q2_offset)
+
+
+def _build(start: _Start, poly: FloatArray, curve: ContactCurve, law: TimeLaw, first: int,
+           params: SphereParams, options: ContinuousOptions, model: CompiledDynamics,
+           t0: float = 0.0) -> tuple[ReferenceArrays, FloatArray, FloatArray, FloatArray]:
+    """
+    Build the reference along one time law: arrays, lean, signed cos q2, segment boundaries.
+
+    The first sample is the law's sample ``first`` (negative: ``-first`` samples of rest
+    before the law starts), at time ``t0``; ``options.settle_s`` of rest follow the law.
+    """
     h = law.dt
-    pre = int(round(options.preactuation_s / h))
+    pre = max(0, -first)
+    k0 = max(0, first)
     post = int(round(options.settle_s / h))
     S = curve.length
-    arc = np.concatenate([np.zeros(pre), law.s, np.full(post, S)])
-    sd = np.concatenate([np.zeros(pre), law.s_dot, np.zeros(post)])
-    sdd = np.concatenate([np.zeros(pre), law.s_ddot, np.zeros(post)])
+    arc = np.concatenate([np.full(pre, law.s[0]), law.s[k0:], np.full(post, S)])
+    sd = np.concatenate([np.zeros(pre), law.s_dot[k0:], np.zeros(post)])
+    sdd = np.concatenate([np.zeros(pre), law.s_ddot[k0:], np.zeros(post)])
     n = len(arc)
-    t = np.arange(n) * h
+    t = np.arange(n) * h + t0
     pos, tan, kap = curve.at(arc)
     nrm = np.column_stack([-tan[:, 1], tan[:, 0]])
     vel = sd[:, None] * tan
     acc = sdd[:, None] * tan + (sd * sd * kap)[:, None] * nrm
-    lam = lean_inversion(acc, h, params)
+    lam = lean_inversion(acc, h, params, start.lean)
     hoop = params.hoop()
     R, J_o = hoop.R, hoop.J_o
     down = np.array([0.0, 0.0, -1.0])
+    before = None if start.lean is None else _axis(start.lean.reshape(1, 2))[0]
     d = _axis(lam)
-    d_dot = _first_difference(d, h, down)
-    d_dd = _second_difference(d, h, down)
+    d_dot = _first_difference(d, h, down, before)
+    d_dd = _second_difference(d, h, down, before)
     lam_x_a = lam[:, 0] * acc[:, 1] - lam[:, 1] * acc[:, 0]
     spin_dot = -(hoop.m_p * hoop.l * lam_x_a
                  + hoop.J_p * (d[:, 0] * d_dd[:, 1] - d[:, 1] * d_dd[:, 0])) / J_o
     impulse = np.concatenate([[0.0], np.cumsum(0.5 * (lam_x_a[1:] + lam_x_a[:-1]) * h)])
-    spin = -(hoop.m_p * hoop.l * impulse
-             + hoop.J_p * (d[:, 0] * d_dot[:, 1] - d[:, 1] * d_dot[:, 0])) / J_o
+    d_x_d_dot = d[:, 0] * d_dot[:, 1] - d[:, 1] * d_dot[:, 0]
+    if start.spin is not None:
+        # the impulse already taken, so that the spin goes on from the given one
+        impulse += -(J_o * start.spin + hoop.J_p * d_x_d_dot[0]) / (hoop.m_p * hoop.l)
+    spin = -(hoop.m_p * hoop.l * impulse + hoop.J_p * d_x_d_dot) / J_o
     omega = np.column_stack([-vel[:, 1] / R, vel[:, 0] / R, spin])
     omega_dot = np.column_stack([-acc[:, 1] / R, acc[:, 0] / R, spin_dot])
-    quat = _integrate_orientation(start_state.quaternion, omega, omega_dot, h)
+    quat = _integrate_orientation(start.quaternion, omega, omega_dot, h)
     rot = quats_to_matrices(quat)
     u1 = d_dot - np.cross(omega, d)
     u2 = (d_dd - np.cross(omega_dot, d) - 2.0 * np.cross(omega, d_dot)
           + np.cross(omega, np.cross(omega, d)))
     to_shell = (lambda v: np.einsum('nji,nj->ni', rot, v))
-    q_start, branch, q2_offset = start_gimbal(start_state)
-    q1_raw, q2, q_dot, q_ddot, c2 = gimbal_motion(branch, q2_offset, to_shell(d),
+    q1_raw, q2, q_dot, q_ddot, c2 = gimbal_motion(start.branch, start.q2_offset, to_shell(d),
                                                   to_shell(u1), to_shell(u2))
     q1 = np.unwrap(q1_raw)
-    q1 += _TWO_PI * round((q_start[0] - q1[0]) / _TWO_PI)
+    q1 += _TWO_PI * round((start.q[0] - q1[0]) / _TWO_PI)
     q = np.column_stack([q1, q2])
     states = np.ascontiguousarray(np.concatenate([pos, quat, omega, q, q_dot], axis=1))
     accels = np.concatenate([omega_dot, q_ddot], axis=1)
@@ -475,30 +527,12 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
     if limits.max_speed_mps > 0.0:
         v_max = min(v_max, limits.max_speed_mps)
     a_t, a_n = options.max_accel_mps2, options.max_lateral_accel_mps2
+    start = _Start.at_rest(start_state)
+    first = -int(round(options.preactuation_s / h))
     for tries in range(options.slowdown_tries + 1):
         law = time_law(curve, v_max, a_t, a_n, options.smoothing_window_s, h)
-        arrays, lam, c2, bounds = _build(start_state, poly, curve, law, params, options, model)
-        c_min = float(np.min(np.abs(c2)))
-        if c_min < reference.min_gimbal_cos:
-            i = int(np.argmin(np.abs(c2)))
-            raise UnreachableError(
-                f'continuous mode: the pendulum gimbal would reach |cos q2| = {c_min:.3g} '
-                f'(margin {reference.min_gimbal_cos}) at {arrays.t[i]:.2f} s, '
-                f'{float(np.interp(arrays.t[i], arrays.t, _arc(arrays))):.3g} m along the '
-                f'path: the shell rolls too far about the gimbal axis (the path runs along '
-                f"the shell's axle); use the polyline mode, which tacks")
-        lean = float(np.max(np.arcsin(np.minimum(1.0, np.hypot(lam[:, 0], lam[:, 1])))))
-        torque = float(np.max(np.abs(arrays.tau_ff)))
-        rate = float(np.max(np.abs(arrays.q_dot)))
-        lean_rate = float(np.max(np.hypot(*np.gradient(lam, h, axis=0).T)))
-        over = [f'lean {lean:.3g} rad > {limits.max_swing_rad}'] if lean > limits.max_swing_rad \
-            else []
-        if 0.0 < limits.max_swing_rate_rad_s < lean_rate:
-            over.append(f'lean rate {lean_rate:.3g} rad/s > {limits.max_swing_rate_rad_s}')
-        if 0.0 < limits.max_torque_nm < torque:
-            over.append(f'torque {torque:.3g} N m > {limits.max_torque_nm}')
-        if 0.0 < reference.max_gimbal_rate_rad_s < rate:
-            over.append(f'gimbal rate {rate:.3g} rad/s > {reference.max_gimbal_rate_rad_s}')
+        arrays, lam, c2, bounds = _build(start, poly, curve, law, first, params, options, model)
+        figures, over = _check_limits(arrays, lam, c2, h, limits, reference)
         if not over:
             break
         if tries == options.slowdown_tries:
@@ -507,6 +541,7 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
         v_max *= _SLOWDOWN
         a_t *= _SLOWDOWN
         a_n *= _SLOWDOWN
+    lean, torque, rate, c_min = figures
     inner = (law.s > 0.05 * curve.length) & (law.s < 0.95 * curve.length)
     info = ContinuousInfo(
         duration_s=float(arrays.t[-1]), motion_s=law.duration, length_m=curve.length,
@@ -517,6 +552,41 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
         slowdowns=tries)
     return ContinuousTrajectory(arrays, params.shell_radius, bounds, poly, curve, law,
                                 options.preactuation_s, info)
+
+
+def _check_limits(arrays: ReferenceArrays, lam: FloatArray, c2: FloatArray, h: float,
+                  limits: PlanLimits, reference: ReferenceOptions
+                  ) -> tuple[tuple[float, float, float, float], list[str]]:
+    """
+    Check a reference against the limits: its figures and the limits it exceeds.
+
+    Returns ``(max lean [rad], max torque [N m], max gimbal rate [rad/s], min |cos q2|)`` and
+    the exceeded limits (a slower plan may meet them); raises :class:`UnreachableError` when
+    the gimbal comes within ``reference.min_gimbal_cos`` of its singularity (no slower plan
+    helps).
+    """
+    c_min = float(np.min(np.abs(c2)))
+    if c_min < reference.min_gimbal_cos:
+        i = int(np.argmin(np.abs(c2)))
+        raise UnreachableError(
+            f'continuous mode: the pendulum gimbal would reach |cos q2| = {c_min:.3g} '
+            f'(margin {reference.min_gimbal_cos}) at {arrays.t[i]:.2f} s, '
+            f'{float(np.interp(arrays.t[i], arrays.t, _arc(arrays))):.3g} m along the '
+            f'path: the shell rolls too far about the gimbal axis (the path runs along '
+            f"the shell's axle); use the polyline mode, which tacks")
+    lean = float(np.max(np.arcsin(np.minimum(1.0, np.hypot(lam[:, 0], lam[:, 1])))))
+    torque = float(np.max(np.abs(arrays.tau_ff)))
+    rate = float(np.max(np.abs(arrays.q_dot)))
+    lean_rate = float(np.max(np.hypot(*np.gradient(lam, h, axis=0).T)))
+    over = [f'lean {lean:.3g} rad > {limits.max_swing_rad}'] if lean > limits.max_swing_rad \
+        else []
+    if 0.0 < limits.max_swing_rate_rad_s < lean_rate:
+        over.append(f'lean rate {lean_rate:.3g} rad/s > {limits.max_swing_rate_rad_s}')
+    if 0.0 < limits.max_torque_nm < torque:
+        over.append(f'torque {torque:.3g} N m > {limits.max_torque_nm}')
+    if 0.0 < reference.max_gimbal_rate_rad_s < rate:
+        over.append(f'gimbal rate {rate:.3g} rad/s > {reference.max_gimbal_rate_rad_s}')
+    return (lean, torque, rate, c_min), over
 
 
 def _arc(arrays: ReferenceArrays) -> FloatArray:

@@ -40,7 +40,8 @@ from ros_sphere_robot.core.paths import polyline_segments
 from scipy.interpolate import splev, splprep
 from scipy.ndimage import maximum_filter1d
 
-__all__ = ['ContactCurve', 'TimeLaw', 'round_corners', 'fit_curve', 'time_law']
+__all__ = ['ContactCurve', 'TimeLaw', 'round_corners', 'fit_curve', 'fit_table',
+           'time_law']
 
 FloatArray = NDArray[np.float64]
 _END_WEIGHT = 1e3   # spline weight of the end points (the curve passes through them)
@@ -190,12 +191,59 @@ def fit_curve(poly: FloatArray, tolerance_m: float, corner_fraction: float,
     if np.any(lengths <= 1e-12):
         raise PathError('polyline has a zero-length segment; validate the path first')
     s_r, p_r, _, _ = round_corners(poly, corner_fraction, max_corner_m, 1e-3)
+    return fit_table(s_r, p_r, poly[0], poly[-1], tolerance_m, ds, points=poly)
+
+
+def fit_table(s_r: FloatArray, p_r: FloatArray, start: FloatArray, end: FloatArray,
+              tolerance_m: float, ds: float = 1e-3, points: FloatArray | None = None,
+              lead_m: float = 0.0) -> ContactCurve:
+    """
+    Fit a curvature-continuous curve to a dense arc-length table (the second half of fitting).
+
+    The table is resampled about every ``tolerance_m`` (at least 5 mm) and fitted by a
+    parametric quintic smoothing spline (FITPACK ``splprep``) whose RMS distance from those
+    points is ``tolerance_m / 2``; the end points are weighted so that the curve passes through
+    them, and a linear shift along the arc length makes that exact (:func:`fit_curve` calls it
+    on the rounded path). The points within ``lead_m`` of the start are weighted as the end
+    points: the curve follows them closely (a plan spliced onto a moving reference keeps the
+    old curve there).
+
+    Parameters
+    ----------
+    s_r : ndarray, shape (n,)
+        Arc length of the table, increasing from 0 [m].
+    p_r : ndarray, shape (n, 2)
+        Points of the table [m].
+    start, end : ndarray, shape (2,)
+        The points the curve starts and ends at exactly [m].
+    tolerance_m : float
+        Smoothing tolerance [m].
+    ds : float
+        Spacing of the returned tables [m].
+    points : ndarray, shape (K, 2), optional
+        Points whose largest distance from the curve is reported as ``deviation_m``
+        (default: ``start`` and ``end``) [m].
+    lead_m : float
+        Length of the closely followed lead-in [m].
+
+    Returns
+    -------
+    ContactCurve
+
+    Raises
+    ------
+    PathError
+        The smoothed path has a cusp.
+
+    """
     spacing = max(tolerance_m, 5e-3)
     n_fit = max(8, int(math.ceil(s_r[-1] / spacing)) + 1)
     u = np.linspace(0.0, s_r[-1], n_fit)
     pts = np.column_stack([np.interp(u, s_r, p_r[:, 0]), np.interp(u, s_r, p_r[:, 1])])
     w = np.ones(n_fit)
     w[0] = w[-1] = _END_WEIGHT
+    if lead_m > 0.0:
+        w[u <= lead_m] = _END_WEIGHT
     smooth = n_fit * (0.5 * tolerance_m) ** 2
     tck, _ = splprep([pts[:, 0], pts[:, 1]], u=u, w=w, k=5, s=smooth)
     n_eval = max(64, int(math.ceil(s_r[-1] / (0.25 * ds))) + 1)
@@ -214,10 +262,10 @@ def fit_curve(poly: FloatArray, tolerance_m: float, corner_fraction: float,
     pos = np.column_stack([np.interp(s, s_u, x), np.interp(s, s_u, y)])
     # through the end points exactly (a shift linear in s: no curvature change)
     frac = (s / L)[:, None]
-    pos += (1.0 - frac) * (poly[0] - pos[0]) + frac * (poly[-1] - pos[-1])
+    pos += (1.0 - frac) * (start - pos[0]) + frac * (end - pos[-1])
     psi = np.unwrap(np.interp(s, s_u, np.unwrap(np.arctan2(dy, dx))))
     kappa = np.interp(s, s_u, kappa_u)
-    deviation = _deviation(poly, pos)
+    deviation = _deviation(np.vstack([start, end]) if points is None else points, pos)
     return ContactCurve(s=s, position=pos, heading=psi, curvature=kappa,
                         deviation_m=deviation)
 
