@@ -88,6 +88,10 @@ class TrajectorySchedule:
         later = rest[rest >= earliest_ns]
         return int(later[0]) if later.size else self.end_ns
 
+    def piece_at(self, t_ns: int) -> tuple[int, Trajectory]:
+        """Return ``(start_ns, trajectory)`` of the piece running at ``t_ns``."""
+        return self.pieces[int(self._piece_index(np.array([t_ns]))[0])]
+
     def sample_at(self, t_ns: int) -> ReferenceSample:
         """Return the reference at absolute time ``t_ns``."""
         i = self._piece_index(np.array([t_ns]))[0]

@@ -17,7 +17,8 @@ trajectory_generator: contact paths -> full 3-D references (geometric-phase swin
 
 Subscribed (relative names, one namespace per robot)
     ``contact_path`` (nav_msgs/Path, latched): pose 0 is where the path starts, the robot
-    rolls through poses 1..M-1 and stops at each.
+    rolls through poses 1..M-1 and stops at each (``mode: polyline``), or rolls a smoothed
+    curve through them without stopping (``mode: continuous``, ``continuous.*``).
     ``odom`` (nav_msgs/Odometry) and ``joint_states`` (sensor_msgs/JointState), ``STATE_QOS``:
     the robot's current state, subscribed only while a plan waits for it
     (``nodes.state_request.StateRequest``: no 200 Hz traffic through this node between
@@ -53,14 +54,23 @@ ROS parameters
     dwell at the vertices, tacking around segments that would pass the gimbal singularity,
     swing shape), :class:`~ros_sphere_robot.core.paths.PathLimits`
     (``path.``: the contact paths accepted; keep it as wide as path_input's ``limits.``),
-    :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``).
+    :class:`~ros_sphere_robot.core.model.SphereParams` (``robot.``),
+    :class:`~ros_sphere_robot.core.reference.ContinuousOptions` (``continuous.``: the
+    continuous mode's speed, acceleration, curvature and smoothing).
 
 Replanning policy (docs/operation.md): a contact path received while the robot is idle is
 planned at once from the robot's measured pose at rest and starts ``start_delay_s`` later. A
 contact path received while a plan runs never interrupts a swing: the current plan is kept up
 to its next rest point (the end of the swing under way, at least ``replan_margin_s`` ahead),
 and the new path is planned from that rest point; the published trajectory is the old one up
-to that point followed by the new plan, so the controller can switch to it at any time. A
+to that point followed by the new plan, so the controller can switch to it at any time. In
+``mode: continuous`` a contact path received while a continuous plan runs takes over at
+``replan_margin_s`` ahead, wherever the robot then is
+(:func:`~ros_sphere_robot.core.reference.replan.replan_continuous`): spliced on without a
+stop when the new path can be joined from the motion under way, else after a stop on the
+current curve (or from the plan's end, when it stops sooner), then from rest; a polyline
+plan running (the mode was changed) is followed to its next rest point, and a continuous
+plan running in ``mode: polyline`` to its end (a continuous plan rests only there). A
 path that cannot be planned (or is malformed) is refused with one log line and an ERROR
 diagnostic; the last good plan keeps running. After a safe stop of the controller the rest of
 the path is planned again from where the robot stopped, once the controller says ``resume``.
@@ -107,6 +117,7 @@ from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import (ContinuousOptions, ContinuousTrajectory,
                                              plan_continuous, plan_polyline, ReferenceArrays,
                                              ReferenceOptions, Trajectory, warm_up)
+from ros_sphere_robot.core.reference.replan import replan_continuous
 from ros_sphere_robot.core.schedule import sample_times, TrajectorySchedule
 from ros_sphere_robot.nodes.diagnostics import ERROR, NodeDiagnostics, OK, Status, WARN
 from ros_sphere_robot.nodes.parameters import DataclassParameters, ReportedParameters
@@ -383,7 +394,14 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         moving = bool(self._schedule) and self._schedule.end_ns > now_ns
         earliest = now_ns + int(round(cfg.replan_margin_s * _NS))
         for _ in range(_MAX_CUT_TRIES):
-            if moving:
+            splice = moving and self._splice_piece(earliest)
+            if splice:
+                # A continuous plan is spliced on at once, wherever the robot then is.
+                cut_ns = earliest
+                ref = self._schedule.sample_at(cut_ns)
+                start = SphereState.at_rest(float(ref.position[0]), float(ref.position[1]),
+                                            ref.quaternion)
+            elif moving:
                 # Keep the current plan up to its next rest point; plan on from there.
                 cut_ns = self._schedule.cut_time_ns(earliest)
                 ref = self._schedule.sample_at(cut_ns)
@@ -414,7 +432,18 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
             budget = WorkBudget(deadline=lambda: _wall_s() > end_s,
                                 what=f'planning_budget_s = {cfg.planning_budget_s:g} s')
             try:
-                traj = self._plan_vertices(start, vertices, budget)
+                if splice:
+                    piece_ns, piece = self._schedule.piece_at(cut_ns)
+                    replan = replan_continuous(piece, (cut_ns - piece_ns) / _NS, vertices[1:],
+                                               self._robot.value, self._limits.value,
+                                               self._continuous.value, self._options.value)
+                    budget.check()
+                    pieces = [(cut_ns + int(round(offset * _NS)), plan)
+                              for offset, plan in replan.pieces]
+                    traj = pieces[-1][1]
+                else:
+                    traj = self._plan_vertices(start, vertices, budget)
+                    pieces = []
             finally:
                 self._last_plan_ms = (time.perf_counter() - wall0) * 1e3
             from_ns = self._now_ns()
@@ -437,7 +466,11 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
                             f'at {_MAX_CUT_TRIES} rest points in a row; the current plan '
                             'continues (raise replan_margin_s)')
         candidate = self._schedule.copy() if moving else TrajectorySchedule()
-        candidate.replace_after(cut_ns, max(start_ns, from_ns), traj)
+        if splice:
+            for piece_ns, plan in pieces:
+                candidate.replace_after(piece_ns, piece_ns, plan)
+        else:
+            candidate.replace_after(cut_ns, max(start_ns, from_ns), traj)
         # Counted before sampling: sampling a plan far beyond max_points costs seconds.
         n_samples = len(sample_times((candidate.end_ns - from_ns) / _NS, cfg.sample_rate_hz))
         if n_samples > cfg.max_points:
@@ -451,7 +484,13 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         self._counts['plans'] += 1
         if moving:
             self._counts['replans'] += 1
-        when = 'at the end of the current segment' if moving else 'from rest'
+        when = ('at the end of the current segment' if moving else 'from rest')
+        if splice:
+            when = {'spliced': 'spliced on while moving, without a stop',
+                    'braked': 'after a stop on the current curve (it could not be joined '
+                              f'while moving: {replan.why})',
+                    'after_end': 'from the end of the current plan (it could not be joined '
+                                 f'while moving: {replan.why})'}[replan.how]
         text = (f'planned {len(vertices) - 1} segment(s), {traj.duration:.2f} s, starting '
                 f'{when} (planning {self._last_plan_ms:.0f} ms)')
         if isinstance(traj, ContinuousTrajectory):
@@ -465,6 +504,13 @@ class TrajectoryGeneratorNode(ReportedParameters, Node):
         if self._goal is not None:
             self._event(self._goal, GoalEvent.EXECUTING, text)
         self._diag.publish()
+
+    def _splice_piece(self, earliest_ns: int) -> bool:
+        """Return whether a new plan is spliced on a moving continuous plan at a time."""
+        if self._cfg.value.mode != 'continuous' or earliest_ns >= self._schedule.end_ns:
+            return False
+        start_ns, piece = self._schedule.piece_at(earliest_ns)
+        return isinstance(piece, ContinuousTrajectory) and earliest_ns >= start_ns
 
     def _plan_vertices(self, start: SphereState, vertices: NDArray[np.float64],
                        budget: WorkBudget) -> Trajectory | ContinuousTrajectory:

@@ -135,3 +135,14 @@ def test_a_delayed_schedule_is_the_same_plan_later(plans):
                                   sched.sample_at(t).position)
     assert sched.end_ns == 2 * NS + round(first.duration * NS) + round(second.duration * NS), \
         'the original is unchanged'
+
+
+def test_the_piece_running_at_a_time(plans):
+    first, second = plans
+    t0 = 5 * NS
+    t1 = t0 + round(first.duration * NS)
+    sched = TrajectorySchedule([(t0, first), (t1, second)])
+    assert sched.piece_at(t0 - NS) == (t0, first), 'before the start: the first piece'
+    assert sched.piece_at(t1 - 1) == (t0, first)
+    assert sched.piece_at(t1) == (t1, second), 'a piece runs from its start'
+    assert sched.piece_at(sched.end_ns + NS) == (t1, second)

@@ -667,3 +667,83 @@ def test_the_mode_parameter_takes_the_two_modes_only(ros_context):
         assert res.successful and r.node._cfg.value.mode == 'continuous'
     finally:
         r.close()
+
+
+def _frozen_clock(rig):
+    """Hold the generator's clock still; return a function that moves it on by seconds."""
+    now = [rig.node.get_clock().now().nanoseconds]
+    rig.node._now_ns = lambda: now[0]
+
+    def advance(seconds):
+        now[0] += int(round(seconds * 1e9))
+    return advance
+
+
+def test_continuous_mode_splices_a_new_path_on_while_moving_without_a_stop(ros_context):
+    r = Rig(ros_context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
+            overrides=[_CONTINUOUS])
+    try:
+        advance = _frozen_clock(r)   # the splice falls where the test says, whatever the load
+        old, old_start = r.send(np.vstack([[0.0, 0.0], quarter_circle_line()]))
+        # 2 s on (0.5 s start delay, 0.5 s of pre-actuation, 1 s of rolling the arc)
+        advance(2.0)
+        # the robot is early on the arc (heading about 20 deg): a gentler left turn
+        goal = np.array([1.4, 1.0])
+        new, new_start = r.send([[0.0, 0.0], [1.0, 0.8], goal])
+        assert r.node._counts['replans'] == 1
+        assert 'spliced on while moving, without a stop' in r.node._status.message, \
+            r.node._status.message
+        # the new message repeats the old plan up to the splice, then rolls on to the goal
+        cut_s = (r.node._schedule.pieces[-1][0] - new_start) / 1e9
+        assert cut_s == pytest.approx(r.node._cfg.value.replan_margin_s, abs=1e-9), \
+            'the splice is replan_margin_s ahead'
+        ts = np.arange(0.0, cut_s, 0.01)
+        a = old.sample_many(ts + (new_start - old_start) / 1e9)
+        b = new.sample_many(ts)
+        assert np.abs(a.position - b.position).max() < 1e-9, 'the motion under way is kept'
+        np.testing.assert_allclose(new.sample(new.duration).position, goal, atol=1e-6)
+        # moving all the way from the old plan's start of motion to the end of the new one
+        A = new.arrays
+        speed = np.hypot(*A.omega[:, :2].T) * R
+        moving = np.flatnonzero(speed > 1e-3)
+        assert moving[0] < np.searchsorted(A.t, cut_s) < moving[-1]
+        inner = speed[moving[0] + 100:moving[-1] - 100]
+        assert inner.min() > 0.05, f'the robot slows to {inner.min():.3f} m/s'
+        # no jump at the splice: the torques change there as little as anywhere else
+        k = int(np.searchsorted(A.t, cut_s))
+        step = np.abs(np.diff(A.tau_ff, axis=0)).max(axis=1)
+        near = step[k - 3:k + 3].max()
+        assert near < 2e-3 and near <= np.median(step[moving[0]:moving[-1]]) * 10.0, \
+            f'torque step {near:.2g} N m per sample at the splice'
+    finally:
+        r.close()
+
+
+def test_continuous_mode_stops_on_the_way_when_a_new_path_cannot_be_joined_while_moving(
+        ros_context):
+    r = Rig(ros_context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
+            overrides=[_CONTINUOUS])
+    try:
+        advance = _frozen_clock(r)
+        old, old_start = r.send(np.vstack([[0.0, 0.0], quarter_circle_line()]))
+        advance(1.35)
+        goal = np.array([-0.5, 0.0])          # behind the robot: no merge while moving
+        new, new_start = r.send([[0.0, 0.0], goal])
+        assert 'after a stop on the current curve' in r.node._status.message, \
+            r.node._status.message
+        starts = [s for s, _ in r.node._schedule.pieces]
+        assert len(starts) == 3, 'the old plan, the stop, the new path from rest'
+        A = new.arrays
+        speed = np.hypot(*A.omega[:, :2].T) * R
+        stop_s = (starts[2] - new_start) / 1e9
+        k = int(np.searchsorted(A.t, stop_s))
+        assert speed[k] < 1e-6, 'at rest where the new path starts'
+        stopped = new.sample(stop_s).position
+        assert np.min(np.hypot(*(old.sample_many(A.t).position - stopped).T)) < 1e-3, \
+            'the robot stops on its current curve'
+        np.testing.assert_allclose(new.sample(new.duration).position, goal, atol=1e-6)
+        before = np.arange(0.0, (starts[1] - new_start) / 1e9, 0.01)
+        assert np.abs(old.sample_many(before + (new_start - old_start) / 1e9).position
+                      - new.sample_many(before).position).max() < 1e-9
+    finally:
+        r.close()
