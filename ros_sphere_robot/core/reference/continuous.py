@@ -89,6 +89,7 @@ from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
 from ros_sphere_robot.core.reference.samples import ReferenceArrays
 from scipy.linalg import solve_banded
+from scipy.spatial import cKDTree
 
 __all__ = ['ContinuousOptions', 'ContinuousInfo', 'ContinuousTrajectory', 'plan_continuous',
            'lean_inversion']
@@ -358,10 +359,15 @@ def _segments(poly: FloatArray, curve: ContactCurve, arc: FloatArray,
     if m <= 2:
         return np.zeros(len(arc), dtype=np.int64), np.array([t[0], t[-1]])
     inner = poly[1:-1]
-    near = np.empty(m - 2)
-    for k, p in enumerate(inner):
-        near[k] = curve.s[int(np.argmin(np.hypot(*(curve.position - p).T)))]
-    near = np.maximum.accumulate(near)
+    # the curve point nearest each vertex, of those near it the one whose arc length is
+    # nearest the vertex's share of the path (a path that crosses itself has two)
+    steps = np.hypot(*np.diff(poly, axis=0).T)
+    estimate = np.cumsum(steps)[:-1] * (curve.length / float(steps.sum()))
+    dist, idx = cKDTree(curve.position).query(inner, k=min(16, len(curve.s)))
+    dist, idx = np.atleast_2d(dist), np.atleast_2d(idx)
+    close = dist <= dist[:, :1] + 0.02
+    gap = np.where(close, np.abs(curve.s[idx] - estimate[:, None]), np.inf)
+    near = np.maximum.accumulate(curve.s[idx[np.arange(len(inner)), np.argmin(gap, axis=1)]])
     seg = np.searchsorted(near, arc, side='right').astype(np.int64)
     crossing = [t[min(int(np.searchsorted(arc, c, side='left')), len(t) - 1)] for c in near]
     return seg, np.concatenate([[t[0]], crossing, [t[-1]]])

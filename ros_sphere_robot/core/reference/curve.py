@@ -39,12 +39,15 @@ from ros_sphere_robot.core.errors import PathError, UnreachableError
 from ros_sphere_robot.core.paths import polyline_segments
 from scipy.interpolate import splev, splprep
 from scipy.ndimage import maximum_filter1d
+from scipy.spatial import cKDTree
 
 __all__ = ['ContactCurve', 'TimeLaw', 'round_corners', 'fit_curve', 'fit_table',
            'time_law']
 
 FloatArray = NDArray[np.float64]
-_END_WEIGHT = 1e3   # spline weight of the end points (the curve passes through them)
+_END_WEIGHT = 1e3   # spline weight of a lead-in the curve follows closely
+_EXTEND = 10        # straight extension beyond each end before the fit [fit spacings]
+_END_CHORD = 3      # the end directions are those of the chords over this [fit spacings]
 
 
 def round_corners(poly: FloatArray, corner_fraction: float, max_corner_m: float,
@@ -157,11 +160,12 @@ def fit_curve(poly: FloatArray, tolerance_m: float, corner_fraction: float,
     """
     Fit a curvature-continuous curve through a path (its first and last points exactly).
 
-    The polyline's corners are rounded (:func:`round_corners`), the result is resampled about
-    every ``tolerance_m`` (at least 5 mm) and fitted by a parametric quintic smoothing spline
-    (FITPACK ``splprep``) whose RMS distance from those points is ``tolerance_m / 2``, with
-    the end points weighted so that the curve passes through them; a linear shift along the
-    arc length makes that exact. The curvature of a quintic spline is twice continuously
+    The polyline's corners are rounded (:func:`round_corners`; not those of a dense path, all
+    below the fit's resolution), the result is resampled about every ``tolerance_m`` (at least
+    5 mm) and fitted by a parametric quintic smoothing spline
+    (FITPACK ``splprep``) whose RMS distance from those points is ``tolerance_m / 2``
+    (:func:`fit_table`: its ends extended straight for the fit, then shifted onto the first
+    and last points exactly). The curvature of a quintic spline is twice continuously
     differentiable, which the lean (a function of the acceleration) needs.
 
     Parameters
@@ -190,6 +194,12 @@ def fit_curve(poly: FloatArray, tolerance_m: float, corner_fraction: float,
     _, lengths = polyline_segments(poly)
     if np.any(lengths <= 1e-12):
         raise PathError('polyline has a zero-length segment; validate the path first')
+    spacing = max(tolerance_m, 5e-3)
+    inner = np.minimum(lengths[:-1], lengths[1:])
+    if inner.size == 0 or min(corner_fraction * float(inner.max()), max_corner_m) < spacing:
+        # a dense path: every corner is below the fit's resolution, the spline smooths them
+        s_r = np.concatenate([[0.0], np.cumsum(lengths)])
+        return fit_table(s_r, poly, poly[0], poly[-1], tolerance_m, ds, points=poly)
     s_r, p_r, _, _ = round_corners(poly, corner_fraction, max_corner_m, 1e-3)
     return fit_table(s_r, p_r, poly[0], poly[-1], tolerance_m, ds, points=poly)
 
@@ -202,10 +212,12 @@ def fit_table(s_r: FloatArray, p_r: FloatArray, start: FloatArray, end: FloatArr
 
     The table is resampled about every ``tolerance_m`` (at least 5 mm) and fitted by a
     parametric quintic smoothing spline (FITPACK ``splprep``) whose RMS distance from those
-    points is ``tolerance_m / 2``; the end points are weighted so that the curve passes through
-    them, and a linear shift along the arc length makes that exact (:func:`fit_curve` calls it
-    on the rounded path). The points within ``lead_m`` of the start are weighted as the end
-    points: the curve follows them closely (a plan spliced onto a moving reference keeps the
+    points is ``tolerance_m / 2``, fitted with straight extensions beyond both ends (along
+    their chords over 3 spacings, 10 spacings long: the spline's end effects, a hook of
+    curvature, fall outside the part used); a linear shift along the arc length puts the
+    curve's ends on ``start`` and ``end`` exactly (:func:`fit_curve` calls it on the rounded
+    path). The points within ``lead_m`` of the start are weighted: the curve follows them
+    closely (a plan spliced onto a moving reference keeps the
     old curve there).
 
     Parameters
@@ -237,20 +249,36 @@ def fit_table(s_r: FloatArray, p_r: FloatArray, start: FloatArray, end: FloatArr
 
     """
     spacing = max(tolerance_m, 5e-3)
-    n_fit = max(8, int(math.ceil(s_r[-1] / spacing)) + 1)
-    u = np.linspace(0.0, s_r[-1], n_fit)
+    S = float(s_r[-1])
+    # straight extensions beyond both ends, along the end directions: the spline's own end
+    # behaviour (a hook of curvature) falls outside the part used
+    ext = _EXTEND * spacing
+    n_fit = max(8, int(math.ceil((S + 2.0 * ext) / spacing)) + 1)
+    u = np.linspace(-ext, S + ext, n_fit)
     pts = np.column_stack([np.interp(u, s_r, p_r[:, 0]), np.interp(u, s_r, p_r[:, 1])])
+    for side, sel in ((0, u < 0.0), (-1, u > S)):
+        chord = min(_END_CHORD * spacing, S)
+        there = np.array([np.interp(chord if side == 0 else S - chord, s_r, p_r[:, i])
+                          for i in range(2)])
+        direction = (p_r[side] - there) / np.hypot(*(p_r[side] - there))
+        pts[sel] = p_r[side] + np.abs(u[sel] - (0.0 if side == 0 else S))[:, None] * direction
     w = np.ones(n_fit)
-    w[0] = w[-1] = _END_WEIGHT
     if lead_m > 0.0:
-        w[u <= lead_m] = _END_WEIGHT
+        w[(u >= 0.0) & (u <= lead_m)] = _END_WEIGHT
     smooth = n_fit * (0.5 * tolerance_m) ** 2
     tck, _ = splprep([pts[:, 0], pts[:, 1]], u=u, w=w, k=5, s=smooth)
-    n_eval = max(64, int(math.ceil(s_r[-1] / (0.25 * ds))) + 1)
-    uu = np.linspace(0.0, s_r[-1], n_eval)
+    n_eval = max(64, int(math.ceil(S / (0.25 * ds))) + 1)
+    uu = np.linspace(0.0, S, n_eval)
     x, y = splev(uu, tck)
     dx, dy = splev(uu, tck, der=1)
     ddx, ddy = splev(uu, tck, der=2)
+    # through the end points exactly: a shift linear in the parameter (derivatives included,
+    # so that heading and curvature stay those of the tabulated points)
+    d0, d1 = start - np.array([x[0], y[0]]), end - np.array([x[-1], y[-1]])
+    x = x + (1.0 - uu / S) * d0[0] + (uu / S) * d1[0]
+    y = y + (1.0 - uu / S) * d0[1] + (uu / S) * d1[1]
+    dx = dx + (d1[0] - d0[0]) / S
+    dy = dy + (d1[1] - d0[1]) / S
     speed = np.hypot(dx, dy)
     if np.min(speed) <= 1e-9:
         raise PathError('the smoothed path has a cusp; smooth or thin the path first')
@@ -260,9 +288,6 @@ def fit_table(s_r: FloatArray, p_r: FloatArray, start: FloatArray, end: FloatArr
     n = max(2, int(math.ceil(L / ds)) + 1)
     s = np.linspace(0.0, L, n)
     pos = np.column_stack([np.interp(s, s_u, x), np.interp(s, s_u, y)])
-    # through the end points exactly (a shift linear in s: no curvature change)
-    frac = (s / L)[:, None]
-    pos += (1.0 - frac) * (start - pos[0]) + frac * (end - pos[-1])
     psi = np.unwrap(np.interp(s, s_u, np.unwrap(np.arctan2(dy, dx))))
     kappa = np.interp(s, s_u, kappa_u)
     deviation = _deviation(np.vstack([start, end]) if points is None else points, pos)
@@ -272,11 +297,8 @@ def fit_table(s_r: FloatArray, p_r: FloatArray, start: FloatArray, end: FloatArr
 
 def _deviation(poly: FloatArray, pos: FloatArray) -> float:
     """Largest distance of the polyline's points from the tabulated curve [m]."""
-    worst = 0.0
-    for chunk in np.array_split(poly, max(1, len(poly) // 64)):
-        dist = np.hypot(chunk[:, None, 0] - pos[None, :, 0], chunk[:, None, 1] - pos[None, :, 1])
-        worst = max(worst, float(np.max(np.min(dist, axis=1))))
-    return worst
+    distance, _ = cKDTree(pos).query(poly)
+    return float(np.max(distance))
 
 
 @dataclass(frozen=True)
