@@ -23,7 +23,9 @@ times, median and best of the repeats, after one warm-up plan (kernel loading), 
 
 * ``quarter_circle_line`` (1.79 m), ``figure_eight`` (6.1 m), ``nav2_corner`` (3.0 m, 200
   poses): ``tools/curve_paths.py``;
-* a 2 m path: the first 2 m of the figure-eight (the issue's target case).
+* a 2 m path: the first 2 m of the figure-eight (the issue's target case);
+* a replan while moving: ``splice_continuous`` of the quarter-circle plan 1.8 s in (on the
+  arc, 0.27 m/s) onto a new path (a live replan must fit in ``replan_margin_s``, 0.3 s).
 
 With each: the plan's length, duration, samples, and how the time splits between the curve
 fit, the time law and the rest (the lean, orientation, gimbal and full-model evaluation).
@@ -39,6 +41,7 @@ from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import (ContinuousOptions, plan_continuous,
                                              ReferenceOptions)
 from ros_sphere_robot.core.reference.curve import fit_curve, time_law
+from ros_sphere_robot.core.reference.splice import splice_continuous
 from ros_sphere_robot.tools.curve_paths import figure_eight, PATHS
 
 LIMITS = PlanLimits(max_swing_rad=0.2, max_swing_rate_rad_s=2.0, min_duration_s=0.2,
@@ -89,6 +92,13 @@ def main() -> None:
               f'({min(cpu):5.1f}) ms, wall {statistics.median(wall):6.1f} ({min(wall):5.1f}) '
               f'ms; curve fit {statistics.median(c_fit):5.1f} ms, time law '
               f'{statistics.median(c_law):4.1f} ms')
+    old = plan_continuous(start, cases['quarter_circle_line'](), params, LIMITS, options,
+                          GIMBAL)
+    new, cpu, wall = _timed(lambda: splice_continuous(old, 1.8, [[1.0, 0.8], [1.4, 1.0]], params,
+                                                      LIMITS, options, GIMBAL), args.repeat)
+    print(f'  splice while moving  {new.info.length_m:5.2f} m, {new.duration:5.2f} s: CPU '
+          f'{statistics.median(cpu):6.1f} ({min(cpu):5.1f}) ms, wall '
+          f'{statistics.median(wall):6.1f} ({min(wall):5.1f}) ms')
 
 
 if __name__ == '__main__':
