@@ -64,6 +64,9 @@ real_time_factor simulated seconds per wall second of the plant's clock (default
 record           start the MCAP recorder (default ``true``).
 bag_dir          directory in which the recorder creates ``<namespace>_<date>-<time>/bag/``
                  (default ``bags``).
+mode             how contact paths are rolled: ``polyline`` or ``continuous`` (no stops, a
+                 smoothed curve), given to path_input and trajectory_generator alike
+                 (``mode``); empty (the default) keeps the YAML values.
 shell_radius, shell_mass, pendulum_mass, pendulum_com
                  robot parameters [m, kg, kg, m] given to the plant, the trajectory generator
                  and path input (``robot.*``) and the controller's model
@@ -77,6 +80,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from ros_sphere_robot.core.paths import PLAN_MODES
 from ros_sphere_robot.tools.run_stack import dds_overrides
 
 PACKAGE = 'ros_sphere_robot'
@@ -93,6 +97,8 @@ ROBOT_ARGUMENTS = {
 # Where each node keeps its robot model.
 ROBOT_PREFIX = {'path_input': 'robot.', 'trajectory_generator': 'robot.',
                 'plant_sim': 'robot.', 'fat_controller': 'controller.model.'}
+# The nodes that take the mode argument (the same value: they must agree).
+MODE_NODES = ('path_input', 'trajectory_generator')
 _TRUE = ('true', '1', 'yes', 'on')
 _FALSE = ('false', '0', 'no', 'off')
 
@@ -152,6 +158,10 @@ def _stack(context, *args, **kwargs):
     lockstep = _flag(context, 'lockstep')
     sim = sim_time or lockstep
     robot = {name: _float(context, name) for name in ROBOT_ARGUMENTS if _text(context, name)}
+    mode = _text(context, 'mode')
+    if mode and mode not in PLAN_MODES:
+        raise ValueError(f'launch argument mode: expected one of {", ".join(PLAN_MODES)}, '
+                         f'got {mode!r}')
     ns = namespace.strip('/')
     remappings = [('/clock', f'/{ns}/clock')] if sim and ns else []
     actions = []
@@ -169,6 +179,8 @@ def _stack(context, *args, **kwargs):
             overrides['output_dir'] = _text(context, 'bag_dir')
             overrides['bag_prefix'] = ns.replace('/', '_') or 'rosbag2'
             overrides['bag_subdir'] = 'bag'
+        if mode and exe in MODE_NODES:
+            overrides['mode'] = mode
         prefix = ROBOT_PREFIX.get(exe)
         if prefix is not None:
             overrides.update({prefix + k: v for k, v in robot.items()})
@@ -203,6 +215,10 @@ def generate_launch_description():
         DeclareLaunchArgument('bag_dir', default_value='bags',
                               description='Directory in which the recorder creates '
                                           '<namespace>_<date>-<time>/bag/.'),
+        DeclareLaunchArgument('mode', default_value='',
+                              description='polyline or continuous: how path_input and '
+                                          'trajectory_generator roll paths; empty keeps the '
+                                          'YAML.'),
     ] + [DeclareLaunchArgument(name, default_value='',
                                description=f'Robot parameter: {text}; empty keeps the YAML.')
          for name, text in ROBOT_ARGUMENTS.items()]

@@ -164,7 +164,8 @@ def test_declares_the_arguments_with_their_defaults(launch_module):
     context = _context(description, {})
     assert context == {
         'namespace': 'robot1', 'params_file': '', 'use_sim_time': 'false', 'lockstep': 'false',
-        'real_time_factor': '1.0', 'record': 'true', 'bag_dir': 'bags', 'shell_radius': '',
+        'real_time_factor': '1.0', 'record': 'true', 'bag_dir': 'bags', 'mode': '',
+        'shell_radius': '',
         'shell_mass': '', 'pendulum_mass': '', 'pendulum_com': ''}
     assert _context(description, {'use_sim_time': 'true'})['lockstep'] == 'true', \
         'lockstep defaults to use_sim_time: use_sim_time:=true alone runs in lockstep'
@@ -234,6 +235,8 @@ CASES = [
     ({'lockstep': 'true'}, {'real_time_factor': '2.5'},
      _params({'plant_sim': {'real_time_factor': 2.5}})),
     ({}, {'bag_dir': '/data/bags'}, _params({'mcap_recorder': {'output_dir': '/data/bags'}})),
+    ({}, {'mode': 'continuous'}, _params({'path_input': {'mode': 'continuous'},
+                                          'trajectory_generator': {'mode': 'continuous'}})),
     ({}, {'record': 'false'},
      {('mcap_recorder', what, key): None for what, key in
       (('namespace', ''), ('param', 'output_dir'), ('param', 'bag_prefix'),
@@ -266,7 +269,7 @@ def test_params_file_comes_after_the_defaults_and_before_the_arguments(launch_mo
         assert isinstance(params[-1], dict)
 
 
-@pytest.mark.parametrize('values', [{}, {'use_sim_time': 'true'},
+@pytest.mark.parametrize('values', [{}, {'use_sim_time': 'true'}, {'mode': 'continuous'},
                                     {'use_sim_time': 'true', 'lockstep': 'false'},
                                     {'shell_radius': '1', 'shell_mass': '2', 'pendulum_mass': '3',
                                      'pendulum_com': '0.5'}])
@@ -285,7 +288,7 @@ def test_every_parameter_set_is_declared_by_its_node_with_its_type(launch_module
 
 @pytest.mark.parametrize('name, value', [('lockstep', 'maybe'), ('use_sim_time', 'ture'),
                                          ('record', ''), ('shell_radius', 'big'),
-                                         ('real_time_factor', 'fast')])
+                                         ('real_time_factor', 'fast'), ('mode', 'zigzag')])
 def test_a_malformed_argument_is_an_error_naming_it(launch_module, name, value):
     values = {name: value, 'use_sim_time': 'true'} if name == 'real_time_factor' \
         else {name: value}
