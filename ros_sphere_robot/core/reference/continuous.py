@@ -78,12 +78,13 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from ros_sphere_robot.core.dynamics import CompiledDynamics
-from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
+from ros_sphere_robot.core.errors import UnreachableError
 from ros_sphere_robot.core.kinematics import quats_from_rotvecs, quats_to_matrices
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.planner import PlanLimits
-from ros_sphere_robot.core.reference.curve import ContactCurve, fit_curve, time_law, TimeLaw
+from ros_sphere_robot.core.reference.curve import (check_turn_radius, ContactCurve, fit_curve,
+                                                   start_polyline, time_law, TimeLaw)
 from ros_sphere_robot.core.reference.gimbal import gimbal_motion, start_gimbal
 from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
@@ -513,20 +514,10 @@ def plan_continuous(start_state: SphereState, vertices: ArrayLike,
         slow-downs.
 
     """
-    if not isinstance(start_state, SphereState):
-        raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
-    pts = np.asarray(vertices, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)) or len(pts) == 0:
-        raise PathError(f'vertices must be finite with shape (M >= 1, 2), got {pts.shape}')
-    poly = np.vstack([start_state.position[None, :], pts])
+    poly = start_polyline(start_state, vertices)
     curve = fit_curve(poly, options.tolerance_m, options.corner_fraction, options.max_corner_m)
-    k_max = float(np.max(np.abs(curve.curvature)))
-    if k_max * options.min_turn_radius_m > 1.0:
-        where = float(curve.s[int(np.argmax(np.abs(curve.curvature)))])
-        raise PathError(f'continuous mode: the smoothed path turns with radius '
-                        f'{1.0 / k_max:.3g} m at {where:.3g} m along it, tighter than '
-                        f'continuous.min_turn_radius_m = {options.min_turn_radius_m} m; '
-                        f'smooth the path or use the polyline mode')
+    check_turn_radius(curve, options.min_turn_radius_m, 'continuous mode: the smoothed path',
+                      'smooth the path or use the polyline mode')
     model = CompiledDynamics(params)
     h = 1.0 / options.sample_rate_hz
     v_max = options.max_speed_mps

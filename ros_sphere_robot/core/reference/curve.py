@@ -34,8 +34,9 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from numpy.typing import NDArray
-from ros_sphere_robot.core.errors import PathError, UnreachableError
+from numpy.typing import ArrayLike, NDArray
+from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
+from ros_sphere_robot.core.model import SphereState
 from ros_sphere_robot.core.paths import polyline_segments
 from scipy.interpolate import splev, splprep
 from scipy.ndimage import maximum_filter1d
@@ -106,6 +107,44 @@ def round_corners(poly: FloatArray, corner_fraction: float, max_corner_m: float,
     P, psi, kap = P[keep], psi[keep], kap[keep]
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(P, axis=0).T))])
     return s, P, psi, kap
+
+
+def start_polyline(start_state: SphereState, vertices: ArrayLike) -> FloatArray:
+    """
+    Return the polyline ``[start position, vertices...]`` of a plan through a path, checked.
+
+    Raises
+    ------
+    InvalidInputError
+        ``start_state`` is not a :class:`~ros_sphere_robot.core.model.SphereState`.
+    PathError
+        Vertices not finite with shape (M >= 1, 2).
+
+    """
+    if not isinstance(start_state, SphereState):
+        raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
+    pts = np.asarray(vertices, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)) or len(pts) == 0:
+        raise PathError(f'vertices must be finite with shape (M >= 1, 2), got {pts.shape}')
+    return np.vstack([start_state.position[None, :], pts])
+
+
+def check_turn_radius(curve: ContactCurve, min_radius_m: float, what: str, hint: str) -> None:
+    """
+    Refuse a curve that turns tighter than ``min_radius_m`` (``continuous.min_turn_radius_m``).
+
+    Raises
+    ------
+    PathError
+        Naming ``what`` (the curve), the radius, where along it, the limit and ``hint``.
+
+    """
+    k_max = float(np.max(np.abs(curve.curvature)))
+    if k_max * min_radius_m > 1.0:
+        where = float(curve.s[int(np.argmax(np.abs(curve.curvature)))])
+        raise PathError(f'{what} turns with radius {1.0 / k_max:.3g} m at {where:.3g} m along '
+                        f'it, tighter than continuous.min_turn_radius_m = {min_radius_m} m; '
+                        f'{hint}')
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,8 @@ from numpy.typing import NDArray
 from ros_sphere_robot.core.errors import PathError
 from ros_sphere_robot.core.paths import polyline_segments
 from ros_sphere_robot.core.reference.continuous import ContinuousOptions
-from ros_sphere_robot.core.reference.curve import ContactCurve, fit_table, round_corners
+from ros_sphere_robot.core.reference.curve import (check_turn_radius, ContactCurve, fit_table,
+                                                   round_corners)
 
 __all__ = ['LEAD_M', 'check_turns', 'continue_curve', 'old_at']
 
@@ -53,14 +54,9 @@ _MIN_GAP_M = 0.02    # new vertices this close to where the merge starts are dro
 
 def check_turns(curve: ContactCurve, options: ContinuousOptions) -> None:
     """Refuse a curve tighter than ``options.min_turn_radius_m`` (as plan_continuous)."""
-    k_max = float(np.max(np.abs(curve.curvature)))
-    if k_max * options.min_turn_radius_m > 1.0:
-        where = float(curve.s[int(np.argmax(np.abs(curve.curvature)))])
-        raise PathError(f'continuous mode (splice): the new path turns with radius '
-                        f'{1.0 / k_max:.3g} m at {where:.3g} m along it, tighter than '
-                        f'continuous.min_turn_radius_m = {options.min_turn_radius_m} m; '
-                        f'smooth the path, let it start along the current heading, or plan '
-                        f'from rest')
+    check_turn_radius(curve, options.min_turn_radius_m, 'continuous mode (splice): the new path',
+                      'smooth the path, let it start along the current heading, or plan from '
+                      'rest')
 
 
 def _smoothstep7(u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ros_sphere_robot.core.dynamics import CompiledDynamics
-from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
+from ros_sphere_robot.core.errors import PathError, UnreachableError
 from ros_sphere_robot.core.kinematics import (quats_from_rotvecs, quats_multiply,
                                               quats_to_matrices)
 from ros_sphere_robot.core.model import SphereParams, SphereState
@@ -46,7 +46,7 @@ from ros_sphere_robot.core.parameters import check_fields, param
 from ros_sphere_robot.core.paths import polyline_segments
 from ros_sphere_robot.core.planner import GeometricPhasePlanner, PlanLimits
 from ros_sphere_robot.core.reduced import HoopPendulum
-from ros_sphere_robot.core.reference.curve import round_corners
+from ros_sphere_robot.core.reference.curve import round_corners, start_polyline
 from ros_sphere_robot.core.reference.gimbal import gimbal_angles, start_gimbal
 from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
@@ -139,12 +139,7 @@ def plan_smooth(start_state: SphereState, vertices: ArrayLike,
         gimbal singularity.
 
     """
-    if not isinstance(start_state, SphereState):
-        raise InvalidInputError(f'start_state must be a SphereState, got {type(start_state)}')
-    pts = np.asarray(vertices, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)) or len(pts) == 0:
-        raise PathError(f'vertices must be finite with shape (M >= 1, 2), got {pts.shape}')
-    poly = np.vstack([start_state.position[None, :], pts])
+    poly = start_polyline(start_state, vertices)
     _, lengths = polyline_segments(poly)
     if np.any(lengths <= 1e-12):
         raise PathError('polyline has a zero-length segment; validate the path first')

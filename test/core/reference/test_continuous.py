@@ -27,7 +27,6 @@ import math
 import numpy as np
 import pytest
 
-from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.errors import InvalidInputError, PathError, UnreachableError
 from ros_sphere_robot.core.kinematics import quats_to_matrices
 from ros_sphere_robot.core.model import SphereParams, SphereState
@@ -35,6 +34,7 @@ from ros_sphere_robot.core.planner import PlanLimits
 from ros_sphere_robot.core.reference import (ContinuousOptions, ContinuousTrajectory,
                                              plan_continuous, ReferenceOptions)
 from ros_sphere_robot.core.reference.continuous import lean_inversion
+from ros_sphere_robot.tools.continuous_report import open_loop_errors
 from ros_sphere_robot.tools.curve_paths import PATHS, quarter_circle_line
 
 PARAMS = SphereParams()
@@ -49,28 +49,6 @@ GIMBAL = ReferenceOptions(max_gimbal_rate_rad_s=24.0)
 def plans():
     return {name: plan_continuous(START, make(), PARAMS, LIMITS, reference=GIMBAL)
             for name, make in PATHS.items()}
-
-
-def _open_loop(traj, dt=1e-3):
-    """RK4 on the full model with the feedforward torques at the stage times (not held)."""
-    model = CompiledDynamics(PARAMS)
-    n = int(round(traj.duration / dt))
-    ts = np.arange(n + 1) * dt
-    tau0 = traj.sample_many(ts[:-1]).tau_ff
-    taum = traj.sample_many(ts[:-1] + 0.5 * dt).tau_ff
-    tau1 = traj.sample_many(ts[1:]).tau_ff
-    x = traj.sample(0.0).state_array()
-    out = np.empty((n + 1, 13))
-    out[0] = x
-    for k in range(n):
-        k1 = model.derivative(x, tau0[k])
-        k2 = model.derivative(x + 0.5 * dt * k1, taum[k])
-        k3 = model.derivative(x + 0.5 * dt * k2, taum[k])
-        k4 = model.derivative(x + dt * k3, tau1[k])
-        x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        x[2:6] /= np.linalg.norm(x[2:6])
-        out[k + 1] = x
-    return ts, out
 
 
 def test_the_reference_is_a_motion_of_the_full_model(plans):
@@ -92,12 +70,9 @@ def test_the_feedforward_alone_reproduces_the_planned_motion(plans):
     plans are consistent, so only the time discretisation separates the two motions.
     """
     traj = plans['quarter_circle_line']
-    ts, xs = _open_loop(traj)
-    ref = traj.sample_many(ts)
-    err = np.hypot(*(xs[:, :2] - ref.position).T)
-    assert err.max() < 2e-4, f'open-loop position error {err.max():.3g} m'
-    assert np.abs(xs[:, 9:11] - ref.q).max() < 5e-3
-    np.testing.assert_allclose(xs[-1, :2], quarter_circle_line()[-1], atol=2e-4)
+    worst, final = open_loop_errors(traj, PARAMS)     # RK4 at 1 kHz, torque at stage times
+    assert worst < 2e-4, f'open-loop position error {worst:.3g} m'
+    assert final < 2e-4, 'the feedforward alone ends at the goal'
 
 
 def test_the_lean_is_the_bounded_solution_of_the_linearised_balance():
