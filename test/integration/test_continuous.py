@@ -23,6 +23,8 @@ a 2 m figure-eight, and a 200-pose Nav2-like path around a corner. Each path is 
 start across the shell's axle (the gimbal's first axis), as a caller would: a path that
 starts along it is refused (test/core/reference/test_continuous.py).
 
+Then a new path while the robot rolls a straight one: spliced on, no stop (the last test).
+
 Targets, each asserted: one plan, never stopping in between (measured centre speed above
 0.05 m/s from 1 s after the motion starts to 1 s before it ends), the largest distance from
 the published reference at most 2 cm, the final error at most 5 mm, and at least 30 % less
@@ -163,3 +165,60 @@ def test_a_curved_path_is_rolled_without_stopping_within_the_targets(rig, name):
     assert speed[inner].min() > MOVING_MPS, 'the robot slowed to a stop on the way'
     assert to_goal <= 0.7 * polyline_s, \
         f'{to_goal:.2f} s to the goal, the polyline mode {polyline_s:.2f} s'
+
+
+def test_a_new_path_while_moving_is_spliced_on_without_a_stop(rig):
+    """Replanning in continuous mode: the robot rolls on into the new path."""
+    stack, monitor = rig
+    x0, y0 = monitor.position()
+    h = _across_the_axle(monitor.odom[-1][3])
+    n = np.array([-h[1], h[0]])
+    first = np.array([x0, y0]) + np.linspace(0.01, 2.0, 200)[:, None] * h
+    n_plans = len(monitor.plans)
+    since = monitor.odom[-1][0]
+    monitor.send_path(np.vstack([[x0, y0], first]).tolist())
+    assert monitor.spin_on_stack_clock(lambda: len(monitor.plans) > n_plans, 10.0, stack,
+                                       WALL_CAP_S), 'no plan' + stack.log_tails()
+    t_first = _stamp_ns(monitor.plans[-1]) * 1e-9
+    # 2 s of the stack's clock on (start delay and pre-actuation, then rolling the line)
+    assert monitor.spin_on_stack_clock(lambda: monitor.odom_stamps[-1] > t_first + 2.0, 10.0,
+                                       stack, WALL_CAP_S)
+    here = np.array(monitor.position())
+    # on along the line for 1 m, then a left turn of radius 1 m: joinable while moving
+    straight = here + np.linspace(0.01, 1.0, 100)[:, None] * h
+    turn = np.linspace(0.0, 0.5 * math.pi, 80)[1:]
+    arc = (straight[-1] + np.sin(turn)[:, None] * h
+           + (1.0 - np.cos(turn))[:, None] * n)
+    second = np.vstack([straight, arc])
+    goal = second[-1]
+    n_plans = len(monitor.plans)
+    timeouts = monitor.lockstep_timeouts(stack, WALL_CAP_S)
+    monitor.send_path(np.vstack([here, second]).tolist())
+    assert monitor.spin_on_stack_clock(lambda: len(monitor.plans) > n_plans
+                                       and len(monitor.shell_plans) > n_plans, 10.0, stack,
+                                       WALL_CAP_S), 'no replan' + stack.log_tails()
+    plan, shell = monitor.plans[-1], monitor.shell_plans[-1]
+    reference, _ = messages_to_trajectory(plan, shell)
+    t0 = _stamp_ns(plan) * 1e-9
+    ok = monitor.spin_on_stack_clock(
+        lambda: monitor.odom_stamps[-1] > t0 + reference.duration
+        and monitor.at_goal(goal, FINAL_M, 0.01, 0.5, since), reference.duration + 10.0,
+        stack, WALL_CAP_S)
+    assert ok, 'not at rest at the new goal' + stack.log_tails()
+    log = (stack.log_dir / 'trajectory_generator.log').read_text(errors='replace')
+    assert 'spliced on while moving, without a stop' in log, log[-2000:]
+    assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts
+    stamps = np.array(monitor.odom_stamps)
+    xy = np.array([(o[1], o[2]) for o in monitor.odom])
+    speed = np.array([o[4] for o in monitor.odom])
+    run = (stamps >= t0) & (stamps <= t0 + reference.duration)
+    error = np.hypot(*(xy[run] - reference.sample_many(stamps[run] - t0).position).T)
+    # moving from 1 s after the first plan's motion began to 1 s before the second's end
+    moving_ref = np.hypot(*reference.sample_many(stamps[run] - t0).omega[:, :2].T) * 0.1
+    last = stamps[run][np.flatnonzero(moving_ref > 1e-3)[-1]]
+    between = (stamps > t_first + 2.0) & (stamps < last - 1.0)
+    final = math.hypot(xy[-1, 0] - goal[0], xy[-1, 1] - goal[1])
+    print(f'replan while moving: max tracking error {error.max() * 1e3:.2f} mm, final '
+          f'{final * 1e3:.2f} mm, slowest {speed[between].min():.3f} m/s')
+    assert speed[between].min() > MOVING_MPS, 'the robot stopped for the replan'
+    assert error.max() <= TRACK_M and final <= FINAL_M
