@@ -32,7 +32,8 @@ For each path of :mod:`ros_sphere_robot.tools.curve_paths` (the shipped limits o
   time to the goal, and how much less the continuous mode takes.
 
 Run: ``ros2 run ros_sphere_robot continuous_report`` (``--paths``, ``--scenarios``,
-``--out FILE`` to also write the table). Figures are for the machine it runs on (planning
+``--out FILE`` to also write the table, ``--plots DIR`` to draw each path:
+``docs/figures/continuous_<path>.png``). Figures are for the machine it runs on (planning
 time); the accuracies are deterministic.
 """
 
@@ -40,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
+import os
 import time
 from typing import Optional, Sequence
 
@@ -47,6 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 from ros_sphere_robot.core.dynamics import CompiledDynamics
 from ros_sphere_robot.core.harness import run_closed_loop
+from ros_sphere_robot.core.kinematics import quats_to_matrices
 from ros_sphere_robot.core.model import SphereParams, SphereState
 from ros_sphere_robot.core.paths import PathLimits, prepare_path
 from ros_sphere_robot.core.planner import PlanLimits
@@ -56,8 +59,8 @@ from ros_sphere_robot.core.reference import (ContinuousOptions, ContinuousTrajec
 from ros_sphere_robot.tools.curve_paths import PATHS
 from ros_sphere_robot.tools.fat_scenarios import SCENARIOS
 
-__all__ = ['PathReport', 'open_loop_errors', 'report_path', 'main', 'SHIPPED_LIMITS',
-           'SHIPPED_GIMBAL']
+__all__ = ['PathReport', 'open_loop_errors', 'report_path', 'plot_path', 'main',
+           'SHIPPED_LIMITS', 'SHIPPED_GIMBAL']
 
 FloatArray = NDArray[np.float64]
 #: config/trajectory_generator.yaml's limits.* and reference.* (test_continuous_report checks)
@@ -188,6 +191,62 @@ def report_path(name: str, points: FloatArray, scenarios: Sequence[str] = (),
         polyline_s=_polyline_duration(points, params))
 
 
+def plot_path(name: str, points: FloatArray, out_dir: str,
+              params: SphereParams = SphereParams()) -> str:
+    """
+    Draw one path's plan and nominal closed loop; return the PNG's path.
+
+    Three panels: the floor plane (input points, the planned centre, the closed loop); the
+    speed and the lean (its part toward the centre of the turn and its magnitude) over time;
+    the gimbal angle q2 and the torques over time. matplotlib (Agg) is imported here only.
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    traj = plan_continuous(SphereState.at_rest(), points, params, SHIPPED_LIMITS,
+                           ContinuousOptions(), SHIPPED_GIMBAL)
+    res = run_closed_loop(traj, params, settle_s=SETTLE_S)
+    A = traj.arrays
+    speed = np.hypot(*A.omega[:, :2].T) * params.shell_radius
+    q1, q2 = A.q[:, 0], A.q[:, 1]
+    body = np.column_stack([-np.sin(q1) * np.cos(q2), np.sin(q2), -np.cos(q1) * np.cos(q2)])
+    axis = np.einsum('nij,nj->ni', quats_to_matrices(A.quaternion), body)
+    vel = np.column_stack([A.omega[:, 1], -A.omega[:, 0]])
+    left = np.column_stack([-vel[:, 1], vel[:, 0]]) / np.maximum(
+        np.hypot(*vel.T), 1e-9)[:, None]
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+    pts = np.vstack([[0.0, 0.0], points])
+    ax[0].plot(pts[:, 0], pts[:, 1], '.', ms=2, color='0.6', label='goal path points')
+    ax[0].plot(A.position[:, 0], A.position[:, 1], label='planned centre')
+    ax[0].plot(res.state[:, 0], res.state[:, 1], '--', label='closed loop (FAT, 3-D plant)')
+    ax[0].set_aspect('equal')
+    ax[0].set_xlabel('x [m]')
+    ax[0].set_ylabel('y [m]')
+    ax[0].legend(loc='lower right', fontsize=7)
+    ax[0].set_title(f'{name}: {traj.info.length_m:.2f} m without a stop')
+    ax[1].plot(A.t, speed, label='speed [m/s]')
+    ax[1].plot(A.t, np.einsum('ij,ij->i', axis[:, :2], left), label='lean to the left [-]')
+    ax[1].plot(A.t, np.hypot(*axis[:, :2].T), ':', label='lean, magnitude [-]')
+    ax[1].set_xlabel('t [s]')
+    ax[1].legend(fontsize=8)
+    ax[1].set_title('the lean starts before the motion, leans into turns')
+    ax[2].plot(A.t, np.degrees(q2), label='gimbal q2 [deg]')
+    ax2 = ax[2].twinx()
+    ax2.plot(A.t, A.tau_ff[:, 0], color='C2', lw=0.8, label='tau1 [N m]')
+    ax2.plot(A.t, A.tau_ff[:, 1], color='C3', lw=0.8, label='tau2 [N m]')
+    ax[2].set_xlabel('t [s]')
+    ax[2].set_ylabel('q2 [deg]')
+    ax2.set_ylabel('feedforward torque [N m]')
+    ax[2].legend(loc='upper left', fontsize=8)
+    ax2.legend(loc='upper right', fontsize=8)
+    ax[2].set_title(f'residual {traj.info.max_residual_nm:.1e} N m')
+    fig.tight_layout()
+    path = os.path.join(out_dir, f'continuous_{name}.png')
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def _table(reports: Sequence[PathReport]) -> str:
     names = [r.name for r in reports]
     rows = [('length [m]', [f'{r.length_m:.2f}' for r in reports]),
@@ -229,6 +288,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help="perturbations besides nominal: 'all', 'none' or a comma-"
                              'separated subset of: ' + ', '.join(s.name for s in SCENARIOS))
     parser.add_argument('--out', default='', help='also write the table to this file')
+    parser.add_argument('--plots', default='',
+                        help='also draw each path into DIR/continuous_<path>.png')
     args = parser.parse_args(argv)
     paths = list(PATHS) if args.paths == 'all' else \
         [p.strip() for p in args.paths.split(',') if p.strip()]
@@ -247,6 +308,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.out:
         with open(args.out, 'w') as f:
             f.write(table + '\n')
+    if args.plots:
+        os.makedirs(args.plots, exist_ok=True)
+        for p in paths:
+            print('wrote', plot_path(p, PATHS[p](), args.plots))
     return 0
 
 

@@ -54,6 +54,11 @@ def test_the_command_line_prints_a_table_and_refuses_unknown_names(capsys, tmp_p
     printed = capsys.readouterr().out
     assert '| time saved |' in printed and 'closed loop nominal' in printed
     assert out.read_text().strip() == printed.strip()
+    plots = tmp_path / 'plots'
+    assert cr.main(['--paths', 'nav2_corner', '--scenarios', 'none',
+                    '--plots', str(plots)]) == 0
+    png = plots / 'continuous_nav2_corner.png'
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n', 'a PNG is drawn per path'
     for argv in (['--paths', 'spiral'], ['--scenarios', 'hail']):
         with pytest.raises(SystemExit) as exc:
             cr.main(argv)
