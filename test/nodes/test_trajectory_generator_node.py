@@ -670,23 +670,29 @@ def test_the_mode_parameter_takes_the_two_modes_only(ros_context):
 
 
 def _frozen_clock(rig):
-    """Hold the generator's clock still; return a function that moves it on by seconds."""
+    """Hold the generator's clock still; return a function that sets it, in ns."""
     now = [rig.node.get_clock().now().nanoseconds]
     rig.node._now_ns = lambda: now[0]
 
-    def advance(seconds):
-        now[0] += int(round(seconds * 1e9))
-    return advance
+    def set_to(t_ns):
+        now[0] = int(t_ns)
+    return set_to
+
+
+def _plan_start_ns(rig):
+    """Return when the plan running starts moving the robot (its first piece's start) [ns]."""
+    return rig.node._schedule.pieces[0][0]
 
 
 def test_continuous_mode_splices_a_new_path_on_while_moving_without_a_stop(ros_context):
     r = Rig(ros_context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
             overrides=[_CONTINUOUS])
     try:
-        advance = _frozen_clock(r)   # the splice falls where the test says, whatever the load
+        set_clock = _frozen_clock(r)  # the splice falls where the test says, whatever the load
         old, old_start = r.send(np.vstack([[0.0, 0.0], quarter_circle_line()]))
-        # 2 s on (0.5 s start delay, 0.5 s of pre-actuation, 1 s of rolling the arc)
-        advance(2.0)
+        # 1.5 s into the plan (0.5 s of pre-actuation, 1 s of rolling the arc): the splice
+        # is replan_margin_s later, 1.8 s into it
+        set_clock(_plan_start_ns(r) + 1.5e9)
         # the robot is early on the arc (heading about 20 deg): a gentler left turn
         goal = np.array([1.4, 1.0])
         new, new_start = r.send([[0.0, 0.0], [1.0, 0.8], goal])
@@ -724,9 +730,9 @@ def test_continuous_mode_stops_on_the_way_when_a_new_path_cannot_be_joined_while
     r = Rig(ros_context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
             overrides=[_CONTINUOUS])
     try:
-        advance = _frozen_clock(r)
+        set_clock = _frozen_clock(r)
         old, old_start = r.send(np.vstack([[0.0, 0.0], quarter_circle_line()]))
-        advance(1.35)
+        set_clock(_plan_start_ns(r) + 0.85e9)    # the splice 1.15 s into the plan
         goal = np.array([-0.5, 0.0])          # behind the robot: no merge while moving
         new, new_start = r.send([[0.0, 0.0], goal])
         assert 'after a stop on the current curve' in r.node._status.message, \
