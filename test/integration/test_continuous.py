@@ -115,6 +115,37 @@ def _polyline_duration(points):
     return plan.duration
 
 
+def _follow(monitor, stack, n_plans, n_shell, goal, since, what):
+    """Wait for the new plan and for the robot at rest at its goal; return it and its stamp."""
+    planned = monitor.spin_on_stack_clock(
+        lambda: len(monitor.plans) > n_plans and len(monitor.shell_plans) > n_shell, 10.0,
+        stack, WALL_CAP_S)
+    assert planned, f'{what}: no plan' + stack.log_tails()
+    plan, shell = monitor.plans[-1], monitor.shell_plans[-1]
+    reference, _ = messages_to_trajectory(plan, shell)
+    t0 = _stamp_ns(plan) * 1e-9
+    # (the figure-eight ends where it starts: at the goal only once the plan has run)
+    ok = monitor.spin_on_stack_clock(
+        lambda: monitor.odom_stamps[-1] > t0 + reference.duration
+        and monitor.at_goal(goal, FINAL_M, 0.01, 0.5, since), reference.duration + 10.0,
+        stack, WALL_CAP_S)
+    assert not stack.dead(), f'a process died: {stack.dead()}' + stack.log_tails()
+    assert ok, f'{what}: not at rest within {FINAL_M} m of the goal' + stack.log_tails()
+    return reference, t0
+
+
+def _measured(monitor, reference, t0):
+    """Odom stamps, positions, speeds, the plan's window and the tracking error in it."""
+    stamps = np.array(monitor.odom_stamps)
+    xy = np.array([(o[1], o[2]) for o in monitor.odom])
+    speed = np.array([o[4] for o in monitor.odom])
+    run = (stamps >= t0) & (stamps <= t0 + reference.duration)
+    error = np.hypot(*(xy[run] - reference.sample_many(stamps[run] - t0).position).T)
+    # the reference moves between its pre-actuation and its settling
+    moving = np.hypot(*reference.sample_many(stamps[run] - t0).omega[:, :2].T) * 0.1 > 1e-3
+    return stamps, xy, speed, run, error, stamps[run][np.flatnonzero(moving)]
+
+
 @pytest.mark.parametrize('name', list(PATHS))
 def test_a_curved_path_is_rolled_without_stopping_within_the_targets(rig, name):
     stack, monitor = rig
@@ -127,33 +158,13 @@ def test_a_curved_path_is_rolled_without_stopping_within_the_targets(rig, name):
     n_plans, n_shell = len(monitor.plans), len(monitor.shell_plans)
     since = monitor.odom[-1][0]
     monitor.send_path(np.vstack([[x0, y0], pts]).tolist())
-    planned = monitor.spin_on_stack_clock(
-        lambda: len(monitor.plans) > n_plans and len(monitor.shell_plans) > n_shell, 10.0,
-        stack, WALL_CAP_S)
-    assert planned, f'{name}: no plan' + stack.log_tails()
-    plan, shell = monitor.plans[-1], monitor.shell_plans[-1]
-    reference, _ = messages_to_trajectory(plan, shell)
-    t0 = _stamp_ns(plan) * 1e-9
-    # (the figure-eight ends where it starts: at the goal only once the plan has run)
-    ok = monitor.spin_on_stack_clock(
-        lambda: monitor.odom_stamps[-1] > t0 + reference.duration
-        and monitor.at_goal(goal, FINAL_M, 0.01, 0.5, since), reference.duration + 10.0,
-        stack, WALL_CAP_S)
-    assert not stack.dead(), f'a process died: {stack.dead()}' + stack.log_tails()
-    assert ok, f'{name}: not at rest within {FINAL_M} m of the goal' + stack.log_tails()
+    reference, t0 = _follow(monitor, stack, n_plans, n_shell, goal, since, name)
     assert len(monitor.plans) == n_plans + 1, 'one continuous plan per goal'
     assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts, \
         'every plant step waited for its command (the lockstep loop)'
-    stamps = np.array(monitor.odom_stamps)
-    xy = np.array([(o[1], o[2]) for o in monitor.odom])
-    speed = np.array([o[4] for o in monitor.odom])
-    run = (stamps >= t0) & (stamps <= t0 + reference.duration)
-    error = np.hypot(*(xy[run] - reference.sample_many(stamps[run] - t0).position).T)
+    stamps, xy, speed, run, error, moving = _measured(monitor, reference, t0)
     final = math.hypot(xy[-1, 0] - goal[0], xy[-1, 1] - goal[1])
-    # the centre moves between the plan's pre-actuation and settling (start delay first)
-    moving_ref = np.hypot(*reference.sample_many(stamps[run] - t0).omega[:, :2].T) * 0.1
-    moving = np.flatnonzero(moving_ref > 1e-3)
-    first, last = stamps[run][moving[0]], stamps[run][moving[-1]]
+    first, last = moving[0], moving[-1]
     inner = (stamps > first + 1.0) & (stamps < last - 1.0)
     polyline_s = _polyline_duration(np.vstack([[x0, y0], pts]))
     to_goal = last - t0
@@ -191,31 +202,16 @@ def test_a_new_path_while_moving_is_spliced_on_without_a_stop(rig):
            + (1.0 - np.cos(turn))[:, None] * n)
     second = np.vstack([straight, arc])
     goal = second[-1]
-    n_plans = len(monitor.plans)
+    n_plans, n_shell = len(monitor.plans), len(monitor.shell_plans)
     timeouts = monitor.lockstep_timeouts(stack, WALL_CAP_S)
     monitor.send_path(np.vstack([here, second]).tolist())
-    assert monitor.spin_on_stack_clock(lambda: len(monitor.plans) > n_plans
-                                       and len(monitor.shell_plans) > n_plans, 10.0, stack,
-                                       WALL_CAP_S), 'no replan' + stack.log_tails()
-    plan, shell = monitor.plans[-1], monitor.shell_plans[-1]
-    reference, _ = messages_to_trajectory(plan, shell)
-    t0 = _stamp_ns(plan) * 1e-9
-    ok = monitor.spin_on_stack_clock(
-        lambda: monitor.odom_stamps[-1] > t0 + reference.duration
-        and monitor.at_goal(goal, FINAL_M, 0.01, 0.5, since), reference.duration + 10.0,
-        stack, WALL_CAP_S)
-    assert ok, 'not at rest at the new goal' + stack.log_tails()
+    reference, t0 = _follow(monitor, stack, n_plans, n_shell, goal, since, 'the new path')
     log = (stack.log_dir / 'trajectory_generator.log').read_text(errors='replace')
     assert 'spliced on while moving, without a stop' in log, log[-2000:]
     assert monitor.lockstep_timeouts(stack, WALL_CAP_S) == timeouts
-    stamps = np.array(monitor.odom_stamps)
-    xy = np.array([(o[1], o[2]) for o in monitor.odom])
-    speed = np.array([o[4] for o in monitor.odom])
-    run = (stamps >= t0) & (stamps <= t0 + reference.duration)
-    error = np.hypot(*(xy[run] - reference.sample_many(stamps[run] - t0).position).T)
+    stamps, xy, speed, run, error, moving = _measured(monitor, reference, t0)
+    last = moving[-1]
     # moving from 1 s after the first plan's motion began to 1 s before the second's end
-    moving_ref = np.hypot(*reference.sample_many(stamps[run] - t0).omega[:, :2].T) * 0.1
-    last = stamps[run][np.flatnonzero(moving_ref > 1e-3)[-1]]
     between = (stamps > t_first + 2.0) & (stamps < last - 1.0)
     final = math.hypot(xy[-1, 0] - goal[0], xy[-1, 1] - goal[1])
     print(f'replan while moving: max tracking error {error.max() * 1e3:.2f} mm, final '
