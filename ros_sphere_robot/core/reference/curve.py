@@ -340,6 +340,26 @@ def _deviation(poly: FloatArray, pos: FloatArray) -> float:
     return float(np.max(distance))
 
 
+def speed_passes(v_lim: FloatArray, v0: float, max_accel: float, ds: float) -> FloatArray:
+    """
+    Return the fastest speeds under ``v_lim`` from ``v0`` to rest, accelerations within limit.
+
+    A forward pass from ``v0`` and a backward pass from rest at the end, each within
+    ``max_accel`` [m/s^2] over the uniform arc step ``ds`` [m] (``v^2`` changes by at most
+    ``2 a ds`` per step).
+    """
+    n = len(v_lim)
+    v = np.empty(n)
+    v[0] = v0
+    two_a_ds = 2.0 * max_accel * ds
+    for i in range(n - 1):
+        v[i + 1] = min(v_lim[i + 1], math.sqrt(v[i] * v[i] + two_a_ds))
+    v[-1] = 0.0
+    for i in range(n - 1, 0, -1):
+        v[i - 1] = min(v[i - 1], math.sqrt(v[i] * v[i] + two_a_ds))
+    return v
+
+
 @dataclass(frozen=True)
 class TimeLaw:
     """
@@ -408,15 +428,7 @@ def time_law(curve: ContactCurve, max_speed: float, max_accel: float, max_latera
     reach = max(1, int(math.ceil(max_speed * window_s / ds)))
     kap = maximum_filter1d(np.abs(curve.curvature), size=2 * reach + 1, mode='nearest')
     v_lim = np.minimum(max_speed, np.sqrt(max_lateral / np.maximum(kap, 1e-12)))
-    n = len(s)
-    v = np.empty(n)
-    v[0] = 0.0
-    two_a_ds = 2.0 * max_accel * ds
-    for i in range(n - 1):
-        v[i + 1] = min(v_lim[i + 1], math.sqrt(v[i] * v[i] + two_a_ds))
-    v[-1] = 0.0
-    for i in range(n - 1, 0, -1):
-        v[i - 1] = min(v[i - 1], math.sqrt(v[i] * v[i] + two_a_ds))
+    v = speed_passes(v_lim, 0.0, max_accel, ds)
     v_mid = 0.5 * (v[1:] + v[:-1])
     if np.any(v_mid <= 0.0):
         raise UnreachableError('continuous mode: the curve is too short to be timed')

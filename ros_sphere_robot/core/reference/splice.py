@@ -104,7 +104,8 @@ from ros_sphere_robot.core.reference.continuous import (_build, _check_limits, _
                                                         _Start, ContinuousInfo,
                                                         ContinuousOptions,
                                                         ContinuousTrajectory, plan_continuous)
-from ros_sphere_robot.core.reference.curve import ContactCurve, fit_curve, time_law, TimeLaw
+from ros_sphere_robot.core.reference.curve import (ContactCurve, fit_curve, speed_passes,
+                                                   time_law, TimeLaw)
 from ros_sphere_robot.core.reference.join import check_turns, continue_curve
 from ros_sphere_robot.core.reference.options import ReferenceOptions
 from ros_sphere_robot.core.reference.sampled import SampledTrajectory
@@ -341,14 +342,7 @@ def _continue_law(law: TimeLaw, j_keep: int, k_lo: int, s_lo: float, m: int,
     v_lim = np.minimum(v_max, np.sqrt(a_n / np.maximum(kap, 1e-12)))
     # no limit asks to brake from v0 harder than a_t
     v_lim = np.maximum(v_lim, np.sqrt(np.maximum(v0 * v0 - 2.0 * a_t * (s_g - s_r), 0.0)))
-    v = np.empty(n)
-    v[0] = v0
-    two_a_ds = 2.0 * a_t * ds_g
-    for i in range(n - 1):
-        v[i + 1] = min(v_lim[i + 1], math.sqrt(v[i] * v[i] + two_a_ds))
-    v[-1] = 0.0
-    for i in range(n - 1, 0, -1):
-        v[i - 1] = min(v[i - 1], math.sqrt(v[i] * v[i] + two_a_ds))
+    v = speed_passes(v_lim, v0, a_t, ds_g)
     if v[0] < v0 * (1.0 - 1e-9):
         raise UnreachableError(f'continuous mode (splice): from {v0:.3g} m/s the robot cannot '
                                f'stop at the new goal {s_end - s_r:.3g} m ahead (at '
